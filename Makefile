@@ -1,0 +1,49 @@
+# The one front door: CI calls these same targets.
+PY      ?= python3
+VENV    := .venv
+BIN     := $(VENV)/bin
+STAMP   := $(VENV)/.gaitmodes-installed
+SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
+export PYTHONDONTWRITEBYTECODE := 1
+
+.PHONY: install test test-python test-rust lint fmt reproduce demo bench clean
+
+install: $(STAMP)
+
+$(BIN)/python:
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install --quiet --upgrade pip
+
+# Build the Rust extension (release) into the package and install the pinned deps.
+$(STAMP): $(BIN)/python $(SOURCES)
+	$(BIN)/pip install --quiet "maturin==1.16.0"
+	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev
+	touch $(STAMP)
+
+test: install lint test-rust test-python
+
+test-rust:
+	cargo test -p gaitmodes-core --quiet
+
+test-python: install
+	$(BIN)/pytest -q
+
+lint: install
+	$(BIN)/ruff format --check python tests
+	$(BIN)/ruff check python tests
+	cargo fmt --all -- --check
+	cargo clippy --workspace --all-targets --quiet -- -D warnings
+
+fmt: install
+	$(BIN)/ruff format python tests
+	$(BIN)/ruff check --fix python tests
+	cargo fmt --all
+
+# Until the paper's reproduction lands (issue 3): the horse at ω = 0.7, 1.5, 3.0 with footfall plots.
+reproduce: demo
+
+demo: install
+	$(BIN)/gaitmodes demo --out demo
+
+clean:
+	rm -rf target $(VENV) demo report python/gaitmodes/*.so

@@ -1,0 +1,282 @@
+//! Fixed-step integrators: Euler–Maruyama, stochastic Heun, classic RK4.
+//!
+//! The noise is additive and acts on the phases only, so Itô and
+//! Stratonovich readings coincide. Euler–Maruyama has deterministic order 1,
+//! Heun order 2 (strong order 1 with noise), RK4 order 4 (σ = 0 only).
+
+use crate::model::{ModelError, Params, DIM, LEGS, MODES, MODE_NAMES};
+use crate::schedule::{Cursor, Schedule};
+
+/// An integration method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// Euler–Maruyama (the default).
+    Euler,
+    /// Stochastic Heun (predictor–corrector, trapezoidal).
+    Heun,
+    /// Classic fourth-order Runge–Kutta, deterministic runs only.
+    Rk4,
+}
+
+impl Method {
+    /// Parse `"euler" | "heun" | "rk4"`.
+    pub fn parse(name: &str) -> Result<Self, ModelError> {
+        match name {
+            "euler" => Ok(Method::Euler),
+            "heun" => Ok(Method::Heun),
+            "rk4" => Ok(Method::Rk4),
+            other => Err(ModelError::Shape(format!(
+                "method = {other:?}: allowed 'euler', 'heun', 'rk4'"
+            ))),
+        }
+    }
+
+    /// The method's name as users write it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Euler => "euler",
+            Method::Heun => "heun",
+            Method::Rk4 => "rk4",
+        }
+    }
+
+    /// Deterministic order of accuracy.
+    pub fn order(self) -> u32 {
+        match self {
+            Method::Euler => 1,
+            Method::Heun => 2,
+            Method::Rk4 => 4,
+        }
+    }
+
+    /// |R(z)| of the method's stability polynomial at `z = re + i·im`.
+    fn amplification(self, re: f64, im: f64) -> f64 {
+        // Horner on 1 + z + z²/2 + … truncated at the method's order.
+        let coeffs: &[f64] = match self {
+            Method::Euler => &[1.0, 1.0],
+            Method::Heun => &[1.0, 1.0, 0.5],
+            Method::Rk4 => &[1.0, 1.0, 0.5, 1.0 / 6.0, 1.0 / 24.0],
+        };
+        let (mut pr, mut pi) = (0.0, 0.0);
+        for &c in coeffs.iter().rev() {
+            let (nr, ni) = (pr * re - pi * im + c, pr * im + pi * re);
+            pr = nr;
+            pi = ni;
+        }
+        pr.hypot(pi)
+    }
+}
+
+/// The largest step for which `method` is stable on the linear body mode
+/// `μ̈ = -γ μ̇ - k μ`, i.e. `|R(λ dt)| ≤ 1` for both eigenvalues λ.
+///
+/// Returns 0 when no step is stable (an undamped mode under Euler or Heun).
+///
+/// ```
+/// use gaitmodes_core::integrate::{mode_step_limit, Method};
+/// // Euler on an underdamped mode is stable for dt < γ/k.
+/// assert!((mode_step_limit(Method::Euler, 4.0, 16.0) - 0.25).abs() < 1e-9);
+/// ```
+pub fn mode_step_limit(method: Method, gamma: f64, k: f64) -> f64 {
+    let disc = gamma * gamma - 4.0 * k;
+    let eig: [(f64, f64); 2] = if disc >= 0.0 {
+        let r = disc.sqrt();
+        [(-(gamma + r) / 2.0, 0.0), (-(gamma - r) / 2.0, 0.0)]
+    } else {
+        let r = (-disc).sqrt();
+        [(-gamma / 2.0, r / 2.0), (-gamma / 2.0, -r / 2.0)]
+    };
+    let mut limit = f64::INFINITY;
+    for (re, im) in eig {
+        let mag = re.hypot(im);
+        if mag == 0.0 {
+            continue;
+        }
+        // On the imaginary axis only RK4's region has an interval; Euler's and
+        // Heun's touch it at z = 0 alone.
+        if re >= 0.0 && method != Method::Rk4 {
+            return 0.0;
+        }
+        let unstable = |h: f64| method.amplification(re * h, im * h) > 1.0 + 1e-12;
+        // Every explicit RK region here lies within |z| < 3: scan, then bisect.
+        let h_max = 3.0 / mag;
+        let scan = 3000;
+        let mut lo = 0.0;
+        let mut hi = None;
+        for j in 1..=scan {
+            let h = h_max * j as f64 / scan as f64;
+            if unstable(h) {
+                hi = Some(h);
+                break;
+            }
+            lo = h;
+        }
+        let Some(mut hi) = hi else { continue };
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if unstable(mid) {
+                hi = mid;
+            } else {
+                lo = mid;
+            }
+        }
+        limit = limit.min(lo);
+    }
+    limit
+}
+
+/// The step limit over all three body modes, with the mode that sets it.
+pub fn step_limit(method: Method, p: &Params) -> (f64, usize) {
+    let mut best = (f64::INFINITY, 0);
+    for x in 0..MODES {
+        let h = mode_step_limit(method, p.gamma[x], p.k[x]);
+        if h < best.0 {
+            best = (h, x);
+        }
+    }
+    best
+}
+
+/// Check `dt` against the method: positive, finite, below the stability limit,
+/// and RK4 only without noise.
+pub fn check_step(method: Method, p: &Params, dt: f64) -> Result<(), ModelError> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(ModelError::Param {
+            name: "dt".into(),
+            value: dt,
+            allowed: "a finite number > 0".into(),
+        });
+    }
+    if method == Method::Rk4 && p.sigma != 0.0 {
+        return Err(ModelError::Param {
+            name: "sigma".into(),
+            value: p.sigma,
+            allowed: "0 with method 'rk4' (use 'euler' or 'heun' for noise)".into(),
+        });
+    }
+    let (limit, x) = step_limit(method, p);
+    if limit == 0.0 {
+        return Err(ModelError::Param {
+            name: format!("gamma_{}", MODE_NAMES[x]),
+            value: p.gamma[x],
+            allowed: format!(
+                "> 0 with method '{}' (an undamped mode is unstable at every dt; use 'rk4')",
+                method.name()
+            ),
+        });
+    }
+    if dt >= limit {
+        return Err(ModelError::Param {
+            name: "dt".into(),
+            value: dt,
+            allowed: format!(
+                "< {limit:.6} for method '{}' (stability limit of mode {} with gamma_{} = {}, k_{} = {})",
+                method.name(),
+                MODE_NAMES[x],
+                MODE_NAMES[x],
+                p.gamma[x],
+                MODE_NAMES[x],
+                p.k[x]
+            ),
+        });
+    }
+    Ok(())
+}
+
+#[inline(always)]
+fn axpy(y: &[f64; DIM], h: f64, k: &[f64; DIM]) -> [f64; DIM] {
+    let mut out = [0.0; DIM];
+    for j in 0..DIM {
+        out[j] = y[j] + h * k[j];
+    }
+    out
+}
+
+/// One step from `t` to `t + dt` in place. `dw` is the phase noise increment
+/// `σ √dt · z` of this step (zeros for σ = 0).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn step(
+    method: Method,
+    p: &Params,
+    s: &Schedule,
+    cur: &mut Cursor,
+    t: f64,
+    dt: f64,
+    y: &mut [f64; DIM],
+    dw: &[f64; LEGS],
+) {
+    let mut k1 = [0.0; DIM];
+    match method {
+        Method::Euler => {
+            p.drift(cur.at(s, t), y, &mut k1);
+            for j in 0..DIM {
+                y[j] += dt * k1[j];
+            }
+        }
+        Method::Heun => {
+            let mut k2 = [0.0; DIM];
+            p.drift(cur.at(s, t), y, &mut k1);
+            let mut pred = axpy(y, dt, &k1);
+            for i in 0..LEGS {
+                pred[i] += dw[i];
+            }
+            p.drift(cur.at(s, t + dt), &pred, &mut k2);
+            for j in 0..DIM {
+                y[j] += 0.5 * dt * (k1[j] + k2[j]);
+            }
+        }
+        Method::Rk4 => {
+            let (mut k2, mut k3, mut k4) = ([0.0; DIM], [0.0; DIM], [0.0; DIM]);
+            p.drift(cur.at(s, t), y, &mut k1);
+            let w_half = cur.at(s, t + 0.5 * dt);
+            p.drift(w_half, &axpy(y, 0.5 * dt, &k1), &mut k2);
+            p.drift(w_half, &axpy(y, 0.5 * dt, &k2), &mut k3);
+            p.drift(cur.at(s, t + dt), &axpy(y, dt, &k3), &mut k4);
+            for j in 0..DIM {
+                y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+            }
+        }
+    }
+    for i in 0..LEGS {
+        y[i] += dw[i];
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn euler_limit_is_gamma_over_k_when_underdamped() {
+        for (g, k) in [(2.0, 3.9), (1.8, 4.0), (4.0, 16.0), (0.5, 1.0)] {
+            let h = mode_step_limit(Method::Euler, g, k);
+            assert!((h - g / k).abs() < 1e-9, "{g} {k}: {h}");
+        }
+    }
+
+    #[test]
+    fn euler_limit_overdamped_is_two_over_fastest_rate() {
+        let (g, k) = (10.0f64, 1.0f64);
+        let fast = (g + (g * g - 4.0 * k).sqrt()) / 2.0;
+        assert!((mode_step_limit(Method::Euler, g, k) - 2.0 / fast).abs() < 1e-9);
+    }
+
+    #[test]
+    fn undamped_mode() {
+        assert_eq!(mode_step_limit(Method::Euler, 0.0, 4.0), 0.0);
+        assert_eq!(mode_step_limit(Method::Heun, 0.0, 4.0), 0.0);
+        // RK4 is stable on the imaginary axis up to |z| = 2√2.
+        let h = mode_step_limit(Method::Rk4, 0.0, 4.0);
+        assert!((h - 2.0f64.sqrt()).abs() < 1e-6, "{h}");
+    }
+
+    #[test]
+    fn rk4_real_axis_limit() {
+        // Overdamped, nearly real eigenvalue: RK4's real-axis interval is ~2.7853.
+        let (g, k) = (100.0f64, 1e-6f64);
+        let fast = (g + (g * g - 4.0 * k).sqrt()) / 2.0;
+        let h = mode_step_limit(Method::Rk4, g, k) * fast;
+        assert!((h - 2.785_293_563).abs() < 1e-6, "{h}");
+    }
+}

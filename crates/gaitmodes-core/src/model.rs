@@ -1,0 +1,173 @@
+//! The body-coupled oscillator model of Tero et al.
+//!
+//! ```text
+//! N_i       = -g + Σ_X n_iX μ_X
+//! dθ_i/dt   = ω(t) + N_i cos θ_i + ξ_i(t)
+//! d²μ_X/dt² = -γ_X dμ_X/dt - k_X μ_X + Σ_i n_iX sin θ_i        X ∈ {P, T, B}
+//! ```
+//!
+//! Legs are ordered LF, RF, LH, RH and modes P (roll), T (twist), B (pitch).
+//! The state vector is `[θ_LF, θ_RF, θ_LH, θ_RH, μ_P, μ_T, μ_B, μ̇_P, μ̇_T, μ̇_B]`.
+
+use std::fmt;
+
+/// Number of legs.
+pub const LEGS: usize = 4;
+/// Number of body modes.
+pub const MODES: usize = 3;
+/// Length of the state vector.
+pub const DIM: usize = LEGS + 2 * MODES;
+
+/// Leg names in state order.
+pub const LEG_NAMES: [&str; LEGS] = ["LF", "RF", "LH", "RH"];
+/// Mode names in state order.
+pub const MODE_NAMES: [&str; MODES] = ["P", "T", "B"];
+
+/// The paper's coupling signs `n_iX` (rows LF, RF, LH, RH; columns P, T, B).
+pub const PAPER_COUPLING: [[f64; MODES]; LEGS] = [
+    [-1.0, -1.0, -1.0],
+    [1.0, 1.0, -1.0],
+    [-1.0, 1.0, 1.0],
+    [1.0, -1.0, 1.0],
+];
+
+/// Parameters of one trajectory (everything but ω(t)).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Body weight term `g` in `N_i = -g + …`.
+    pub g: f64,
+    /// Damping `γ_X` of the modes P, T, B.
+    pub gamma: [f64; MODES],
+    /// Stiffness `k_X` of the modes P, T, B.
+    pub k: [f64; MODES],
+    /// Noise intensity `σ`: each step adds `σ √dt · N(0, 1)` to every phase.
+    pub sigma: f64,
+    /// Coupling matrix `n_iX`.
+    pub n: [[f64; MODES]; LEGS],
+}
+
+impl Params {
+    /// The paper's horse (Fig. 1c–e): `γ_P = 2.0, γ_T = 1.8`.
+    pub fn horse() -> Self {
+        Self {
+            g: 0.5,
+            gamma: [2.0, 1.8, 4.0],
+            k: [3.9, 4.0, 16.0],
+            sigma: 0.0,
+            n: PAPER_COUPLING,
+        }
+    }
+
+    /// The paper's camel (Fig. 1f–h): `γ_P = 1.8, γ_T = 2.0`.
+    pub fn camel() -> Self {
+        Self {
+            gamma: [1.8, 2.0, 4.0],
+            ..Self::horse()
+        }
+    }
+
+    /// Check ranges: every value finite, `γ_X ≥ 0`, `k_X > 0`, `σ ≥ 0`.
+    pub fn validate(&self) -> Result<(), ModelError> {
+        let finite = |name: String, v: f64| {
+            if v.is_finite() {
+                Ok(())
+            } else {
+                Err(ModelError::Param {
+                    name,
+                    value: v,
+                    allowed: "a finite number".into(),
+                })
+            }
+        };
+        finite("g".into(), self.g)?;
+        finite("sigma".into(), self.sigma)?;
+        for x in 0..MODES {
+            let m = MODE_NAMES[x];
+            finite(format!("gamma_{m}"), self.gamma[x])?;
+            finite(format!("k_{m}"), self.k[x])?;
+            if self.gamma[x] < 0.0 {
+                return Err(ModelError::Param {
+                    name: format!("gamma_{m}"),
+                    value: self.gamma[x],
+                    allowed: ">= 0".into(),
+                });
+            }
+            if self.k[x] <= 0.0 {
+                return Err(ModelError::Param {
+                    name: format!("k_{m}"),
+                    value: self.k[x],
+                    allowed: "> 0 (the body mode needs a restoring force)".into(),
+                });
+            }
+            for i in 0..LEGS {
+                finite(format!("n[{},{}]", LEG_NAMES[i], m), self.n[i][x])?;
+            }
+        }
+        if self.sigma < 0.0 {
+            return Err(ModelError::Param {
+                name: "sigma".into(),
+                value: self.sigma,
+                allowed: ">= 0".into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The drift `f(y)` of the model at frequency `omega`, written into `dy`.
+    #[inline(always)]
+    pub fn drift(&self, omega: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) {
+        let mu = [y[4], y[5], y[6]];
+        let mut force = [0.0; MODES];
+        for i in 0..LEGS {
+            let (s, c) = y[i].sin_cos();
+            let n = &self.n[i];
+            let normal = -self.g + n[0] * mu[0] + n[1] * mu[1] + n[2] * mu[2];
+            dy[i] = omega + normal * c;
+            force[0] += n[0] * s;
+            force[1] += n[1] * s;
+            force[2] += n[2] * s;
+        }
+        for x in 0..MODES {
+            let v = y[LEGS + MODES + x];
+            dy[LEGS + x] = v;
+            dy[LEGS + MODES + x] = -self.gamma[x] * v - self.k[x] * mu[x] + force[x];
+        }
+    }
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self::horse()
+    }
+}
+
+/// Errors of input validation and integration.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ModelError {
+    /// A parameter outside its allowed range.
+    Param {
+        /// The parameter's name as users write it.
+        name: String,
+        /// The value given.
+        value: f64,
+        /// The allowed range in words.
+        allowed: String,
+    },
+    /// Inputs of inconsistent shape.
+    Shape(String),
+}
+
+impl fmt::Display for ModelError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            ModelError::Param {
+                name,
+                value,
+                allowed,
+            } => write!(f, "{name} = {value}: allowed {allowed}"),
+            ModelError::Shape(s) => write!(f, "{s}"),
+        }
+    }
+}
+
+impl std::error::Error for ModelError {}

@@ -1,0 +1,155 @@
+//! Counter-based random numbers: Philox4x32-10 (Salmon et al., SC'11).
+//!
+//! Every random number of a run is a pure function of
+//! `(seed, trajectory id, step, sub-block)`. No generator state is carried
+//! between steps or shared between threads, so a trajectory's numbers are
+//! bit-identical whatever the thread count, the batch split or the machine.
+//!
+//! Counter layout (four 32-bit words): `[step_lo, step_hi, trajectory, block]`;
+//! key: `[seed_lo, seed_hi]`. The step `u64::MAX` is reserved for drawing
+//! initial phases.
+
+use std::f64::consts::TAU;
+
+const M0: u32 = 0xD251_1F53;
+const M1: u32 = 0xCD9E_8D57;
+const W0: u32 = 0x9E37_79B9;
+const W1: u32 = 0xBB67_AE85;
+
+/// Step index reserved for the initial-phase draw.
+pub const INIT_STEP: u64 = u64::MAX;
+
+#[inline(always)]
+fn mulhilo(a: u32, b: u32) -> (u32, u32) {
+    let p = (a as u64) * (b as u64);
+    ((p >> 32) as u32, p as u32)
+}
+
+/// One Philox4x32 block with 10 rounds.
+///
+/// ```
+/// use gaitmodes_core::noise::philox4x32_10;
+/// // Random123 known-answer vector (all zeros).
+/// assert_eq!(philox4x32_10([0; 4], [0; 2]), [0x6627e8d5, 0xe169c58d, 0xbc57ac4c, 0x9b00dbd8]);
+/// ```
+#[inline]
+pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
+    let mut c = ctr;
+    let mut k = key;
+    for round in 0..10 {
+        if round > 0 {
+            k[0] = k[0].wrapping_add(W0);
+            k[1] = k[1].wrapping_add(W1);
+        }
+        let (hi0, lo0) = mulhilo(M0, c[0]);
+        let (hi1, lo1) = mulhilo(M1, c[2]);
+        c = [hi1 ^ c[1] ^ k[0], lo1, hi0 ^ c[3] ^ k[1], lo0];
+    }
+    c
+}
+
+/// A uniform in `[0, 1)` with 53 random bits from two 32-bit words.
+#[inline(always)]
+pub fn unit_f64(hi: u32, lo: u32) -> f64 {
+    let bits = ((hi as u64) << 21) ^ ((lo as u64) >> 11);
+    bits as f64 * (1.0 / 9_007_199_254_740_992.0)
+}
+
+/// The key and counter of one block.
+#[inline(always)]
+fn block(seed: u64, traj: u32, step: u64, sub: u32) -> [u32; 4] {
+    philox4x32_10(
+        [step as u32, (step >> 32) as u32, traj, sub],
+        [seed as u32, (seed >> 32) as u32],
+    )
+}
+
+/// Two standard normals by Box–Muller from one Philox block.
+#[inline(always)]
+fn box_muller(w: [u32; 4]) -> (f64, f64) {
+    // 1 - u lies in (0, 1], so the logarithm is finite.
+    let u1 = 1.0 - unit_f64(w[0], w[1]);
+    let u2 = unit_f64(w[2], w[3]);
+    let r = (-2.0 * u1.ln()).sqrt();
+    let (s, c) = (TAU * u2).sin_cos();
+    (r * c, r * s)
+}
+
+/// Four independent standard normals for `(seed, trajectory, step)`, one per leg.
+#[inline]
+pub fn normals4(seed: u64, traj: u32, step: u64) -> [f64; 4] {
+    let (a, b) = box_muller(block(seed, traj, step, 0));
+    let (c, d) = box_muller(block(seed, traj, step, 1));
+    [a, b, c, d]
+}
+
+/// Four initial phases, uniform in `[0, 2π)`, for `(seed, trajectory)`.
+pub fn initial_phases(seed: u64, traj: u32) -> [f64; 4] {
+    let w0 = block(seed, traj, INIT_STEP, 0);
+    let w1 = block(seed, traj, INIT_STEP, 1);
+    [
+        TAU * unit_f64(w0[0], w0[1]),
+        TAU * unit_f64(w0[2], w0[3]),
+        TAU * unit_f64(w1[0], w1[1]),
+        TAU * unit_f64(w1[2], w1[3]),
+    ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn random123_known_answers() {
+        assert_eq!(
+            philox4x32_10([u32::MAX; 4], [u32::MAX; 2]),
+            [0x408f276d, 0x41c83b0e, 0xa20bc7c6, 0x6d5451fd]
+        );
+        assert_eq!(
+            philox4x32_10(
+                [0x243f6a88, 0x85a308d3, 0x13198a2e, 0x03707344],
+                [0xa4093822, 0x299f31d0]
+            ),
+            [0xd16cfe09, 0x94fdcceb, 0x5001e420, 0x24126ea1]
+        );
+    }
+
+    #[test]
+    fn normals_have_unit_moments() {
+        let n = 200_000u64;
+        let (mut s1, mut s2, mut s4) = (0.0, 0.0, 0.0);
+        for step in 0..n / 4 {
+            for z in normals4(7, 3, step) {
+                s1 += z;
+                s2 += z * z;
+                s4 += z * z * z * z;
+            }
+        }
+        let nf = n as f64;
+        let mean = s1 / nf;
+        let var = s2 / nf;
+        let kurt = s4 / nf;
+        // Standard errors: mean 1/sqrt(n) = 0.0022, var sqrt(2/n) = 0.0032, 4th moment sqrt(96/n) = 0.022.
+        assert!(mean.abs() < 0.01, "mean {mean}");
+        assert!((var - 1.0).abs() < 0.015, "var {var}");
+        assert!((kurt - 3.0).abs() < 0.1, "4th moment {kurt}");
+    }
+
+    #[test]
+    fn streams_differ_by_trajectory_step_and_seed() {
+        let a = normals4(1, 0, 0);
+        assert_ne!(a, normals4(1, 1, 0));
+        assert_ne!(a, normals4(1, 0, 1));
+        assert_ne!(a, normals4(2, 0, 0));
+        assert_eq!(a, normals4(1, 0, 0));
+    }
+
+    #[test]
+    fn initial_phases_in_range() {
+        for t in 0..1000 {
+            for p in initial_phases(5, t) {
+                assert!((0.0..TAU).contains(&p));
+            }
+        }
+    }
+}

@@ -1,0 +1,48 @@
+"""gaitmodes: the body-coupled oscillator model of quadruped gait (Tero et al.).
+
+Four leg phase oscillators, not connected to each other, interact only through
+three damped body modes (roll, twist, pitch) and switch between walk, trot or
+pace, and bound as the leg frequency ω rises.
+
+>>> import gaitmodes
+>>> sim = gaitmodes.simulate("horse", omega=3.0, t_end=2000, window=200, seed=2)
+>>> sim.gait.gait
+'bound'
+"""
+
+from importlib.metadata import PackageNotFoundError, version
+
+from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
+from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, preset
+from .result import Ensemble, IntegrationError, Simulation
+from .schedule import Schedule
+from .simulate import Interrupted, ensemble, simulate
+
+try:
+    __version__ = version("gaitmodes")
+except PackageNotFoundError:  # pragma: no cover - running from a source tree
+    __version__ = "0.0.0+unknown"
+
+__all__ = [
+    "GAITS",
+    "LEGS",
+    "MODES",
+    "PAPER_COUPLING",
+    "PRESETS",
+    "ConfigError",
+    "Ensemble",
+    "GaitSummary",
+    "IntegrationError",
+    "Interrupted",
+    "Params",
+    "Schedule",
+    "Simulation",
+    "__version__",
+    "analyse_events",
+    "classify",
+    "ensemble",
+    "events_from_phases",
+    "gait_along",
+    "preset",
+    "simulate",
+]

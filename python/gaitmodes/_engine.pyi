@@ -1,0 +1,54 @@
+"""Typed boundary of the compiled engine (Rust crate gaitmodes-core via PyO3).
+
+Arrays are float64 unless stated; ``B`` is the number of trajectories, ``R``
+the number of recorded states, ``K`` the event capacity per leg.
+"""
+
+import numpy as np
+import numpy.typing as npt
+
+PARAM_COLS: int
+"""Columns of the parameter table: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma."""
+
+def run_batch(
+    params: npt.NDArray[np.float64],
+    n: npt.NDArray[np.float64],
+    knot_t: npt.NDArray[np.float64],
+    knot_w: npt.NDArray[np.float64],
+    knot_count: npt.NDArray[np.int64],
+    init: npt.NDArray[np.float64],
+    ids: npt.NDArray[np.uint64],
+    *,
+    method: str,
+    dt: float,
+    n_steps: int,
+    seed: int,
+    record_start: int | None = None,
+    record_every: int = 1,
+    stats_start: int | None = None,
+    capacity: int = 0,
+    threads: int = 0,
+) -> dict[str, np.ndarray]:
+    """Integrate a batch with the GIL released.
+
+    ``params`` is ``(B or 1, 8)``, ``n`` ``(B or 1, 4, 3)``; ``knot_t``/``knot_w``
+    ``(B or 1, K)`` with ``knot_count`` valid knots per row; ``init`` ``(B, 10)``;
+    ``ids`` ``(B,)`` key the noise. Returns ``status (B,) int32``,
+    ``fail_time (B,)``, ``state (B, 10)``, ``record_time (R,)``,
+    ``records (B, R, 10)``, ``touchdown``/``liftoff (B, 4, K)`` (oldest first,
+    NaN-padded), ``n_touchdown``/``n_liftoff (B, 4) uint64``,
+    ``stance_time (B, 4)``, ``mode_min``/``mode_max``/``mode_rms (B, 3)``.
+    Raises ValueError naming the parameter and its allowed range.
+    """
+
+def initial_phases(seed: int, ids: npt.NDArray[np.uint64]) -> npt.NDArray[np.float64]:
+    """Random initial phases in [0, 2pi), shape ``(len(ids), 4)``, from ``(seed, id)``."""
+
+def step_limit(method: str, gamma: float, k: float) -> float:
+    """Largest stable step of ``method`` on the linear mode ``mu'' = -gamma mu' - k mu``."""
+
+def philox4x32_10(ctr: tuple[int, int, int, int], key: tuple[int, int]) -> list[int]:
+    """One Philox4x32-10 block."""
+
+def normals4(seed: int, traj: int, step: int) -> list[float]:
+    """The four standard normals used at ``step`` of trajectory ``traj``."""

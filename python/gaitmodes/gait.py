@@ -1,0 +1,356 @@
+r"""Gait analysis: events, stride period, duty factor, phase lags, the gait label.
+
+Events
+    A leg touches down when :math:`\theta_i \bmod 2\pi` crosses :math:`\pi`
+    upwards (swing to stance) and lifts off when it crosses :math:`2\pi`.
+    Crossing times are interpolated linearly inside the step. A phase that
+    slips backwards makes no event until it passes its last crossing again.
+
+Measures over an analysis window (all from the touchdowns and lift-offs in it)
+    * stride period of a leg: mean interval between its touchdowns;
+    * duty factor of a leg: stance time between its first and last touchdown
+      in the window divided by that span (whole strides only);
+    * phase lag of leg *i*: for each touchdown of *i*, the time since the
+      latest LF touchdown as a fraction of that LF stride; the circular mean
+      is the lag in [0, 1) (LF is 0) and the mean resultant length is the
+      *lock* (1: perfectly locked, 0: drifting);
+    * limb phase (Hildebrand): the fraction of the stride by which the LF
+      touchdown follows the LH touchdown, ``(0 - lag_LH) mod 1``.
+
+The classifier (tolerance ``tol`` on phase fractions, default 0.1; minimum
+lock ``lock_min``, default 0.9; stride periods of all legs within
+``period_tol``, default 5 %)
+    1. ``stand`` – no leg makes two touchdowns in the window (the legs stopped).
+    2. ``irregular`` – some legs stopped and others did not, or a lock below
+       ``lock_min``, or stride periods differ by more than ``period_tol``.
+    3. Each pair (fore LF–RF, hind LH–RH) is *in phase* (offset within
+       ``tol`` of 0), *alternating* (within ``tol`` of ½) or *split*.
+    4. Both pairs alternating: a symmetric gait, named by the limb phase
+       λ — ``pace`` if λ is within ``tol`` of 0 (same-side legs together),
+       ``trot`` if within ``tol`` of ½ (diagonal legs together), ``walk``
+       otherwise, with ``sequence`` ``"lateral"`` for λ in (0, ½) (LH → LF →
+       RH → RF) and ``"diagonal"`` for λ in (½, 1).
+    5. Both pairs in phase: ``pronk`` if fore and hind are in phase too,
+       else ``bound``.
+    6. One pair in phase, the other not: ``half-bound``.
+    7. Otherwise an asymmetric gait with both pairs split: a ``gallop``, with
+       the lead of each pair (the leg that lands second); leads on the same
+       side give ``transverse-gallop``, on opposite sides ``rotary-gallop``.
+
+The duty factor is reported beside the label but does not change it (the
+vocabulary has no "running walk").
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .model import LEGS
+
+__all__ = [
+    "GAITS",
+    "GaitSummary",
+    "analyse_events",
+    "classify",
+    "events_from_phases",
+    "gait_along",
+]
+
+GAITS: tuple[str, ...] = (
+    "stand",
+    "walk",
+    "trot",
+    "pace",
+    "bound",
+    "half-bound",
+    "pronk",
+    "transverse-gallop",
+    "rotary-gallop",
+    "irregular",
+)
+"""The fixed vocabulary of gait labels, in code order."""
+
+PHASE_TOL = 0.1
+LOCK_MIN = 0.9
+PERIOD_TOL = 0.05
+
+
+@dataclass(frozen=True)
+class GaitSummary:
+    """What the gait analysis measured over one window.
+
+    Attributes
+    ----------
+    gait : str
+        Label from :data:`GAITS`.
+    sequence : str or None
+        ``"lateral"`` or ``"diagonal"`` for a walk, else None.
+    stride_period : float
+        Mean stride period over the legs (NaN when undefined).
+    duty_factor : tuple of 4 floats
+        Per leg (LF, RF, LH, RH).
+    phase_lag : tuple of 4 floats
+        Touchdown lag behind LF as a fraction of the stride, in [0, 1).
+    lock : tuple of 4 floats
+        Mean resultant length of each lag (1 = locked).
+    limb_phase : float
+        Hildebrand's limb phase: LF touchdown after LH, fraction of stride.
+    stride_periods : tuple of 4 floats
+        Stride period per leg.
+    n_touchdowns : tuple of 4 ints
+        Touchdowns per leg in the window.
+    window : tuple of 2 floats
+        The analysed time window.
+    """
+
+    gait: str
+    sequence: str | None
+    stride_period: float
+    duty_factor: tuple[float, ...]
+    phase_lag: tuple[float, ...]
+    lock: tuple[float, ...]
+    limb_phase: float
+    stride_periods: tuple[float, ...]
+    n_touchdowns: tuple[int, ...]
+    window: tuple[float, float]
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict (NaN becomes None)."""
+
+        def clean(v: Any) -> Any:
+            if isinstance(v, float):
+                return None if not np.isfinite(v) else v
+            if isinstance(v, (list, tuple)):
+                return [clean(x) for x in v]
+            if isinstance(v, dict):
+                return {k: clean(x) for k, x in v.items()}
+            return v
+
+        return clean(asdict(self))
+
+
+def events_from_phases(
+    t: np.ndarray, theta: np.ndarray
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Touchdown and lift-off times of each leg from sampled unwrapped phases.
+
+    Parameters
+    ----------
+    t : array, shape (T,)
+        Sample times.
+    theta : array, shape (T, 4)
+        Unwrapped phases.
+
+    Returns
+    -------
+    touchdowns, liftoffs : list of 4 arrays
+        Event times per leg, interpolated linearly between samples.
+    """
+    t = np.asarray(t, dtype=float)
+    theta = np.asarray(theta, dtype=float)
+    tds: list[np.ndarray] = []
+    los: list[np.ndarray] = []
+    for i in range(theta.shape[1]):
+        th = theta[:, i]
+        h = np.floor(th / np.pi).astype(np.int64)
+        hmax = np.maximum.accumulate(h)
+        # Every new half-cycle level crossed between samples j-1 and j.
+        inc = np.diff(hmax)
+        j = np.repeat(np.arange(1, len(th)), inc)
+        levels = hmax[j - 1] + (np.arange(len(j)) - np.repeat(np.cumsum(inc) - inc, inc)) + 1
+        frac = np.clip((levels * np.pi - th[j - 1]) / (th[j] - th[j - 1]), 0.0, 1.0)
+        te = t[j - 1] + frac * (t[j] - t[j - 1])
+        odd = (levels % 2) != 0
+        tds.append(te[odd])
+        los.append(te[~odd])
+    return tds, los
+
+
+def _circ_mean(x: np.ndarray) -> tuple[float, float]:
+    """Circular mean in [0, 1) and resultant length of fractions ``x``."""
+    if len(x) == 0:
+        return float("nan"), 0.0
+    z = np.exp(2j * np.pi * np.asarray(x)).mean()
+    return float(np.angle(z) / (2 * np.pi) % 1.0), float(abs(z))
+
+
+def _d0(x: float) -> float:
+    """Circular distance of a fraction to 0."""
+    x %= 1.0
+    return min(x, 1.0 - x)
+
+
+def _d_half(x: float) -> float:
+    return abs((x % 1.0) - 0.5)
+
+
+def classify(
+    phase_lag: Sequence[float],
+    *,
+    lock: Sequence[float] | None = None,
+    stride_periods: Sequence[float] | None = None,
+    tol: float = PHASE_TOL,
+    lock_min: float = LOCK_MIN,
+    period_tol: float = PERIOD_TOL,
+) -> tuple[str, str | None]:
+    """The gait label and walk sequence for given lags behind LF (see module docs).
+
+    Examples
+    --------
+    >>> classify([0.0, 0.5, 0.5, 0.0])
+    ('trot', None)
+    >>> classify([0.0, 0.5, 0.0, 0.5])
+    ('pace', None)
+    >>> classify([0.0, 0.0, 0.5, 0.5])
+    ('bound', None)
+    >>> classify([0.0, 0.5, 0.75, 0.25])
+    ('walk', 'lateral')
+    """
+    lag = [float(x) for x in phase_lag]
+    if stride_periods is not None:
+        sp = np.asarray(stride_periods, dtype=float)
+        moving = np.isfinite(sp)
+        if not moving.any():
+            return "stand", None
+        if not moving.all():
+            return "irregular", None
+        if (sp.max() - sp.min()) > period_tol * sp.mean():
+            return "irregular", None
+    if any(not np.isfinite(x) for x in lag):
+        return "irregular", None
+    if lock is not None and min(lock) < lock_min:
+        return "irregular", None
+    fore = lag[1] - lag[0]
+    hind = lag[3] - lag[2]
+
+    def state(x: float) -> str:
+        if _d0(x) <= tol:
+            return "sync"
+        if _d_half(x) <= tol:
+            return "alt"
+        return "split"
+
+    sf, sh = state(fore), state(hind)
+    if sf == "alt" and sh == "alt":
+        limb = (lag[0] - lag[2]) % 1.0
+        if _d0(limb) <= tol:
+            return "pace", None
+        if _d_half(limb) <= tol:
+            return "trot", None
+        return "walk", ("lateral" if limb < 0.5 else "diagonal")
+    if sf == "sync" and sh == "sync":
+        return ("pronk" if _d0(lag[2] - lag[0]) <= tol else "bound"), None
+    if sf == "sync" or sh == "sync":
+        return "half-bound", None
+    # Lead of a pair: the leg that lands second, i.e. the right leg when the
+    # right-after-left offset is below one half.
+    fore_lead = "R" if (fore % 1.0) < 0.5 else "L"
+    hind_lead = "R" if (hind % 1.0) < 0.5 else "L"
+    return ("transverse-gallop" if fore_lead == hind_lead else "rotary-gallop"), None
+
+
+def analyse_events(
+    touchdowns: Sequence[np.ndarray],
+    liftoffs: Sequence[np.ndarray],
+    window: tuple[float, float],
+    *,
+    tol: float = PHASE_TOL,
+    lock_min: float = LOCK_MIN,
+    period_tol: float = PERIOD_TOL,
+) -> GaitSummary:
+    """Gait measures and label from the events of the four legs in ``window``.
+
+    Parameters
+    ----------
+    touchdowns, liftoffs : sequence of 4 arrays
+        Event times per leg (LF, RF, LH, RH); events outside ``window`` are ignored.
+    window : (t0, t1)
+        The analysis window.
+    tol, lock_min, period_tol : float
+        Classifier tolerances (see module docs).
+    """
+    t0, t1 = float(window[0]), float(window[1])
+    td = [np.sort(np.asarray(x, dtype=float)) for x in touchdowns]
+    lo = [np.sort(np.asarray(x, dtype=float)) for x in liftoffs]
+    td = [x[np.isfinite(x) & (x >= t0) & (x <= t1)] for x in td]
+    lo = [x[np.isfinite(x) & (x >= t0) & (x <= t1)] for x in lo]
+    n_legs = len(td)
+    periods = np.full(n_legs, np.nan)
+    duty = np.full(n_legs, np.nan)
+    for i in range(n_legs):
+        tdi, loi = td[i], lo[i]
+        if len(tdi) >= 2:
+            span = tdi[-1] - tdi[0]
+            periods[i] = span / (len(tdi) - 1)
+            # Stance of each whole stride: touchdown to the next lift-off, or to
+            # the next touchdown if the leg never lifted off in between.
+            nxt = np.searchsorted(loi, tdi[:-1], side="right")
+            lift = np.where(nxt < len(loi), loi[np.minimum(nxt, len(loi) - 1)], np.inf)
+            stance = np.minimum(lift, tdi[1:]) - tdi[:-1]
+            duty[i] = float(stance.sum() / span)
+        elif len(tdi) == 0 and len(loi) == 0:
+            duty[i] = np.nan
+    lags = np.full(n_legs, np.nan)
+    locks = np.zeros(n_legs)
+    ref = td[0]
+    if len(ref) >= 2:
+        lags[0], locks[0] = 0.0, 1.0
+        for i in range(1, n_legs):
+            x = td[i]
+            k = np.searchsorted(ref, x, side="right") - 1
+            ok = (k >= 0) & (k < len(ref) - 1)
+            if ok.sum() == 0:
+                continue
+            k = k[ok]
+            frac = (x[ok] - ref[k]) / (ref[k + 1] - ref[k])
+            lags[i], locks[i] = _circ_mean(frac)
+    gait, seq = classify(
+        lags, lock=locks, stride_periods=periods, tol=tol, lock_min=lock_min, period_tol=period_tol
+    )
+    moving = np.isfinite(periods)
+    limb = float((lags[0] - lags[2]) % 1.0) if np.isfinite(lags[[0, 2]]).all() else float("nan")
+    return GaitSummary(
+        gait=gait,
+        sequence=seq,
+        stride_period=float(periods[moving].mean()) if moving.any() else float("nan"),
+        duty_factor=tuple(float(x) for x in duty),
+        phase_lag=tuple(float(x) for x in lags),
+        lock=tuple(float(x) for x in locks),
+        limb_phase=limb,
+        stride_periods=tuple(float(x) for x in periods),
+        n_touchdowns=tuple(len(x) for x in td),
+        window=(t0, t1),
+    )
+
+
+def gait_along(
+    touchdowns: Sequence[np.ndarray],
+    liftoffs: Sequence[np.ndarray],
+    t_start: float,
+    t_end: float,
+    width: float,
+    step: float | None = None,
+    **classifier: Any,
+) -> list[GaitSummary]:
+    """Windowed analysis along a long run: windows of ``width`` every ``step``.
+
+    Windows are ``[t_start + j·step, t_start + j·step + width]`` that fit in
+    ``[t_start, t_end]``; use it for runs with a slowly changing ω(t).
+    """
+    step = width if step is None else step
+    if not (width > 0 and step > 0):
+        raise ValueError(f"width = {width}, step = {step}: both must be > 0")
+    out = []
+    a = float(t_start)
+    while a + width <= t_end + 1e-9:
+        out.append(analyse_events(touchdowns, liftoffs, (a, a + width), **classifier))
+        a += step
+    return out
+
+
+LEG_INDEX = {name: i for i, name in enumerate(LEGS)}

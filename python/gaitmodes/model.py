@@ -1,0 +1,219 @@
+r"""The model's parameters, presets and validation.
+
+The body-coupled oscillator model (Tero et al.) for legs
+:math:`i \in \{LF, RF, LH, RH\}` and body modes :math:`X \in \{P, T, B\}`:
+
+.. math::
+
+    N_i = -g + \sum_X n_{iX}\,\mu_X, \qquad
+    \dot\theta_i = \omega(t) + N_i \cos\theta_i + \xi_i(t), \qquad
+    \ddot\mu_X = -\gamma_X \dot\mu_X - k_X \mu_X + \sum_i n_{iX} \sin\theta_i,
+
+with :math:`\langle \xi_i(t)\xi_j(s)\rangle = \sigma^2 \delta_{ij}\delta(t-s)`.
+A leg is in swing while :math:`\sin\theta_i > 0` and in stance otherwise.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+__all__ = [
+    "LEGS",
+    "MODES",
+    "PAPER_COUPLING",
+    "PRESETS",
+    "ConfigError",
+    "Params",
+    "preset",
+]
+
+LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+"""Leg names in state order: left fore, right fore, left hind, right hind."""
+MODES: tuple[str, ...] = ("P", "T", "B")
+"""Body modes: P roll (pace mode), T spine twist (trot mode), B pitch (bound mode)."""
+
+PAPER_COUPLING: tuple[tuple[float, float, float], ...] = (
+    (-1.0, -1.0, -1.0),
+    (1.0, 1.0, -1.0),
+    (-1.0, 1.0, 1.0),
+    (1.0, -1.0, 1.0),
+)
+"""The paper's coupling signs :math:`n_{iX}` (rows LF, RF, LH, RH; columns P, T, B)."""
+
+_COMMON = {"g": 0.5, "gamma_B": 4.0, "k_P": 3.9, "k_T": 4.0, "k_B": 16.0}
+PRESETS: dict[str, dict[str, float]] = {
+    "horse": {**_COMMON, "gamma_P": 2.0, "gamma_T": 1.8},
+    "camel": {**_COMMON, "gamma_P": 1.8, "gamma_T": 2.0},
+}
+"""The paper's parameter sets (Fig. 1c–e horse, 1f–h camel)."""
+
+
+class ConfigError(ValueError):
+    """Invalid user input; the message names the parameter and the allowed range."""
+
+
+def _format_validation(exc: ValidationError, where: str) -> str:
+    lines = []
+    for err in exc.errors():
+        loc = ".".join(str(p) for p in err["loc"]) or where
+        if err["type"] == "extra_forbidden":
+            lines.append(f"{loc}: unknown parameter (allowed: {', '.join(Params.field_names())})")
+            continue
+        value = err.get("input")
+        lines.append(f"{loc} = {value!r}: {err['msg']}")
+    return f"invalid {where}: " + "; ".join(lines)
+
+
+class Params(BaseModel):
+    r"""Parameters of the model, everything but :math:`\omega(t)`.
+
+    Parameters
+    ----------
+    g : float
+        Body weight term :math:`g` in :math:`N_i = -g + \dots`.
+    gamma_P, gamma_T, gamma_B : float
+        Damping :math:`\gamma_X \ge 0` of the roll, twist and pitch modes.
+    k_P, k_T, k_B : float
+        Stiffness :math:`k_X > 0` of the modes.
+    sigma : float
+        Noise intensity :math:`\sigma \ge 0`; each step adds
+        :math:`\sigma\sqrt{dt}\,\mathcal N(0,1)` to each phase.
+    n : tuple of 4 rows of 3 floats
+        Coupling matrix :math:`n_{iX}`, rows LF, RF, LH, RH, columns P, T, B.
+
+    Examples
+    --------
+    >>> p = Params.preset("camel", sigma=0.01)
+    >>> (p.gamma_P, p.gamma_T, p.sigma)
+    (1.8, 2.0, 0.01)
+    >>> Params(k_B=-1.0)
+    Traceback (most recent call last):
+    ...
+    gaitmodes.model.ConfigError: invalid parameters: k_B = -1.0: Input should be greater than 0
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    g: float = 0.5
+    gamma_P: float = Field(2.0, ge=0)
+    gamma_T: float = Field(1.8, ge=0)
+    gamma_B: float = Field(4.0, ge=0)
+    k_P: float = Field(3.9, gt=0)
+    k_T: float = Field(4.0, gt=0)
+    k_B: float = Field(16.0, gt=0)
+    sigma: float = Field(0.0, ge=0)
+    n: tuple[
+        tuple[float, float, float],
+        tuple[float, float, float],
+        tuple[float, float, float],
+        tuple[float, float, float],
+    ] = PAPER_COUPLING
+
+    def __init__(self, **data: Any) -> None:
+        try:
+            super().__init__(**data)
+        except ValidationError as exc:
+            raise ConfigError(_format_validation(exc, "parameters")) from None
+
+    @field_validator("n", mode="before")
+    @classmethod
+    def _coupling_shape(cls, v: Any) -> Any:
+        arr = np.asarray(v, dtype=float)
+        if arr.shape != (4, 3):
+            raise ValueError(f"coupling matrix must have shape (4, 3) (legs x modes), got {arr.shape}")
+        if not np.all(np.isfinite(arr)):
+            raise ValueError("coupling matrix entries must be finite")
+        return tuple(tuple(float(x) for x in row) for row in arr)
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of all parameters."""
+        return tuple(cls.model_fields)
+
+    @classmethod
+    def preset(cls, name: str, **overrides: Any) -> Params:
+        """A preset (``"horse"`` or ``"camel"``) with fields overridden by keyword."""
+        try:
+            base = PRESETS[name]
+        except KeyError:
+            raise ConfigError(
+                f"preset = {name!r}: unknown (allowed: {', '.join(sorted(PRESETS))})"
+            ) from None
+        return cls(**{**base, **overrides})
+
+    def replace(self, **overrides: Any) -> Params:
+        """A copy with some fields changed (validated)."""
+        return Params(**{**self.model_dump(), **overrides})
+
+    @property
+    def gamma(self) -> np.ndarray:
+        """Damping of P, T, B as an array."""
+        return np.array([self.gamma_P, self.gamma_T, self.gamma_B])
+
+    @property
+    def k(self) -> np.ndarray:
+        """Stiffness of P, T, B as an array."""
+        return np.array([self.k_P, self.k_T, self.k_B])
+
+    @property
+    def coupling(self) -> np.ndarray:
+        """The coupling matrix :math:`n_{iX}` as a (4, 3) array."""
+        return np.array(self.n, dtype=float)
+
+    def row(self) -> np.ndarray:
+        """The engine's parameter row ``[g, γ_P, γ_T, γ_B, k_P, k_T, k_B, σ]``."""
+        return np.array(
+            [
+                self.g,
+                self.gamma_P,
+                self.gamma_T,
+                self.gamma_B,
+                self.k_P,
+                self.k_T,
+                self.k_B,
+                self.sigma,
+            ]
+        )
+
+    def label(self) -> str:
+        """A short name: the closest preset and the fields that differ from it.
+
+        >>> Params.preset("camel", sigma=0.01).label()
+        'camel (sigma=0.01)'
+        """
+        mine = self.model_dump()
+        best, best_diff = "custom", None
+        for name, values in PRESETS.items():
+            ref = Params(**values).model_dump()
+            diff = {k: v for k, v in mine.items() if ref[k] != v}
+            if best_diff is None or len(diff) < len(best_diff):
+                best, best_diff = name, diff
+        assert best_diff is not None
+        if not best_diff:
+            return best
+        parts = ", ".join(f"{k}={v:g}" if k != "n" else "n=custom" for k, v in best_diff.items())
+        return f"{best} ({parts})"
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain dict (coupling as nested lists), e.g. for JSON."""
+        d = self.model_dump()
+        d["n"] = [list(r) for r in self.n]
+        return d
+
+
+def preset(name: str, **overrides: Any) -> Params:
+    """Shorthand for :meth:`Params.preset`."""
+    return Params.preset(name, **overrides)
+
+
+def as_params(model: Params | str, overrides: dict[str, Any] | None = None) -> Params:
+    """A :class:`Params` from a preset name or a Params, with overrides applied."""
+    overrides = overrides or {}
+    if isinstance(model, Params):
+        return model.replace(**overrides) if overrides else model
+    if isinstance(model, str):
+        return Params.preset(model, **overrides)
+    raise ConfigError(f"model = {model!r}: expected a preset name or a Params")

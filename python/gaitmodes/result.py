@@ -1,0 +1,372 @@
+"""Result objects: an :class:`Ensemble` of runs and a single :class:`Simulation`."""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .gait import GAITS, GaitSummary, analyse_events, events_from_phases
+from .model import LEGS, MODES, Params
+
+if TYPE_CHECKING:
+    import xarray as xr
+
+    from .schedule import Schedule
+    from .simulate import RunSpec
+
+__all__ = ["STATUS", "Ensemble", "IntegrationError", "Simulation"]
+
+STATUS = {0: "ok", 1: "non-finite"}
+"""Engine status codes."""
+
+
+class IntegrationError(RuntimeError):
+    """A trajectory's state became non-finite."""
+
+
+def _version() -> str:
+    from . import __version__
+
+    return __version__
+
+
+class Ensemble:
+    """Results of a batch: per-trajectory status, events, gait summaries, states.
+
+    Index it (``ens[j]``) for one :class:`Simulation`.
+    """
+
+    def __init__(
+        self,
+        *,
+        raw: dict[str, np.ndarray],
+        params: list[Params],
+        schedules: list[Schedule],
+        spec: RunSpec,
+        ids: np.ndarray,
+        init: np.ndarray,
+    ) -> None:
+        self.raw = raw
+        self.params = params
+        self.schedules = schedules
+        self.spec = spec
+        self.ids = ids
+        self.init = init
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def __getitem__(self, j: int) -> Simulation:
+        if not -len(self) <= j < len(self):
+            raise IndexError(f"trajectory {j} out of range for {len(self)} trajectories")
+        return Simulation(self, j % len(self))
+
+    def params_of(self, j: int) -> Params:
+        """Parameters of trajectory ``j``."""
+        return self.params[0 if len(self.params) == 1 else j]
+
+    def schedule_of(self, j: int) -> Schedule:
+        """ω schedule of trajectory ``j``."""
+        return self.schedules[0 if len(self.schedules) == 1 else j]
+
+    @property
+    def status(self) -> np.ndarray:
+        """Engine status per trajectory (0 ok, 1 non-finite)."""
+        return self.raw["status"]
+
+    @property
+    def failed(self) -> np.ndarray:
+        """Mask of trajectories that went non-finite."""
+        return self.status != 0
+
+    def raise_on_failure(self) -> None:
+        """Raise :class:`IntegrationError` naming the first failed trajectory."""
+        bad = np.flatnonzero(self.failed)
+        if len(bad):
+            j = int(bad[0])
+            t = float(self.raw["fail_time"][j])
+            raise IntegrationError(
+                f"trajectory {int(self.ids[j])} went non-finite at t = {t:g} "
+                f"(step {round(t / self.spec.dt)}) with method {self.spec.method!r}, "
+                f"dt = {self.spec.dt}; {len(bad)} of {len(self)} failed. "
+                "Reduce dt or check the parameters."
+            )
+
+    def events(self, j: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
+        """Touchdown and lift-off times of trajectory ``j`` in the window, per leg."""
+        td = self.raw["touchdown"][j]
+        lo = self.raw["liftoff"][j]
+        return [r[np.isfinite(r)] for r in td], [r[np.isfinite(r)] for r in lo]
+
+    def analysis_window(self, j: int) -> tuple[float, float]:
+        """The window analysed for ``j``: shortened if old events fell out of the buffer."""
+        t0, t1 = self.spec.window_span
+        if self.failed[j]:
+            t1 = float(self.raw["fail_time"][j])
+        cap = self.spec.capacity
+        counts = np.concatenate([self.raw["n_touchdown"][j], self.raw["n_liftoff"][j]])
+        if cap and (counts > cap).any():
+            oldest = np.concatenate([self.raw["touchdown"][j, :, 0], self.raw["liftoff"][j, :, 0]])
+            t0 = max(t0, float(np.nanmax(oldest[counts > cap])))
+        return (t0, t1)
+
+    @cached_property
+    def gaits(self) -> list[GaitSummary]:
+        """Gait summary of every trajectory, from the engine's online events."""
+        return [analyse_events(*self.events(j), self.analysis_window(j)) for j in range(len(self))]
+
+    @property
+    def labels(self) -> np.ndarray:
+        """Gait label per trajectory (``"failed"`` where the run went non-finite)."""
+        return np.array(
+            ["failed" if self.failed[j] else g.gait for j, g in enumerate(self.gaits)], dtype=object
+        )
+
+    def summary(self) -> dict[str, Any]:
+        """Fraction of trajectories in each gait, with mean duty factor and stride period."""
+        labels = self.labels
+        counts = Counter(labels)
+        total = len(self)
+        per_gait = {}
+        for gait in [*GAITS, "failed"]:
+            if not counts.get(gait):
+                continue
+            idx = np.flatnonzero(labels == gait)
+            duty = np.array([self.gaits[j].duty_factor for j in idx], dtype=float)
+            period = np.array([self.gaits[j].stride_period for j in idx], dtype=float)
+            per_gait[gait] = {
+                "count": int(len(idx)),
+                "fraction": len(idx) / total,
+                "duty_factor": _nanmean_list(duty),
+                "stride_period": _nanmean(period),
+            }
+        return {"n": total, "n_failed": int(self.failed.sum()), "gaits": per_gait}
+
+    def run_info(self) -> dict[str, Any]:
+        """The settings of the call, JSON-ready."""
+        s = self.spec
+        info: dict[str, Any] = {
+            "method": s.method,
+            "dt": s.dt,
+            "t_end": s.t_end,
+            "window_length": s.window,
+            "seed": s.seed,
+            "version": _version(),
+        }
+        if len(self.params) == 1:
+            info["params"] = self.params[0].as_dict()
+        if len(self.schedules) == 1:
+            info["omega"] = self.schedules[0].to_json()
+        return info
+
+    def to_xarray(self) -> xr.Dataset:
+        """Per-trajectory results (and recorded states, if any) as an xarray Dataset."""
+        import xarray as xr
+
+        g = self.gaits
+        n = len(self)
+        code = {name: c for c, name in enumerate(GAITS)}
+        ds = xr.Dataset(
+            {
+                "gait": (("trajectory",), np.array([x.gait for x in g], dtype=str)),
+                "gait_code": (
+                    ("trajectory",),
+                    np.array([code[x.gait] for x in g], dtype=np.int8),
+                    {"vocabulary": json.dumps(list(GAITS))},
+                ),
+                "status": (("trajectory",), self.status.astype(np.int8), {"codes": json.dumps(STATUS)}),
+                "duty_factor": (("trajectory", "leg"), np.array([x.duty_factor for x in g])),
+                "phase_lag": (
+                    ("trajectory", "leg"),
+                    np.array([x.phase_lag for x in g]),
+                    {"units": "fraction of stride", "description": "touchdown lag behind LF"},
+                ),
+                "lock": (("trajectory", "leg"), np.array([x.lock for x in g])),
+                "stride_period": (
+                    ("trajectory",),
+                    np.array([x.stride_period for x in g]),
+                    {"units": "model time"},
+                ),
+                "limb_phase": (("trajectory",), np.array([x.limb_phase for x in g])),
+                "stance_time": (("trajectory", "leg"), self.raw["stance_time"]),
+                "mode_amplitude": (
+                    ("trajectory", "mode"),
+                    (self.raw["mode_max"] - self.raw["mode_min"]) / 2,
+                ),
+                "mode_rms": (("trajectory", "mode"), self.raw["mode_rms"]),
+                "final_state": (("trajectory", "state"), self.raw["state"]),
+            },
+            coords={
+                "trajectory": self.ids.astype(np.int64),
+                "leg": list(LEGS),
+                "mode": list(MODES),
+                "state": [f"theta_{x}" for x in LEGS]
+                + [f"mu_{x}" for x in MODES]
+                + [f"dmu_{x}" for x in MODES],
+            },
+            attrs={
+                "title": "gaitmodes ensemble",
+                "run": json.dumps(self.run_info()),
+                "window": json.dumps(list(self.spec.window_span)),
+            },
+        )
+        rec = self.raw["records"]
+        if rec.shape[1]:
+            ds = ds.assign_coords(time=("time", self.raw["record_time"], {"units": "model time"}))
+            ds["theta"] = (
+                ("trajectory", "time", "leg"),
+                np.mod(rec[:, :, :4], 2 * np.pi),
+                {"units": "rad", "description": "leg phase wrapped to [0, 2pi)"},
+            )
+            ds["mu"] = (("trajectory", "time", "mode"), rec[:, :, 4:7])
+            ds["dmu"] = (("trajectory", "time", "mode"), rec[:, :, 7:10])
+        if n and len(self.schedules) > 1:
+            ds["omega"] = (("trajectory",), np.array([s.values[0] for s in self.schedules]))
+        return ds
+
+
+def _nanmean(x: np.ndarray) -> float | None:
+    x = x[np.isfinite(x)]
+    return float(x.mean()) if len(x) else None
+
+
+def _nanmean_list(x: np.ndarray) -> list[float | None]:
+    return [_nanmean(x[:, i]) for i in range(x.shape[1])] if len(x) else []
+
+
+class Simulation:
+    """One trajectory: recorded states, events and gait summary.
+
+    Attributes
+    ----------
+    t : array (T,)
+        Times of the recorded states.
+    theta : array (T, 4)
+        Phases wrapped to [0, 2π); ``theta_unwrapped`` keeps the cycles.
+    mu, dmu : array (T, 3)
+        Body modes and their velocities.
+    gait : GaitSummary
+        The gait over the analysis window, from the engine's online events.
+    """
+
+    def __init__(self, ensemble: Ensemble, j: int) -> None:
+        self._ens = ensemble
+        self.index = j
+        self.params = ensemble.params_of(j)
+        self.schedule = ensemble.schedule_of(j)
+        self.spec = ensemble.spec
+
+    def params_label(self) -> str:
+        """Short description of the parameters (preset and overrides)."""
+        return self.params.label()
+
+    @property
+    def trajectory_id(self) -> int:
+        """Id that keyed this run's noise."""
+        return int(self._ens.ids[self.index])
+
+    @property
+    def status(self) -> str:
+        """``"ok"`` or ``"non-finite"``."""
+        return STATUS[int(self._ens.status[self.index])]
+
+    @property
+    def t(self) -> np.ndarray:
+        """Record times."""
+        return self._ens.raw["record_time"]
+
+    @property
+    def theta_unwrapped(self) -> np.ndarray:
+        """Recorded phases, unwrapped."""
+        return self._ens.raw["records"][self.index, :, :4]
+
+    @property
+    def theta(self) -> np.ndarray:
+        """Recorded phases wrapped to [0, 2π)."""
+        return np.mod(self.theta_unwrapped, 2 * np.pi)
+
+    @property
+    def mu(self) -> np.ndarray:
+        """Recorded body modes (P, T, B)."""
+        return self._ens.raw["records"][self.index, :, 4:7]
+
+    @property
+    def dmu(self) -> np.ndarray:
+        """Recorded body-mode velocities."""
+        return self._ens.raw["records"][self.index, :, 7:10]
+
+    @property
+    def omega(self) -> np.ndarray:
+        """ω at the record times."""
+        return self.schedule(self.t)
+
+    @property
+    def stance(self) -> np.ndarray:
+        """Recorded stance indicator ``sin θ ≤ 0``, shape (T, 4)."""
+        return np.sin(self.theta_unwrapped) <= 0
+
+    @property
+    def final_state(self) -> np.ndarray:
+        """State at the end (phases unwrapped)."""
+        return self._ens.raw["state"][self.index]
+
+    @property
+    def touchdowns(self) -> list[np.ndarray]:
+        """Touchdown times per leg in the analysis window (engine events)."""
+        return self._ens.events(self.index)[0]
+
+    @property
+    def liftoffs(self) -> list[np.ndarray]:
+        """Lift-off times per leg in the analysis window (engine events)."""
+        return self._ens.events(self.index)[1]
+
+    @property
+    def gait(self) -> GaitSummary:
+        """Gait summary from the engine's online events."""
+        return self._ens.gaits[self.index]
+
+    @property
+    def mode_amplitude(self) -> np.ndarray:
+        """Half the peak-to-peak range of each body mode over the window."""
+        r = self._ens.raw
+        return (r["mode_max"][self.index] - r["mode_min"][self.index]) / 2
+
+    @property
+    def stance_fraction(self) -> np.ndarray:
+        """Time in stance over the window divided by the window length."""
+        t0, t1 = self._ens.analysis_window(self.index)
+        return self._ens.raw["stance_time"][self.index] / (t1 - t0)
+
+    def gait_from_states(self, window: tuple[float, float] | None = None) -> GaitSummary:
+        """The same analysis from the recorded states instead of the online events."""
+        if len(self.t) < 2:
+            raise ValueError("no recorded states: run with record='window' or 'all'")
+        td, lo = events_from_phases(self.t, self.theta_unwrapped)
+        return analyse_events(td, lo, window or self._ens.analysis_window(self.index))
+
+    def to_dict(self) -> dict[str, Any]:
+        """The gait summary and settings, JSON-ready."""
+        d = self.gait.to_dict()
+        d.pop("details", None)
+        amp = self.mode_amplitude
+        return {
+            **d,
+            "legs": list(LEGS),
+            "status": self.status,
+            "mode_amplitude": {m: (float(a) if np.isfinite(a) else None) for m, a in zip(MODES, amp, strict=True)},
+            **self._ens.run_info(),
+            "params": self.params.as_dict(),
+            "omega": self.schedule.to_json(),
+            "trajectory_id": self.trajectory_id,
+        }
+
+    def to_xarray(self) -> xr.Dataset:
+        """Recorded states and the gait summary as an xarray Dataset."""
+        ds = self._ens.to_xarray().isel(trajectory=self.index)
+        if "time" in ds.coords:
+            ds["omega_t"] = (("time",), self.omega)
+        return ds

@@ -1,0 +1,462 @@
+"""One verb per job: :func:`simulate` for one run, :func:`ensemble` for a batch.
+
+Python validates once, builds plain arrays and calls the Rust engine, which
+runs the time loop with the GIL released and the batch spread over cores.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _engine
+from .model import ConfigError, Params, as_params
+from .result import Ensemble, Simulation
+from .schedule import Schedule, as_schedule
+
+__all__ = ["METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulate"]
+
+METHODS = ("euler", "heun", "rk4")
+MAX_CAPACITY = 1_000_000
+
+
+class Interrupted(KeyboardInterrupt):
+    """Raised when an ensemble is interrupted; ``.partial`` holds what finished."""
+
+    def __init__(self, partial: Ensemble | None) -> None:
+        super().__init__("interrupted")
+        self.partial = partial
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Validated run settings shared by every trajectory of a call."""
+
+    method: str
+    dt: float
+    t_end: float
+    n_steps: int
+    window: float
+    window_start_step: int
+    record: str
+    record_every: int
+    record_start_step: int | None
+    capacity: int
+    seed: int
+
+    @property
+    def window_span(self) -> tuple[float, float]:
+        """The analysis window ``(t0, t1)``."""
+        return (self.window_start_step * self.dt, self.n_steps * self.dt)
+
+
+def _positive(name: str, value: Any) -> float:
+    try:
+        v = float(value)
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name} = {value!r}: must be a number") from None
+    if not math.isfinite(v) or v <= 0:
+        raise ConfigError(f"{name} = {v}: allowed a finite number > 0")
+    return v
+
+
+def run_spec(
+    *,
+    method: str,
+    dt: float,
+    t_end: float,
+    window: float | None,
+    record: str,
+    record_every: int,
+    capacity: int | None,
+    seed: int,
+    params: Sequence[Params],
+    schedules: Sequence[Schedule],
+) -> RunSpec:
+    """Check run settings against the parameters and build a :class:`RunSpec`."""
+    if method not in METHODS:
+        raise ConfigError(f"method = {method!r}: allowed {', '.join(map(repr, METHODS))}")
+    dt = _positive("dt", dt)
+    t_end = _positive("t_end", t_end)
+    n_steps = round(t_end / dt)
+    if n_steps < 1 or abs(n_steps * dt - t_end) > 1e-9 * max(1.0, t_end):
+        raise ConfigError(f"t_end = {t_end}: must be a whole number of steps dt = {dt}")
+    if n_steps > 2**53:
+        raise ConfigError(f"t_end / dt = {n_steps}: allowed at most 2**53 steps")
+    window = t_end if window is None else _positive("window", window)
+    if window > t_end + 1e-12:
+        raise ConfigError(f"window = {window}: allowed 0 < window <= t_end = {t_end}")
+    w_steps = min(n_steps, round(window / dt))
+    w_start = n_steps - max(w_steps, 1)
+    if record not in ("window", "all", "none"):
+        raise ConfigError(f"record = {record!r}: allowed 'window', 'all', 'none'")
+    if int(record_every) != record_every or record_every < 1:
+        raise ConfigError(f"record_every = {record_every}: allowed an integer >= 1")
+    rec_start = {"window": w_start, "all": 0, "none": None}[record]
+    if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < 2**64):
+        raise ConfigError(f"seed = {seed!r}: allowed an integer in [0, 2**64)")
+    for p in params:
+        if method == "rk4" and p.sigma != 0:
+            raise ConfigError(
+                f"sigma = {p.sigma}: method 'rk4' is deterministic (sigma = 0); "
+                "use 'euler' or 'heun' with noise"
+            )
+        for mode, g, k in zip("PTB", p.gamma, p.k, strict=True):
+            limit = _engine.step_limit(method, float(g), float(k))
+            if limit == 0.0:
+                raise ConfigError(
+                    f"gamma_{mode} = {g}: method {method!r} is unstable at every dt on an "
+                    "undamped mode; allowed gamma > 0, or use method 'rk4'"
+                )
+            if dt >= limit:
+                raise ConfigError(
+                    f"dt = {dt}: allowed dt < {limit:.6g} for method {method!r} "
+                    f"(stability limit of mode {mode} with gamma_{mode} = {g}, k_{mode} = {k})"
+                )
+    if capacity is None:
+        # Touchdowns per leg fit in window * (stride frequency); the body can speed a
+        # leg beyond omega, so leave a wide margin. Counts stay exact regardless.
+        w_max = max(abs(s.values).max() for s in schedules)
+        capacity = math.ceil(window * (w_max + 2.0) / (2 * math.pi) * 1.5) + 16
+    if int(capacity) != capacity or not 0 <= capacity <= MAX_CAPACITY:
+        raise ConfigError(f"capacity = {capacity}: allowed an integer in [0, {MAX_CAPACITY}]")
+    return RunSpec(
+        method=method,
+        dt=dt,
+        t_end=n_steps * dt,
+        n_steps=int(n_steps),
+        window=(n_steps - w_start) * dt,
+        window_start_step=int(w_start),
+        record=record,
+        record_every=int(record_every),
+        record_start_step=rec_start,
+        capacity=int(min(capacity, MAX_CAPACITY)),
+        seed=int(seed),
+    )
+
+
+def initial_state(init: Any, n: int, seed: int, ids: np.ndarray) -> np.ndarray:
+    """Initial states ``(n, 10)`` from ``"random"``, a phase, or arrays."""
+    y0 = np.zeros((n, 10))
+    if isinstance(init, str):
+        if init != "random":
+            raise ConfigError(f"init = {init!r}: allowed 'random', a phase, or an array")
+        y0[:, :4] = _engine.initial_phases(seed, ids)
+        return y0
+    arr = np.asarray(init, dtype=float)
+    if arr.ndim == 0:
+        y0[:, :4] = float(arr)
+    elif arr.shape in ((4,), (10,)):
+        y0[:, : arr.shape[0]] = arr
+    elif arr.ndim == 2 and arr.shape[0] == n and arr.shape[1] in (4, 10):
+        y0[:, : arr.shape[1]] = arr
+    else:
+        raise ConfigError(
+            f"init: shape {arr.shape} not allowed; give a phase, 4 phases, a 10-state "
+            f"(4 phases, mu_P, mu_T, mu_B, dmu_P, dmu_T, dmu_B), or ({n}, 4) / ({n}, 10)"
+        )
+    if not np.all(np.isfinite(y0)):
+        raise ConfigError("init: values must be finite")
+    return y0
+
+
+def _knots(schedules: Sequence[Schedule]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    k = max(len(s.knots) for s in schedules)
+    kt = np.zeros((len(schedules), k))
+    kw = np.zeros((len(schedules), k))
+    count = np.zeros(len(schedules), dtype=np.int64)
+    for j, s in enumerate(schedules):
+        m = len(s.knots)
+        kt[j, :m], kw[j, :m], count[j] = s.times, s.values, m
+    return kt, kw, count
+
+
+def _engine_call(
+    params: Sequence[Params],
+    schedules: Sequence[Schedule],
+    y0: np.ndarray,
+    ids: np.ndarray,
+    spec: RunSpec,
+    threads: int,
+) -> dict[str, np.ndarray]:
+    table = np.array([p.row() for p in params])
+    coupling = np.array([p.coupling for p in params])
+    kt, kw, count = _knots(schedules)
+    try:
+        return _engine.run_batch(
+            table,
+            coupling,
+            kt,
+            kw,
+            count,
+            np.ascontiguousarray(y0),
+            np.ascontiguousarray(ids, dtype=np.uint64),
+            method=spec.method,
+            dt=spec.dt,
+            n_steps=spec.n_steps,
+            seed=spec.seed,
+            record_start=spec.record_start_step,
+            record_every=spec.record_every,
+            stats_start=spec.window_start_step,
+            capacity=spec.capacity,
+            threads=threads,
+        )
+    except ValueError as exc:
+        raise ConfigError(str(exc)) from None
+
+
+def _broadcast(value: Any, n: int, name: str, conv: Callable[[Any], Any]) -> list[Any]:
+    if isinstance(value, (list, tuple)) and len(value) > 0 and not _is_knot_list(value, name):
+        if len(value) != n:
+            raise ConfigError(f"{name}: got {len(value)} entries for n = {n} trajectories")
+        return [conv(v) for v in value]
+    return [conv(value)]
+
+
+def _is_knot_list(value: Sequence[Any], name: str) -> bool:
+    # For omega a list of (t, omega) pairs is one schedule, not one per run.
+    if name != "omega":
+        return False
+    first = value[0]
+    return (
+        isinstance(first, (list, tuple))
+        and len(first) == 2
+        and all(isinstance(x, (int, float, np.number)) for x in first)
+    )
+
+
+def ensemble(
+    model: Params | str | Sequence[Params] = "horse",
+    omega: Any = 1.5,
+    *,
+    n: int = 64,
+    t_end: float = 10_000.0,
+    dt: float = 0.01,
+    method: str = "euler",
+    seed: int = 0,
+    init: Any = "random",
+    window: float | None = 300.0,
+    record: str = "none",
+    record_every: int = 1,
+    capacity: int | None = None,
+    first_id: int = 0,
+    threads: int = 0,
+    chunk: int | None = None,
+    progress: bool | Callable[[int, int], None] = False,
+    throw: bool = False,
+    **overrides: Any,
+) -> Ensemble:
+    """Integrate ``n`` trajectories in parallel and analyse each one's gait.
+
+    Parameters
+    ----------
+    model : str, Params or sequence of Params
+        A preset name (``"horse"``, ``"camel"``), a :class:`Params`, or one per trajectory.
+    omega : float, knots, Schedule, or a sequence of them (one per trajectory)
+        The leg frequency ω(t).
+    n : int
+        Number of trajectories.
+    t_end, dt : float
+        Run length and time step; ``t_end`` must be a whole number of steps.
+    method : {"euler", "heun", "rk4"}
+        Euler–Maruyama (default), stochastic Heun, or RK4 (σ = 0 only).
+    seed : int
+        Seed of the counter-based noise and of random initial phases.
+    init : "random", float, or array
+        Initial state: random phases from (seed, trajectory id), all phases equal
+        to a value (e.g. ``3*np.pi/2``), 4 phases, a 10-state, or one row per trajectory.
+    window : float or None
+        Analyse the last ``window`` time units (None: the whole run).
+    record : {"none", "window", "all"}
+        Which states to keep (``record_every`` decimates).
+    capacity : int, optional
+        Events kept per leg and kind (the most recent; counts stay exact).
+    first_id : int
+        Trajectory ``j`` of this call has id ``first_id + j``; ids key the noise,
+        so splitting a batch into calls with matching ids gives identical results.
+    threads : int
+        Worker threads (0: all cores, or ``RAYON_NUM_THREADS``).
+    chunk : int, optional
+        Trajectories per engine call (progress and interruption happen between chunks).
+    progress : bool or callable
+        Show a progress bar, or call ``progress(done, total)`` after each chunk.
+    throw : bool
+        Raise on the first trajectory that goes non-finite instead of recording its status.
+    **overrides
+        Model parameters to override (``gamma_P=1.9``).
+
+    Returns
+    -------
+    Ensemble
+    """
+    if not (isinstance(n, (int, np.integer)) and n >= 1):
+        raise ConfigError(f"n = {n!r}: allowed an integer >= 1")
+    n = int(n)
+    if isinstance(model, (list, tuple)):
+        params = _broadcast(list(model), n, "model", lambda m: as_params(m, overrides))
+    else:
+        params = [as_params(model, overrides)]
+    schedules = _broadcast(omega, n, "omega", as_schedule)
+    spec = run_spec(
+        method=method,
+        dt=dt,
+        t_end=t_end,
+        window=window,
+        record=record,
+        record_every=record_every,
+        capacity=capacity,
+        seed=seed,
+        params=params,
+        schedules=schedules,
+    )
+    if not (isinstance(first_id, (int, np.integer)) and 0 <= first_id and first_id + n <= 2**32):
+        raise ConfigError(f"first_id = {first_id!r}: ids first_id..first_id+n must fit in 32 bits")
+    ids = np.arange(first_id, first_id + n, dtype=np.uint64)
+    y0 = initial_state(init, n, spec.seed, ids)
+    if chunk is None:
+        chunk = n if not progress else max(1, min(n, 256))
+    if int(chunk) != chunk or chunk < 1:
+        raise ConfigError(f"chunk = {chunk!r}: allowed an integer >= 1")
+    parts: list[dict[str, np.ndarray]] = []
+    bar = _progress_bar(progress, n)
+    try:
+        for a in range(0, n, int(chunk)):
+            b = min(n, a + int(chunk))
+            sl = slice(a, b)
+            parts.append(
+                _engine_call(
+                    params if len(params) == 1 else params[sl],
+                    schedules if len(schedules) == 1 else schedules[sl],
+                    y0[sl],
+                    ids[sl],
+                    spec,
+                    threads,
+                )
+            )
+            bar(b, n)
+    except KeyboardInterrupt:
+        done = sum(len(p["status"]) for p in parts)
+        partial = _assemble(parts, params, schedules, spec, ids[:done], y0[:done]) if done else None
+        raise Interrupted(partial) from None
+    finally:
+        bar(None, n)
+    result = _assemble(parts, params, schedules, spec, ids, y0)
+    if throw:
+        result.raise_on_failure()
+    return result
+
+
+def _assemble(
+    parts: list[dict[str, np.ndarray]],
+    params: list[Params],
+    schedules: list[Schedule],
+    spec: RunSpec,
+    ids: np.ndarray,
+    y0: np.ndarray,
+) -> Ensemble:
+    n = len(ids)
+    if len(parts) == 1:
+        raw = parts[0]
+    else:
+        raw = {
+            k: (parts[0][k] if k == "record_time" else np.concatenate([p[k] for p in parts]))
+            for k in parts[0]
+        }
+    return Ensemble(
+        raw=raw,
+        params=params if len(params) == 1 else params[:n],
+        schedules=schedules if len(schedules) == 1 else schedules[:n],
+        spec=spec,
+        ids=ids,
+        init=y0,
+    )
+
+
+def _progress_bar(progress: bool | Callable[[int, int], None], total: int) -> Callable:
+    if callable(progress):
+        return lambda done, total: None if done is None else progress(done, total)
+    if not progress:
+        return lambda done, total: None
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    bar = Progress(
+        TextColumn("trajectories"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        transient=True,
+    )
+    task = bar.add_task("run", total=total)
+    bar.start()
+
+    def update(done: int | None, total: int) -> None:
+        if done is None:
+            bar.stop()
+        else:
+            bar.update(task, completed=done)
+
+    return update
+
+
+def simulate(
+    model: Params | str = "horse",
+    omega: Any = 1.5,
+    *,
+    t_end: float = 10_000.0,
+    dt: float = 0.01,
+    method: str = "euler",
+    seed: int = 0,
+    init: Any = "random",
+    window: float | None = 300.0,
+    record: str = "window",
+    record_every: int = 1,
+    capacity: int | None = None,
+    trajectory_id: int = 0,
+    throw: bool = True,
+    **overrides: Any,
+) -> Simulation:
+    """Integrate one trajectory, record its states and analyse its gait.
+
+    Same arguments as :func:`ensemble` for one run (``trajectory_id`` keys the
+    noise as ``first_id`` does there); by default the analysis window is also
+    recorded at every step. Raises :class:`~gaitmodes.result.IntegrationError`
+    if the state goes non-finite, unless ``throw=False``.
+
+    Examples
+    --------
+    >>> import gaitmodes
+    >>> sim = gaitmodes.simulate("horse", omega=1.5, t_end=2000, window=200, seed=1)
+    >>> sim.gait.gait
+    'trot'
+    """
+    ens = ensemble(
+        model,
+        omega,
+        n=1,
+        t_end=t_end,
+        dt=dt,
+        method=method,
+        seed=seed,
+        init=init,
+        window=window,
+        record=record,
+        record_every=record_every,
+        capacity=capacity,
+        first_id=trajectory_id,
+        threads=1,
+        throw=throw,
+        **overrides,
+    )
+    return ens[0]

@@ -1,0 +1,196 @@
+//! PyO3 binding of `gaitmodes-core`: array conversion, GIL release, errors.
+//! No numerics live here.
+
+use gaitmodes_core::engine::{run_batch_threads, Batch, Record, RunConfig, Stats};
+use gaitmodes_core::integrate::{mode_step_limit, Method};
+use gaitmodes_core::model::{ModelError, Params, LEGS, MODES};
+use gaitmodes_core::noise;
+use gaitmodes_core::schedule::Schedule;
+use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+/// Number of columns of the parameter table: g, γ_P, γ_T, γ_B, k_P, k_T, k_B, σ.
+const PARAM_COLS: usize = 8;
+
+fn value_error(e: ModelError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn params_rows(table: &PyReadonlyArray2<f64>, n: &PyReadonlyArray3<f64>) -> PyResult<Vec<Params>> {
+    let t = table.as_array();
+    let n = n.as_array();
+    if t.ncols() != PARAM_COLS {
+        return Err(PyValueError::new_err(format!(
+            "params: expected {PARAM_COLS} columns (g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma), got {}",
+            t.ncols()
+        )));
+    }
+    if n.shape()[1..] != [LEGS, MODES] || n.shape()[0] != t.nrows() {
+        return Err(PyValueError::new_err(format!(
+            "n: expected shape ({}, {LEGS}, {MODES}), got {:?}",
+            t.nrows(),
+            n.shape()
+        )));
+    }
+    Ok(t.outer_iter()
+        .zip(n.outer_iter())
+        .map(|(r, m)| {
+            let mut coupling = [[0.0; MODES]; LEGS];
+            for i in 0..LEGS {
+                for x in 0..MODES {
+                    coupling[i][x] = m[[i, x]];
+                }
+            }
+            Params {
+                g: r[0],
+                gamma: [r[1], r[2], r[3]],
+                k: [r[4], r[5], r[6]],
+                sigma: r[7],
+                n: coupling,
+            }
+        })
+        .collect())
+}
+
+fn schedules(
+    t: &PyReadonlyArray2<f64>,
+    w: &PyReadonlyArray2<f64>,
+    count: &PyReadonlyArray1<i64>,
+) -> PyResult<Vec<Schedule>> {
+    let (t, w, count) = (t.as_array(), w.as_array(), count.as_array());
+    if t.shape() != w.shape() || count.len() != t.nrows() {
+        return Err(PyValueError::new_err(
+            "omega knots: times, values and counts disagree in shape",
+        ));
+    }
+    t.outer_iter()
+        .zip(w.outer_iter())
+        .zip(count.iter())
+        .map(|((tr, wr), &c)| {
+            let c = usize::try_from(c)
+                .ok()
+                .filter(|&c| c <= tr.len())
+                .ok_or_else(|| PyValueError::new_err("omega knots: bad knot count"))?;
+            Schedule::new(tr.iter().take(c).copied().collect(), wr.iter().take(c).copied().collect())
+                .map_err(value_error)
+        })
+        .collect()
+}
+
+/// Integrate a batch; see `gaitmodes/_engine.pyi` for the full contract.
+#[pyfunction]
+#[pyo3(signature = (params, n, knot_t, knot_w, knot_count, init, ids, *, method, dt, n_steps, seed,
+                    record_start=None, record_every=1, stats_start=None, capacity=0, threads=0))]
+#[allow(clippy::too_many_arguments)]
+fn run_batch<'py>(
+    py: Python<'py>,
+    params: PyReadonlyArray2<'py, f64>,
+    n: PyReadonlyArray3<'py, f64>,
+    knot_t: PyReadonlyArray2<'py, f64>,
+    knot_w: PyReadonlyArray2<'py, f64>,
+    knot_count: PyReadonlyArray1<'py, i64>,
+    init: PyReadonlyArray2<'py, f64>,
+    ids: PyReadonlyArray1<'py, u64>,
+    method: &str,
+    dt: f64,
+    n_steps: u64,
+    seed: u64,
+    record_start: Option<u64>,
+    record_every: u64,
+    stats_start: Option<u64>,
+    capacity: usize,
+    threads: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let rows = params_rows(&params, &n)?;
+    let scheds = schedules(&knot_t, &knot_w, &knot_count)?;
+    let cfg = RunConfig {
+        method: Method::parse(method).map_err(value_error)?,
+        dt,
+        n_steps,
+        seed,
+        record: record_start.map(|start| Record {
+            start,
+            every: record_every,
+        }),
+        stats: stats_start.map(|start| Stats { start, capacity }),
+    };
+    let init = init.as_array();
+    let ids = ids.as_slice()?;
+    let batch = Batch {
+        params: &rows,
+        schedules: &scheds,
+        init,
+        ids,
+    };
+    let out = py
+        .detach(|| run_batch_threads(&batch, &cfg, threads))
+        .map_err(value_error)?;
+    let d = PyDict::new(py);
+    d.set_item("status", out.status.into_pyarray(py))?;
+    d.set_item("fail_time", out.fail_time.into_pyarray(py))?;
+    d.set_item("state", out.state.into_pyarray(py))?;
+    d.set_item("record_time", out.record_time.into_pyarray(py))?;
+    d.set_item("records", out.records.into_pyarray(py))?;
+    d.set_item("touchdown", out.touchdown.into_pyarray(py))?;
+    d.set_item("liftoff", out.liftoff.into_pyarray(py))?;
+    d.set_item("n_touchdown", out.n_touchdown.into_pyarray(py))?;
+    d.set_item("n_liftoff", out.n_liftoff.into_pyarray(py))?;
+    d.set_item("stance_time", out.stance_time.into_pyarray(py))?;
+    d.set_item("mode_min", out.mode_min.into_pyarray(py))?;
+    d.set_item("mode_max", out.mode_max.into_pyarray(py))?;
+    d.set_item("mode_rms", out.mode_rms.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// Initial phases in [0, 2π) drawn from `(seed, id)`, shape `(len(ids), 4)`.
+#[pyfunction]
+fn initial_phases<'py>(
+    py: Python<'py>,
+    seed: u64,
+    ids: PyReadonlyArray1<'py, u64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let ids = ids.as_array();
+    let mut out = ndarray::Array2::zeros((ids.len(), LEGS));
+    for (mut row, &id) in out.outer_iter_mut().zip(ids.iter()) {
+        let id = u32::try_from(id).map_err(|_| {
+            PyValueError::new_err(format!("trajectory id = {id}: allowed <= {}", u32::MAX))
+        })?;
+        row.assign(&ndarray::aview1(&noise::initial_phases(seed, id)));
+    }
+    Ok(out.into_pyarray(py))
+}
+
+/// The largest stable step of `method` on the mode `μ̈ = -γ μ̇ - k μ`.
+#[pyfunction]
+fn step_limit(method: &str, gamma: f64, k: f64) -> PyResult<f64> {
+    Ok(mode_step_limit(
+        Method::parse(method).map_err(value_error)?,
+        gamma,
+        k,
+    ))
+}
+
+/// One Philox4x32-10 block (exposed for tests of the noise).
+#[pyfunction]
+fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
+    noise::philox4x32_10(ctr, key)
+}
+
+/// Four standard normals for `(seed, trajectory, step)` (exposed for tests).
+#[pyfunction]
+fn normals4(seed: u64, traj: u32, step: u64) -> [f64; 4] {
+    noise::normals4(seed, traj, step)
+}
+
+#[pymodule]
+fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(run_batch, m)?)?;
+    m.add_function(wrap_pyfunction!(initial_phases, m)?)?;
+    m.add_function(wrap_pyfunction!(step_limit, m)?)?;
+    m.add_function(wrap_pyfunction!(philox4x32_10, m)?)?;
+    m.add_function(wrap_pyfunction!(normals4, m)?)?;
+    m.add("PARAM_COLS", PARAM_COLS)?;
+    Ok(())
+}
