@@ -73,8 +73,11 @@ fn schedules(
                 .ok()
                 .filter(|&c| c <= tr.len())
                 .ok_or_else(|| PyValueError::new_err("omega knots: bad knot count"))?;
-            Schedule::new(tr.iter().take(c).copied().collect(), wr.iter().take(c).copied().collect())
-                .map_err(value_error)
+            Schedule::new(
+                tr.iter().take(c).copied().collect(),
+                wr.iter().take(c).copied().collect(),
+            )
+            .map_err(value_error)
         })
         .collect()
 }

@@ -62,8 +62,11 @@ def _format_validation(exc: ValidationError, where: str) -> str:
         if err["type"] == "extra_forbidden":
             lines.append(f"{loc}: unknown parameter (allowed: {', '.join(Params.field_names())})")
             continue
-        value = err.get("input")
-        lines.append(f"{loc} = {value!r}: {err['msg']}")
+        msg = err["msg"].removeprefix("Value error, ")
+        if loc == "n":
+            lines.append(f"n (coupling matrix): {msg}")
+            continue
+        lines.append(f"{loc} = {err.get('input')!r}: {msg}")
     return f"invalid {where}: " + "; ".join(lines)
 
 
@@ -123,7 +126,9 @@ class Params(BaseModel):
     def _coupling_shape(cls, v: Any) -> Any:
         arr = np.asarray(v, dtype=float)
         if arr.shape != (4, 3):
-            raise ValueError(f"coupling matrix must have shape (4, 3) (legs x modes), got {arr.shape}")
+            raise ValueError(
+                f"coupling matrix must have shape (4, 3) (legs x modes), got {arr.shape}"
+            )
         if not np.all(np.isfinite(arr)):
             raise ValueError("coupling matrix entries must be finite")
         return tuple(tuple(float(x) for x in row) for row in arr)

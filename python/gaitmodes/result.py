@@ -139,7 +139,7 @@ class Ensemble:
             duty = np.array([self.gaits[j].duty_factor for j in idx], dtype=float)
             period = np.array([self.gaits[j].stride_period for j in idx], dtype=float)
             per_gait[gait] = {
-                "count": int(len(idx)),
+                "count": len(idx),
                 "fraction": len(idx) / total,
                 "duty_factor": _nanmean_list(duty),
                 "stride_period": _nanmean(period),
@@ -178,7 +178,11 @@ class Ensemble:
                     np.array([code[x.gait] for x in g], dtype=np.int8),
                     {"vocabulary": json.dumps(list(GAITS))},
                 ),
-                "status": (("trajectory",), self.status.astype(np.int8), {"codes": json.dumps(STATUS)}),
+                "status": (
+                    ("trajectory",),
+                    self.status.astype(np.int8),
+                    {"codes": json.dumps(STATUS)},
+                ),
                 "duty_factor": (("trajectory", "leg"), np.array([x.duty_factor for x in g])),
                 "phase_lag": (
                     ("trajectory", "leg"),
@@ -357,7 +361,9 @@ class Simulation:
             **d,
             "legs": list(LEGS),
             "status": self.status,
-            "mode_amplitude": {m: (float(a) if np.isfinite(a) else None) for m, a in zip(MODES, amp, strict=True)},
+            "mode_amplitude": {
+                m: (float(a) if np.isfinite(a) else None) for m, a in zip(MODES, amp, strict=True)
+            },
             **self._ens.run_info(),
             "params": self.params.as_dict(),
             "omega": self.schedule.to_json(),

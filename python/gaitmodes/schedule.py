@@ -20,7 +20,7 @@ __all__ = ["Schedule", "as_schedule"]
 
 
 class Schedule:
-    """Piecewise-linear :math:`\\omega(t)` through knots.
+    r"""Piecewise-linear :math:`\omega(t)` through knots.
 
     Parameters
     ----------
@@ -32,7 +32,7 @@ class Schedule:
     >>> s = Schedule.up_down(0.35, 3.0, rate=1e-4)
     >>> s.knots
     ((0.0, 0.35), (26500.0, 3.0), (53000.0, 0.35))
-    >>> float(s(40000.0))
+    >>> round(float(s(40000.0)), 12)
     1.65
     """
 
@@ -78,7 +78,8 @@ class Schedule:
             raise ConfigError(f"rate = {rate}: must be a finite number > 0")
         if not omega_max > omega_min:
             raise ConfigError(f"omega_max = {omega_max}: must be > omega_min = {omega_min}")
-        span = (omega_max - omega_min) / rate
+        # Rounded to 1e-6 so that e.g. 2.65 / 1e-4 gives the knot 26500, not 26499.999999999996.
+        span = round((omega_max - omega_min) / rate, 6)
         return cls([(t0, omega_min), (t0 + span, omega_max), (t0 + 2 * span, omega_min)])
 
     @property

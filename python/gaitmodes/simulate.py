@@ -22,6 +22,8 @@ __all__ = ["METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulat
 
 METHODS = ("euler", "heun", "rk4")
 MAX_CAPACITY = 1_000_000
+DEFAULT_WINDOW = 300.0
+"""Analysis window used when none is given (clipped to the run length)."""
 
 
 class Interrupted(KeyboardInterrupt):
@@ -87,7 +89,7 @@ def run_spec(
         raise ConfigError(f"t_end = {t_end}: must be a whole number of steps dt = {dt}")
     if n_steps > 2**53:
         raise ConfigError(f"t_end / dt = {n_steps}: allowed at most 2**53 steps")
-    window = t_end if window is None else _positive("window", window)
+    window = min(DEFAULT_WINDOW, t_end) if window is None else _positive("window", window)
     if window > t_end + 1e-12:
         raise ConfigError(f"window = {window}: allowed 0 < window <= t_end = {t_end}")
     w_steps = min(n_steps, round(window / dt))
@@ -239,7 +241,7 @@ def ensemble(
     method: str = "euler",
     seed: int = 0,
     init: Any = "random",
-    window: float | None = 300.0,
+    window: float | None = None,
     record: str = "none",
     record_every: int = 1,
     capacity: int | None = None,
@@ -269,8 +271,8 @@ def ensemble(
     init : "random", float, or array
         Initial state: random phases from (seed, trajectory id), all phases equal
         to a value (e.g. ``3*np.pi/2``), 4 phases, a 10-state, or one row per trajectory.
-    window : float or None
-        Analyse the last ``window`` time units (None: the whole run).
+    window : float, optional
+        Analyse the last ``window`` time units (default 300, or the whole run if shorter).
     record : {"none", "window", "all"}
         Which states to keep (``record_every`` decimates).
     capacity : int, optional
@@ -287,14 +289,18 @@ def ensemble(
     throw : bool
         Raise on the first trajectory that goes non-finite instead of recording its status.
     **overrides
-        Model parameters to override (``gamma_P=1.9``).
+        Model parameters to override (``gamma_P=1.9``); the coupling matrix as
+        ``coupling=`` (``n`` is the trajectory count here).
 
     Returns
     -------
     Ensemble
     """
     if not (isinstance(n, (int, np.integer)) and n >= 1):
-        raise ConfigError(f"n = {n!r}: allowed an integer >= 1")
+        raise ConfigError(f"n = {n!r}: allowed an integer >= 1 (the number of trajectories)")
+    if "coupling" in overrides:
+        # `n` names the trajectory count here; the coupling matrix goes by `coupling`.
+        overrides["n"] = overrides.pop("coupling")
     n = int(n)
     if isinstance(model, (list, tuple)):
         params = _broadcast(list(model), n, "model", lambda m: as_params(m, overrides))
@@ -419,7 +425,7 @@ def simulate(
     method: str = "euler",
     seed: int = 0,
     init: Any = "random",
-    window: float | None = 300.0,
+    window: float | None = None,
     record: str = "window",
     record_every: int = 1,
     capacity: int | None = None,
@@ -441,8 +447,10 @@ def simulate(
     >>> sim.gait.gait
     'trot'
     """
+    if "coupling" in overrides:
+        overrides["n"] = overrides.pop("coupling")
     ens = ensemble(
-        model,
+        as_params(model, overrides) if isinstance(model, (str, Params)) else model,
         omega,
         n=1,
         t_end=t_end,
@@ -457,6 +465,5 @@ def simulate(
         first_id=trajectory_id,
         threads=1,
         throw=throw,
-        **overrides,
     )
     return ens[0]

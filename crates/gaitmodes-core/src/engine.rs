@@ -218,8 +218,12 @@ pub fn run_trajectory(
         h_max[i] = 2 * cycles[i] + half_cycle(y[i]);
     }
     let (mut tds, mut los): (Vec<Ring>, Vec<Ring>) = (
-        td.outer_iter_mut().map(|buf| Ring { buf, count: 0 }).collect(),
-        lo.outer_iter_mut().map(|buf| Ring { buf, count: 0 }).collect(),
+        td.outer_iter_mut()
+            .map(|buf| Ring { buf, count: 0 })
+            .collect(),
+        lo.outer_iter_mut()
+            .map(|buf| Ring { buf, count: 0 })
+            .collect(),
     );
     let w0 = cfg.stats.map(|st| st.start).unwrap_or(u64::MAX);
     let mut in_stance = [false; LEGS];
@@ -250,17 +254,23 @@ pub fn run_trajectory(
         }
         samples += 1;
     };
-    let (rec_start, rec_every) = cfg.record.map(|r| (r.start, r.every)).unwrap_or((u64::MAX, 1));
+    let (rec_start, rec_every) = cfg
+        .record
+        .map(|r| (r.start, r.every))
+        .unwrap_or((u64::MAX, 1));
     let n_rec = rec.nrows() as u64;
 
     let mut n_done = cfg.n_steps;
     for n in 0..cfg.n_steps {
         let t = n as f64 * dt;
-        if n >= rec_start && (n - rec_start) % rec_every == 0 {
+        if n >= rec_start && (n - rec_start).is_multiple_of(rec_every) {
             let j = (n - rec_start) / rec_every;
             if j < n_rec {
                 let u = unwrapped(&y, &cycles);
-                rec.row_mut(j as usize).iter_mut().zip(u).for_each(|(r, v)| *r = v);
+                rec.row_mut(j as usize)
+                    .iter_mut()
+                    .zip(u)
+                    .for_each(|(r, v)| *r = v);
             }
         }
         if n >= w0 {
@@ -324,11 +334,14 @@ pub fn run_trajectory(
     let t_final = n_done as f64 * dt;
     if status == status::OK {
         let n = cfg.n_steps;
-        if n >= rec_start && (n - rec_start) % rec_every == 0 {
+        if n >= rec_start && (n - rec_start).is_multiple_of(rec_every) {
             let j = (n - rec_start) / rec_every;
             if j < n_rec {
                 let u = unwrapped(&y, &cycles);
-                rec.row_mut(j as usize).iter_mut().zip(u).for_each(|(r, v)| *r = v);
+                rec.row_mut(j as usize)
+                    .iter_mut()
+                    .zip(u)
+                    .for_each(|(r, v)| *r = v);
             }
         }
         if n >= w0 {
@@ -409,7 +422,10 @@ impl Batch<'_> {
                 self.init.ncols()
             )));
         }
-        for (name, len) in [("params", self.params.len()), ("schedules", self.schedules.len())] {
+        for (name, len) in [
+            ("params", self.params.len()),
+            ("schedules", self.schedules.len()),
+        ] {
             if len != b && len != 1 {
                 return Err(ModelError::Shape(format!(
                     "{name}: expected 1 or {b} entries (one per trajectory), got {len}"
@@ -428,7 +444,11 @@ impl Batch<'_> {
                 value,
                 allowed,
             } => ModelError::Param {
-                name: if b > 1 { format!("{name} (trajectory {j})") } else { name },
+                name: if b > 1 {
+                    format!("{name} (trajectory {j})")
+                } else {
+                    name
+                },
                 value,
                 allowed,
             },
@@ -492,7 +512,9 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
         .and(liftoff.outer_iter_mut())
         .par_map_collect(|j, rec, td, lo| {
             let mut y0 = [0.0; DIM];
-            y0.iter_mut().zip(batch.init.row(j)).for_each(|(a, &v)| *a = v);
+            y0.iter_mut()
+                .zip(batch.init.row(j))
+                .for_each(|(a, &v)| *a = v);
             run_trajectory(
                 &batch.params[pick(batch.params.len(), j)],
                 &batch.schedules[pick(batch.schedules.len(), j)],
@@ -521,12 +543,24 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
     };
     for (j, s) in summaries.iter().enumerate() {
         out.state.row_mut(j).assign(&ndarray::aview1(&s.state));
-        out.n_touchdown.row_mut(j).assign(&ndarray::aview1(&s.n_touchdown));
-        out.n_liftoff.row_mut(j).assign(&ndarray::aview1(&s.n_liftoff));
-        out.stance_time.row_mut(j).assign(&ndarray::aview1(&s.stance_time));
-        out.mode_min.row_mut(j).assign(&ndarray::aview1(&s.mode_min));
-        out.mode_max.row_mut(j).assign(&ndarray::aview1(&s.mode_max));
-        out.mode_rms.row_mut(j).assign(&ndarray::aview1(&s.mode_rms));
+        out.n_touchdown
+            .row_mut(j)
+            .assign(&ndarray::aview1(&s.n_touchdown));
+        out.n_liftoff
+            .row_mut(j)
+            .assign(&ndarray::aview1(&s.n_liftoff));
+        out.stance_time
+            .row_mut(j)
+            .assign(&ndarray::aview1(&s.stance_time));
+        out.mode_min
+            .row_mut(j)
+            .assign(&ndarray::aview1(&s.mode_min));
+        out.mode_max
+            .row_mut(j)
+            .assign(&ndarray::aview1(&s.mode_max));
+        out.mode_rms
+            .row_mut(j)
+            .assign(&ndarray::aview1(&s.mode_rms));
     }
     Ok(out)
 }

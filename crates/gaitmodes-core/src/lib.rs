@@ -23,6 +23,8 @@
 //! assert_eq!(out.status[0], status::OK);
 //! ```
 #![warn(missing_docs)]
+// Index loops over legs and modes read like the equations they implement.
+#![allow(clippy::needless_range_loop)]
 
 pub mod engine;
 pub mod integrate;

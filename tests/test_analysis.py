@@ -1,0 +1,136 @@
+"""Gait analysis: events from states vs online events, synthetic gaits, the classifier."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import gaitmodes as gm
+from gaitmodes.gait import analyse_events, classify, events_from_phases, gait_along
+
+
+@pytest.mark.parametrize(
+    ("preset", "omega", "sigma"), [("horse", 0.7, 0.0), ("camel", 1.5, 0.02), ("horse", 3.0, 0.05)]
+)
+def test_states_and_online_events_give_the_same_answers(preset, omega, sigma):
+    sim = gm.simulate(preset, omega, t_end=3000, window=300, seed=3, sigma=sigma)
+    td, lo = events_from_phases(sim.t, sim.theta_unwrapped)
+    for i in range(4):
+        np.testing.assert_allclose(td[i], sim.touchdowns[i], atol=1e-9)
+        np.testing.assert_allclose(lo[i], sim.liftoffs[i], atol=1e-9)
+    a, b = sim.gait, sim.gait_from_states()
+    assert a.gait == b.gait
+    np.testing.assert_allclose(a.duty_factor, b.duty_factor, atol=1e-9)
+    np.testing.assert_allclose(a.phase_lag, b.phase_lag, atol=1e-9)
+    assert a.stride_period == pytest.approx(b.stride_period, abs=1e-9)
+
+
+def test_online_stance_time_matches_recorded_stance():
+    sim = gm.simulate("horse", 1.5, t_end=2000, window=300, seed=1)
+    dt = sim.spec.dt
+    recorded = sim.stance[:-1].sum(axis=0) * dt / sim.spec.window
+    np.testing.assert_allclose(sim.stance_fraction, recorded, atol=2e-3)
+
+
+def test_mode_amplitudes_match_recorded_modes():
+    sim = gm.simulate("horse", 1.5, t_end=2000, window=300, seed=1)
+    np.testing.assert_allclose(sim.mode_amplitude, np.ptp(sim.mu, axis=0) / 2, rtol=1e-12)
+    # The trot is the resonance of the twist mode.
+    assert sim.mode_amplitude[1] > 10 * max(sim.mode_amplitude[0], sim.mode_amplitude[2])
+
+
+def synthetic(lags, duty, period=2.0, strides=20, t0=0.0):
+    td = [t0 + period * (np.arange(strides) + lag) for lag in lags]
+    lo = [x + duty * period for x in td]
+    return td, lo
+
+
+@pytest.mark.parametrize(
+    ("lags", "label", "sequence"),
+    [
+        ((0, 0.5, 0.5, 0), "trot", None),
+        ((0, 0.5, 0, 0.5), "pace", None),
+        ((0, 0, 0.5, 0.5), "bound", None),
+        ((0, 0, 0, 0), "pronk", None),
+        ((0, 0.5, 0.75, 0.25), "walk", "lateral"),
+        ((0, 0.5, 0.25, 0.75), "walk", "diagonal"),
+        ((0, 0.2, 0.5, 0.5), "half-bound", None),
+        ((0, 0.2, 0.5, 0.7), "transverse-gallop", None),
+        ((0, 0.8, 0.5, 0.7), "rotary-gallop", None),
+    ],
+)
+def test_synthetic_gaits(lags, label, sequence):
+    td, lo = synthetic(lags, duty=0.6)
+    g = analyse_events(td, lo, (0.0, 40.0))
+    assert (g.gait, g.sequence) == (label, sequence)
+    np.testing.assert_allclose(g.duty_factor, 0.6, atol=1e-12)
+    np.testing.assert_allclose(g.phase_lag, np.array(lags) % 1.0, atol=1e-12)
+    assert g.stride_period == pytest.approx(2.0)
+    np.testing.assert_allclose(g.lock, 1.0)
+
+
+def test_stand_and_irregular():
+    none = [np.array([])] * 4
+    assert analyse_events(none, none, (0, 10)).gait == "stand"
+    td, lo = synthetic((0, 0.5, 0.5, 0), 0.6)
+    td[3] = np.array([1.0])
+    assert analyse_events(td, lo, (0, 40)).gait == "irregular"
+    # Drifting lag: RF runs at another frequency.
+    td, lo = synthetic((0, 0.5, 0.5, 0), 0.6)
+    td[1] = 2.1 * np.arange(19) + 1.0
+    assert analyse_events(td, lo, (0, 40)).gait == "irregular"
+
+
+def test_lock_measures_jitter():
+    rng = np.random.default_rng(0)
+    td, lo = synthetic((0, 0.5, 0.5, 0), 0.6, strides=200)
+    td[2] = td[2] + rng.normal(0, 0.2, size=len(td[2]))  # 0.1 of a stride
+    g = analyse_events(td, lo, (0, 400))
+    # Mean resultant length of a wrapped normal: exp(-(2π s)^2 / 2) with s = 0.1.
+    assert g.lock[2] == pytest.approx(np.exp(-((2 * np.pi * 0.1) ** 2) / 2), abs=0.03)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    lags=st.tuples(st.just(0), *[st.integers(0, 63) for _ in range(3)]),
+    shift=st.integers(-31, 31),
+)
+def test_classifier_is_invariant_under_time_shift(lags, shift):
+    # Shifting every leg by the same fraction of a stride changes no label.
+    # Multiples of 1/64 keep the arithmetic exact (no tie at a tolerance edge).
+    lags = [k / 64 for k in lags]
+    shift = shift / 64
+    a = classify(lags)
+    shifted = [(x + shift) % 1.0 for x in lags]
+    rel = [(x - shifted[0]) % 1.0 for x in shifted]
+    assert classify(rel) == a
+
+
+def test_events_from_phases_on_a_ramp():
+    t = np.linspace(0, 10, 1001)
+    theta = np.tile(np.pi * t[:, None] * 0.5, (1, 4))  # θ = πt/2: touchdown at t = 2, 6, ...
+    td, lo = events_from_phases(t, theta)
+    # θ reaches 5π exactly at the last sample: a crossing reached counts.
+    np.testing.assert_allclose(td[0], [2.0, 6.0, 10.0], atol=1e-9)
+    np.testing.assert_allclose(lo[0], [4.0, 8.0], atol=1e-9)
+
+
+def test_backward_slip_makes_no_extra_event():
+    t = np.arange(6.0)
+    th = np.array([3.0, 3.3, 3.0, 3.3, 3.0, 3.3])[:, None] * np.ones((1, 4))
+    td, _ = events_from_phases(t, th)
+    assert len(td[0]) == 1
+
+
+def test_gait_along_a_sweep():
+    sim = gm.simulate(
+        "horse",
+        gm.Schedule([(0, 0.7), (3000, 0.7), (3001, 3.0)]),
+        t_end=6000,
+        window=5000,
+        seed=1,
+        record="none",
+    )
+    labels = [g.gait for g in gait_along(sim.touchdowns, sim.liftoffs, 1000, 6000, 500)]
+    assert labels[:3] == ["walk"] * 3
+    assert labels[-2:] == ["bound"] * 2

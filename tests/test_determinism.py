@@ -1,0 +1,72 @@
+"""Counter-based noise: bit-identical results whatever the threads or the batch split."""
+
+import numpy as np
+
+import gaitmodes as gm
+
+KW = dict(n=12, t_end=300.0, window=100.0, seed=7, sigma=0.05, record="window", record_every=50)
+
+
+def fields(ens):
+    r = ens.raw
+    return {
+        k: r[k]
+        for k in (
+            "state",
+            "records",
+            "touchdown",
+            "liftoff",
+            "n_touchdown",
+            "stance_time",
+            "mode_rms",
+        )
+    }
+
+
+def assert_identical(a, b):
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+
+
+def test_thread_count_does_not_change_bits():
+    one = fields(gm.ensemble("horse", 1.5, threads=1, **KW))
+    two = fields(gm.ensemble("horse", 1.5, threads=2, **KW))
+    three = fields(gm.ensemble("horse", 1.5, threads=3, **KW))
+    assert_identical(one, two)
+    assert_identical(one, three)
+
+
+def test_batch_split_does_not_change_bits():
+    whole = gm.ensemble("horse", 1.5, **KW)
+    kw = {**KW, "n": 5}
+    head = gm.ensemble("horse", 1.5, first_id=0, **kw)
+    tail = gm.ensemble("horse", 1.5, first_id=5, **{**KW, "n": 7})
+    for k, v in fields(whole).items():
+        np.testing.assert_array_equal(
+            v, np.concatenate([fields(head)[k], fields(tail)[k]]), err_msg=k
+        )
+    chunked = gm.ensemble("horse", 1.5, chunk=4, **KW)
+    assert_identical(fields(whole), fields(chunked))
+
+
+def test_single_run_equals_its_ensemble_member():
+    ens = gm.ensemble("camel", 1.5, **KW)
+    sim = gm.simulate(
+        "camel",
+        1.5,
+        t_end=300.0,
+        window=100.0,
+        seed=7,
+        sigma=0.05,
+        trajectory_id=9,
+        record="window",
+        record_every=50,
+    )
+    np.testing.assert_array_equal(sim.final_state, ens.raw["state"][9])
+
+
+def test_seed_and_id_change_the_noise():
+    a = gm.ensemble("horse", 1.5, **KW).raw["state"]
+    b = gm.ensemble("horse", 1.5, **{**KW, "seed": 8}).raw["state"]
+    assert not np.array_equal(a, b)
+    assert len({tuple(r) for r in a}) == len(a)

@@ -1,0 +1,96 @@
+"""Result objects: xarray export, summaries, schedules, presets."""
+
+import json
+
+import numpy as np
+import pytest
+
+import gaitmodes as gm
+
+
+def test_simulation_to_xarray():
+    sim = gm.simulate("horse", 1.5, t_end=1000, window=100, seed=1, record_every=10)
+    ds = sim.to_xarray()
+    assert ds["theta"].dims == ("time", "leg")
+    assert list(ds["leg"].values) == ["LF", "RF", "LH", "RH"]
+    assert list(ds["mode"].values) == ["P", "T", "B"]
+    assert ds["theta"].attrs["units"] == "rad"
+    assert float(ds["theta"].min()) >= 0 and float(ds["theta"].max()) < 2 * np.pi
+    assert ds["time"].values[0] == pytest.approx(900.0) and ds["time"].values[-1] == pytest.approx(
+        1000.0
+    )
+    assert str(ds["gait"].values) == sim.gait.gait
+    run = json.loads(ds.attrs["run"])
+    assert run["params"]["gamma_T"] == 1.8 and run["dt"] == 0.01
+
+
+def test_ensemble_to_xarray_and_vocabulary():
+    ens = gm.ensemble("camel", 1.5, n=5, t_end=2000, seed=1)
+    ds = ens.to_xarray()
+    assert ds.sizes["trajectory"] == 5 and ds["duty_factor"].dims == ("trajectory", "leg")
+    vocab = json.loads(ds["gait_code"].attrs["vocabulary"])
+    assert vocab == list(gm.GAITS)
+    assert all(
+        vocab[c] == g for c, g in zip(ds["gait_code"].values, ds["gait"].values, strict=False)
+    )
+    assert "time" not in ds.dims
+
+
+def test_per_trajectory_params_and_omega():
+    ens = gm.ensemble(["horse", "camel"], [1.5, 1.5], n=2, t_end=3000, seed=2)
+    assert list(ens.labels) == ["trot", "pace"]
+    ens = gm.ensemble("horse", [0.7, 1.5, 3.0], n=3, t_end=3000, seed=2)
+    assert list(ens.labels) == ["walk", "trot", "bound"]
+
+
+def test_schedule_forms():
+    s = gm.Schedule.up_down(0.35, 3.0, 1e-4)
+    assert s(26500.0) == pytest.approx(3.0)
+    assert s(13250.0) == pytest.approx(0.35 + 1e-4 * 13250)
+    assert s(60000.0) == pytest.approx(0.35)
+    r = gm.Schedule.ramp(10, 1.0, 20, 2.0)
+    assert r(0) == 1.0 and r(15) == 1.5 and r(30) == 2.0
+    assert gm.Schedule.constant(2.0).to_json() == 2.0
+
+
+def test_presets_and_overrides():
+    h = gm.preset("horse")
+    assert (h.g, h.gamma_P, h.gamma_T, h.gamma_B, h.k_P, h.k_T, h.k_B) == (
+        0.5,
+        2.0,
+        1.8,
+        4.0,
+        3.9,
+        4.0,
+        16.0,
+    )
+    c = gm.preset("camel", k_B=15.0)
+    assert (c.gamma_P, c.gamma_T, c.k_B) == (1.8, 2.0, 15.0)
+    np.testing.assert_array_equal(h.coupling, gm.PAPER_COUPLING)
+    # Each mode column of the paper's coupling sums to zero over the legs.
+    np.testing.assert_array_equal(h.coupling.sum(axis=0), 0.0)
+
+
+def test_progress_callback_and_interrupt():
+    seen = []
+    gm.ensemble("horse", 1.5, n=10, t_end=100, chunk=3, progress=lambda d, t: seen.append((d, t)))
+    assert seen == [(3, 10), (6, 10), (9, 10), (10, 10)]
+
+    def stop(done, total):
+        if done >= 6:
+            raise KeyboardInterrupt
+
+    with pytest.raises(gm.Interrupted) as info:
+        gm.ensemble("horse", 1.5, n=10, t_end=100, chunk=3, progress=stop)
+    assert len(info.value.partial) == 6
+    full = gm.ensemble("horse", 1.5, n=10, t_end=100)
+    np.testing.assert_array_equal(info.value.partial.raw["state"], full.raw["state"][:6])
+
+
+def test_event_buffer_overflow_shortens_window():
+    sim = gm.simulate("horse", 3.0, t_end=2000, window=1000, capacity=20, seed=1, record="none")
+    t0, t1 = sim._ens.analysis_window(0)
+    assert t0 > 1000.0 and t1 == 2000.0
+    assert sim.gait.gait == "bound"
+    assert all(len(x) == 20 for x in sim.touchdowns)
+    assert all(n > 20 for n in sim._ens.raw["n_touchdown"][0])
