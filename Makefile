@@ -39,8 +39,9 @@ fmt: install
 	$(BIN)/ruff check --fix python tests
 	cargo fmt --all
 
-# Until the paper's reproduction lands (issue 3): the horse at ω = 0.7, 1.5, 3.0 with footfall plots.
-reproduce: demo
+# The main job: the paper reproduced claim by claim, in report/ (index.html, report.md, report.json, figures/).
+reproduce: install
+	$(BIN)/gaitmodes reproduce --out report
 
 demo: install
 	$(BIN)/gaitmodes demo --out demo

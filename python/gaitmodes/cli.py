@@ -298,6 +298,93 @@ def ensemble(
 
 
 @main.command()
+@click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
+@click.option("--sigma", type=float, default=0.01, show_default=True, help="noise intensity")
+@click.option("--seed", type=int, default=1, show_default=True)
+@click.option("--rate", type=float, default=1e-4, show_default=True, help="dω/dt of the sweep")
+@click.option("--omega-min", type=float, default=0.35, show_default=True)
+@click.option("--omega-max", type=float, default=3.0, show_default=True)
+@click.option("--dt", type=float, default=0.01, show_default=True)
+@click.option("--method", type=METHOD_CHOICE, default="euler", show_default=True)
+@click.option("--width", type=float, default=200.0, show_default=True, help="analysis window")
+@click.option("--step", type=float, default=100.0, show_default=True, help="window spacing")
+@click.option("--init", "init", default="stance", show_default=True, help="as for simulate")
+@click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+@click.option("--plot", type=click.Path(dir_okay=False), help="sweep figure (.png/.svg/.pdf)")
+def hysteresis(
+    preset: str,
+    sigma: float,
+    seed: int,
+    rate: float,
+    omega_min: float,
+    omega_max: float,
+    dt: float,
+    method: str,
+    width: float,
+    step: float,
+    init: str,
+    sets: tuple[str, ...],
+    as_json: bool,
+    plot: str | None,
+) -> None:
+    """One up-and-down ω sweep: the gait along it and where it changes."""
+    from .hysteresis import hysteresis as run
+
+    over = parse_sets(sets)
+    over.pop("sigma", None)
+    [sweep] = run(
+        preset,
+        sigma=sigma,
+        seed=seed,
+        rate=rate,
+        omega_min=omega_min,
+        omega_max=omega_max,
+        dt=dt,
+        method=method,
+        width=width,
+        step=step,
+        init=parse_init(init),
+        record_every=10 if plot else None,
+        **over,
+    )
+    if plot:
+        from .plot import save, sweep_figure
+
+        stem, ext = plot.rsplit(".", 1) if "." in plot else (plot, "png")
+        save(sweep_figure(sweep, sweep.result[0]), stem, (f".{ext}",))
+    d = {**sweep.to_dict(), "dt": dt, "method": method, "rate": rate}
+    if as_json:
+        _emit_json(d)
+        return
+    click.echo(
+        f"{sweep.params.label()}: ω {omega_min:g} → {omega_max:g} → {omega_min:g} at rate "
+        f"{rate:g}, σ = {sigma:g}, {method}, dt = {dt:g}, seed {seed}"
+    )
+    for tr in sweep.transitions:
+        click.echo(f"  {tr.direction:>4}  ω = {tr.omega:.3f}  {tr.from_gait} → {tr.to_gait}")
+    for w in sweep.widths():
+        click.echo(f"  hysteresis {w['gaits']}: width {w['width']:.3f}")
+    if not sweep.transitions:
+        click.echo("  no transition between stable gaits")
+
+
+@main.command()
+@click.option("--out", type=click.Path(file_okay=False), default="report", show_default=True)
+@click.option("--quick", is_flag=True, help="reduced report in well under a minute")
+@click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
+def reproduce(out: str, quick: bool, progress: bool | None) -> None:
+    """Reproduce the paper claim by claim: HTML, Markdown, JSON and figures in OUT."""
+    from .reproduce import reproduce as run
+
+    show = sys.stderr.isatty() if progress is None else progress
+    data = run(out, quick=quick, progress=show)
+    for c in data["claims"]:
+        click.echo(f"{c['verdict']:>14}  {c['claim']}")
+    click.echo(f"report: {Path(out) / 'index.html'}  ({data['elapsed_s']} s)")
+
+
+@main.command()
 @click.option("--out", type=click.Path(file_okay=False), default="demo", show_default=True)
 @click.option("--t-end", type=float, default=10_000.0, show_default=True)
 def demo(out: str, t_end: float) -> None:

@@ -81,7 +81,7 @@ def footfall(
     fig, axes = plt.subplots(
         nrows,
         1,
-        figsize=(8, 3.2 if not modes else 4.6),
+        figsize=(8, 3.4 if not modes else 4.9),
         sharex=True,
         gridspec_kw={"height_ratios": [1.2, 1][:nrows]},
         squeeze=False,
@@ -115,3 +115,126 @@ def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
     fig = footfall(sim, **kwargs)
     fig.savefig(path, dpi=150)
     plt.close(fig)
+
+
+GAIT_COLORS = {
+    "bound": (0.85, 0.1, 0.1),
+    "trot": (0.1, 0.6, 0.1),
+    "pace": (0.1, 0.2, 0.85),
+}
+"""Stance colours of the sweep strips: fore and hind pairs each in phase (bound) red,
+diagonal pairs in phase (trot) green, left and right pairs in phase (pace) blue;
+every other gait black."""
+
+GAIT_ORDER = (
+    "stand",
+    "walk",
+    "trot",
+    "pace",
+    "half-bound",
+    "bound",
+    "pronk",
+    "transverse-gallop",
+    "rotary-gallop",
+    "irregular",
+)
+
+
+def _strip_image(stance: np.ndarray, colors: np.ndarray) -> np.ndarray:
+    """RGB image (legs, samples, 3): swing white, stance in the sample's colour."""
+    img = np.ones((stance.shape[1], stance.shape[0], 3))
+    for i in range(stance.shape[1]):
+        img[i][stance[:, i]] = colors[stance[:, i]]
+    return img
+
+
+def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Figure:
+    """Draw the paper's Fig. 1i/j for one sweep.
+
+    Up and down footfall strips against ω, the gait label along the sweep, and
+    the body-mode amplitudes.
+
+    Parameters
+    ----------
+    sweep : gaitmodes.hysteresis.Sweep
+        The windowed analysis of the sweep.
+    sim : Simulation
+        The same run with recorded states (for the strips and amplitudes).
+    """
+    plt = _pyplot()
+    t, stance = sim.t, sim.stance
+    omega = sim.schedule(t)
+    # Colour of each sample: the label of the analysis window around it.
+    win_t = sweep.t_mid
+    idx = np.clip(np.searchsorted(win_t, t), 0, len(win_t) - 1)
+    lab = np.array(sweep.labels, dtype=object)[idx]
+    colors = np.array([GAIT_COLORS.get(x, (0.0, 0.0, 0.0)) for x in lab])
+    up = t <= sweep.t_turn
+    down = ~up
+    w_lo, w_hi = float(omega.min()), float(omega.max())
+    fig, axes = plt.subplots(
+        4, 1, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.1, 1.1]}
+    )
+    for ax, sel, name in ((axes[0], up, "ω rising"), (axes[1], down, "ω falling")):
+        st, col = stance[sel], colors[sel]
+        if name == "ω falling":
+            st, col = st[::-1], col[::-1]
+        ax.imshow(
+            _strip_image(st, col),
+            aspect="auto",
+            interpolation="antialiased",
+            extent=(w_lo, w_hi, len(LEGS) - 0.5, -0.5),
+        )
+        ax.set_yticks(range(len(LEGS)), LEGS)
+        ax.set_ylabel(name, fontsize=9)
+    ax = axes[2]
+    ypos = {g: k for k, g in enumerate(GAIT_ORDER)}
+    lab_w = np.array(sweep.labels, dtype=object)
+    for direction, marker, dy in (("up", "^", 0.2), ("down", "v", -0.2)):
+        sel = sweep.direction == direction
+        ys = np.array([ypos[g] for g in lab_w[sel]]) + dy
+        cs = [GAIT_COLORS.get(g, (0.3, 0.3, 0.3)) for g in lab_w[sel]]
+        ax.scatter(sweep.omega_mid[sel], ys, c=cs, marker=marker, s=10, label=f"ω {direction}")
+    used = sorted({ypos[g] for g in lab_w})
+    ax.set_yticks(used, [GAIT_ORDER[k] for k in used])
+    ax.set_ylabel("gait")
+    ax.legend(loc="lower right", fontsize=8)
+    for tr in sweep.transitions:
+        ax.axvline(tr.omega, color="0.7", lw=0.8, ls="-" if tr.direction == "up" else "--")
+    ax = axes[3]
+    for x, name in enumerate(MODES):
+        for direction, ls in (("up", "-"), ("down", "--")):
+            sel = sweep.direction == direction
+            ax.plot(
+                sweep.omega_mid[sel],
+                sweep.mode_amplitude[sel, x],
+                ls=ls,
+                color=MODE_COLORS[name],
+                lw=1,
+                label=f"μ_{name} {direction}",
+            )
+    ax.set_ylabel("mode amplitude")
+    ax.set_xlabel("ω")
+    ax.legend(fontsize=7, ncol=3, loc="upper left")
+    ax.set_xlim(w_lo, w_hi)
+    fig.suptitle(
+        title
+        or (
+            f"{sweep.params.label()}: ω {w_lo:g} → {w_hi:g} → {w_lo:g}, σ = {sweep.sigma:g}, "
+            f"{sim.spec.method}, dt = {sim.spec.dt:g}"
+        ),
+        fontsize=10,
+    )
+    fig.tight_layout()
+    return fig
+
+
+def save(fig: Figure, stem: str, formats: tuple[str, ...] = (".png", ".svg")) -> list[str]:
+    """Save a figure in several formats and close it; returns the paths."""
+    plt = _pyplot()
+    paths = []
+    for ext in formats:
+        fig.savefig(stem + ext, dpi=130)
+        paths.append(stem + ext)
+    plt.close(fig)
+    return paths

@@ -72,7 +72,7 @@ def run_spec(
     dt: float,
     t_end: float,
     window: float | None,
-    record: str,
+    record: str | float,
     record_every: int,
     capacity: int | None,
     seed: int,
@@ -94,11 +94,20 @@ def run_spec(
         raise ConfigError(f"window = {window}: allowed 0 < window <= t_end = {t_end}")
     w_steps = min(n_steps, round(window / dt))
     w_start = n_steps - max(w_steps, 1)
-    if record not in ("window", "all", "none"):
-        raise ConfigError(f"record = {record!r}: allowed 'window', 'all', 'none'")
     if int(record_every) != record_every or record_every < 1:
         raise ConfigError(f"record_every = {record_every}: allowed an integer >= 1")
-    rec_start = {"window": w_start, "all": 0, "none": None}[record]
+    if isinstance(record, str):
+        if record not in ("window", "all", "none"):
+            raise ConfigError(
+                f"record = {record!r}: allowed 'window', 'all', 'none', or a time span"
+            )
+        rec_start = {"window": w_start, "all": 0, "none": None}[record]
+    else:
+        span = _positive("record", record)
+        if span > t_end + 1e-12:
+            raise ConfigError(f"record = {span}: allowed a span 0 < record <= t_end = {t_end}")
+        rec_start = n_steps - min(n_steps, round(span / dt))
+        record = f"last {span:g}"
     if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < 2**64):
         raise ConfigError(f"seed = {seed!r}: allowed an integer in [0, 2**64)")
     for p in params:
@@ -242,7 +251,7 @@ def ensemble(
     seed: int = 0,
     init: Any = "random",
     window: float | None = None,
-    record: str = "none",
+    record: str | float = "none",
     record_every: int = 1,
     capacity: int | None = None,
     first_id: int = 0,
@@ -273,8 +282,9 @@ def ensemble(
         to a value (e.g. ``3*np.pi/2``), 4 phases, a 10-state, or one row per trajectory.
     window : float, optional
         Analyse the last ``window`` time units (default 300, or the whole run if shorter).
-    record : {"none", "window", "all"}
-        Which states to keep (``record_every`` decimates).
+    record : {"none", "window", "all"} or float
+        Which states to keep: none, the analysis window, everything, or the last
+        ``record`` time units (``record_every`` decimates).
     capacity : int, optional
         Events kept per leg and kind (the most recent; counts stay exact).
     first_id : int
@@ -426,7 +436,7 @@ def simulate(
     seed: int = 0,
     init: Any = "random",
     window: float | None = None,
-    record: str = "window",
+    record: str | float = "window",
     record_every: int = 1,
     capacity: int | None = None,
     trajectory_id: int = 0,

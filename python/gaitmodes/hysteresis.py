@@ -1,0 +1,287 @@
+r"""Up-and-down ω sweeps (the paper's Fig. 1i–j) and the gait transitions along them.
+
+A sweep starts from all phases equal (``θ_i = 3π/2`` by default), raises ω
+linearly from ``omega_min`` to ``omega_max`` at ``rate`` and lowers it back.
+From exactly equal phases at σ = 0 nothing breaks the left–right and
+fore–hind symmetry (every mode's forcing :math:`\sum_i n_{iX}\sin\theta_i`
+cancels), so the legs stay together; a small noise σ selects the gaits.
+
+The gait is read in windows of ``width`` time units every ``step`` (see
+:func:`gaitmodes.gait.gait_along`). A *transition* is a change between two
+stable labels: runs of one label shorter than ``min_windows`` windows and
+``irregular`` windows in between are skipped; its ω is the ω midway between
+the last window of the old gait and the first window of the new one.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .gait import GaitSummary, gait_along
+from .model import ConfigError, Params, as_params
+from .result import Ensemble, Simulation
+from .schedule import Schedule
+from .simulate import ensemble
+
+__all__ = ["Sweep", "Transition", "find_transitions", "hysteresis"]
+
+
+@dataclass(frozen=True)
+class Transition:
+    """A change of gait along a sweep."""
+
+    direction: str
+    omega: float
+    from_gait: str
+    to_gait: str
+    t: float
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready dict with keys ``direction, omega, from, to, t``."""
+        return {
+            "direction": self.direction,
+            "omega": self.omega,
+            "from": self.from_gait,
+            "to": self.to_gait,
+            "t": self.t,
+        }
+
+
+@dataclass
+class Sweep:
+    """One up-and-down sweep of one trajectory: windows, labels, transitions."""
+
+    params: Params
+    schedule: Schedule
+    sigma: float
+    seed: int
+    trajectory_id: int
+    t_turn: float
+    windows: list[GaitSummary]
+    t_mid: np.ndarray
+    omega_mid: np.ndarray
+    mode_amplitude: np.ndarray
+    transitions: list[Transition]
+    result: Ensemble
+    index: int
+
+    @property
+    def labels(self) -> list[str]:
+        """Gait label of each window."""
+        return [w.gait for w in self.windows]
+
+    @property
+    def direction(self) -> np.ndarray:
+        """``"up"`` or ``"down"`` for each window."""
+        return np.where(self.t_mid <= self.t_turn, "up", "down")
+
+    def widths(self) -> list[dict[str, Any]]:
+        """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
+        out = []
+        downs = [x for x in self.transitions if x.direction == "down"]
+        for up in (x for x in self.transitions if x.direction == "up"):
+            back = [d for d in downs if d.from_gait == up.to_gait and d.to_gait == up.from_gait]
+            if back:
+                d = back[0]
+                out.append(
+                    {
+                        "gaits": f"{up.from_gait}/{up.to_gait}",
+                        "omega_up": up.omega,
+                        "omega_down": d.omega,
+                        "width": up.omega - d.omega,
+                    }
+                )
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary: transitions, windowed labels, loop widths."""
+        return {
+            "preset": self.params.label(),
+            "params": self.params.as_dict(),
+            "omega": self.schedule.to_json(),
+            "sigma": self.sigma,
+            "seed": self.seed,
+            "trajectory_id": self.trajectory_id,
+            "transitions": [x.to_dict() for x in self.transitions],
+            "hysteresis": self.widths(),
+            "windows": [
+                {"t": float(t), "omega": float(w), "direction": str(d), "gait": g}
+                for t, w, d, g in zip(
+                    self.t_mid, self.omega_mid, self.direction, self.labels, strict=True
+                )
+            ],
+        }
+
+
+def find_transitions(
+    t_mid: np.ndarray,
+    omega_mid: np.ndarray,
+    labels: list[str],
+    t_turn: float,
+    *,
+    min_windows: int = 3,
+) -> list[Transition]:
+    """Transitions between stable gaits, separately on the up and the down leg."""
+    out: list[Transition] = []
+    for direction, sel in (("up", t_mid <= t_turn), ("down", t_mid > t_turn)):
+        idx = np.flatnonzero(sel)
+        runs: list[tuple[str, int, int]] = []  # label, first, last window index
+        for j in idx:
+            lab = labels[j]
+            if runs and runs[-1][0] == lab and runs[-1][2] == j - 1:
+                runs[-1] = (lab, runs[-1][1], j)
+            else:
+                runs.append((lab, j, j))
+        stable = [r for r in runs if r[0] != "irregular" and (r[2] - r[1] + 1) >= min_windows]
+        for a, b in itertools.pairwise(stable):
+            if a[0] == b[0]:
+                continue
+            out.append(
+                Transition(
+                    direction=direction,
+                    omega=float(0.5 * (omega_mid[a[2]] + omega_mid[b[1]])),
+                    from_gait=a[0],
+                    to_gait=b[0],
+                    t=float(0.5 * (t_mid[a[2]] + t_mid[b[1]])),
+                )
+            )
+    return out
+
+
+def hysteresis(
+    model: Params | str = "horse",
+    *,
+    sigma: float = 0.01,
+    seeds: int = 1,
+    seed: int = 1,
+    first_id: int = 0,
+    rate: float = 1e-4,
+    omega_min: float = 0.35,
+    omega_max: float = 3.0,
+    init: Any = 1.5 * math.pi,
+    dt: float = 0.01,
+    method: str = "euler",
+    width: float = 200.0,
+    step: float = 100.0,
+    min_windows: int = 3,
+    record_every: int | None = None,
+    threads: int = 0,
+    progress: Any = False,
+    **overrides: Any,
+) -> list[Sweep]:
+    """Run up-and-down sweeps, one per trajectory, all in one batch.
+
+    Parameters
+    ----------
+    model : str or Params
+        Preset name or parameters.
+    sigma : float
+        Noise intensity (needed to leave the symmetric state; see module docs).
+    seeds : int
+        How many sweeps, with trajectory ids ``first_id .. first_id + seeds - 1``.
+    seed : int
+        Seed of the noise (each trajectory id draws its own noise from it).
+    first_id : int
+        Id of the first sweep.
+    rate, omega_min, omega_max : float
+        The ω schedule: up at ``rate`` from ``omega_min`` to ``omega_max``, then down.
+    init : float or array
+        Initial phases (default all 3π/2, as the paper).
+    dt, method : float, str
+        Step and integrator.
+    width, step : float
+        Analysis windows along the sweep.
+    min_windows : int
+        Windows a gait must hold to count as reached.
+    record_every : int, optional
+        Also record states every this many steps (for drawing the sweep).
+    threads, progress
+        As for :func:`gaitmodes.ensemble`.
+    **overrides
+        Model parameter overrides.
+
+    Returns
+    -------
+    list of Sweep
+
+    Examples
+    --------
+    >>> [s] = hysteresis("horse", rate=1e-3, seed=1)
+    >>> [(x.direction, x.from_gait, x.to_gait) for x in s.transitions][:2]
+    [('up', 'walk', 'trot'), ('up', 'trot', 'bound')]
+    """
+    params = as_params(model, {**overrides, "sigma": sigma})
+    sched = Schedule.up_down(omega_min, omega_max, rate)
+    t_turn = float(sched.times[1])
+    t_end = float(sched.times[-1])
+    # A whole number of steps: round the end of the sweep to the step.
+    t_end = round(t_end / dt) * dt
+    if not (isinstance(seeds, int) and seeds >= 1):
+        raise ConfigError(f"seeds = {seeds!r}: allowed an integer >= 1")
+    if not (width > 0 and step > 0 and width < t_turn):
+        raise ConfigError(f"width = {width}, step = {step}: allowed 0 < width < {t_turn}, step > 0")
+    capacity = math.ceil(t_end * (omega_max + 2.0) / (2 * math.pi) * 1.2) + 64
+    ens = ensemble(
+        params,
+        sched,
+        n=seeds,
+        t_end=t_end,
+        dt=dt,
+        method=method,
+        seed=seed,
+        init=init,
+        window=t_end,
+        record="all" if record_every else "none",
+        record_every=record_every or 1,
+        capacity=capacity,
+        first_id=first_id,
+        threads=threads,
+        progress=progress,
+        chunk=1 if progress else None,
+    )
+    sweeps = []
+    for j in range(seeds):
+        td, lo = ens.events(j)
+        windows = gait_along(td, lo, 0.0, t_end, width, step)
+        t_mid = np.array([0.5 * (w.window[0] + w.window[1]) for w in windows])
+        omega_mid = sched(t_mid)
+        amp = (
+            _mode_amplitude_along(ens[j], t_mid, width)
+            if record_every
+            else np.full((len(t_mid), 3), np.nan)
+        )
+        sweeps.append(
+            Sweep(
+                params=params,
+                schedule=sched,
+                sigma=sigma,
+                seed=seed,
+                trajectory_id=first_id + j,
+                t_turn=t_turn,
+                windows=windows,
+                t_mid=t_mid,
+                omega_mid=omega_mid,
+                mode_amplitude=amp,
+                transitions=find_transitions(
+                    t_mid, omega_mid, [w.gait for w in windows], t_turn, min_windows=min_windows
+                ),
+                result=ens,
+                index=j,
+            )
+        )
+    return sweeps
+
+
+def _mode_amplitude_along(sim: Simulation, t_mid: np.ndarray, width: float) -> np.ndarray:
+    t, mu = sim.t, sim.mu
+    out = np.full((len(t_mid), 3), np.nan)
+    for j, tm in enumerate(t_mid):
+        sel = (t >= tm - width / 2) & (t <= tm + width / 2)
+        if sel.sum() > 1:
+            out[j] = np.ptp(mu[sel], axis=0) / 2
+    return out
