@@ -360,7 +360,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
         "stand-omega0",
         "with ω = 0 every leg settles into stance at θ = 3π/2",
         "θ_i → 3π/2",
-        f"all runs stand still ({dict(Counter(ens.labels))}); all four legs at 3π/2 in "
+        f"all runs stand still ({_fmt_count(Counter(ens.labels))}); all four legs at 3π/2 in "
         f"{all_stance} of {len(final)} random starts; the others hold "
         + (
             ", ".join(f"{k} leg(s) lifted at θ = π/2 ({v} runs)" for k, v in sorted(lifted.items()))
