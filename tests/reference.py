@@ -32,7 +32,8 @@ def philox(ctr: list[int], key: list[int]) -> list[int]:
 
 
 def _unit(hi: int, lo: int) -> float:
-    return float((hi << 21) ^ (lo >> 11)) / 2.0**53
+    # 52 random bits: the top 52 of the 64-bit word hi:lo.
+    return float(((hi << 32) | lo) >> 12) / 2.0**52
 
 
 def normals(seed: int, traj: int, step: int) -> np.ndarray:

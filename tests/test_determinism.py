@@ -70,3 +70,28 @@ def test_seed_and_id_change_the_noise():
     b = gm.ensemble("horse", 1.5, **{**KW, "seed": 8}).raw["state"]
     assert not np.array_equal(a, b)
     assert len({tuple(r) for r in a}) == len(a)
+
+
+SIMD_SCRIPT = """
+import sys, numpy as np, gaitmodes as gm
+e = gm.ensemble("horse", 1.5, n=37, t_end=200.0, window=100.0, seed=3, sigma=0.05, method=sys.argv[2])
+np.save(sys.argv[1], np.concatenate([e.raw["state"].ravel(), e.raw["touchdown"].ravel()]))
+"""
+
+
+def test_instruction_sets_give_the_same_bits(tmp_path):
+    # The kernel is compiled for AVX-512, AVX2 and baseline x86-64 with
+    # different block widths; each lane's arithmetic is the same.
+    import os
+    import subprocess
+    import sys
+
+    for method in ("euler", "heun"):
+        outs = []
+        for level in ("generic", "avx2", "avx512"):
+            path = tmp_path / f"{level}-{method}.npy"
+            env = {**os.environ, "GAITMODES_SIMD": level}
+            subprocess.run([sys.executable, "-c", SIMD_SCRIPT, str(path), method], check=True, env=env)
+            outs.append(np.load(path))
+        for other in outs[1:]:
+            np.testing.assert_array_equal(outs[0].view(np.uint64), other.view(np.uint64))

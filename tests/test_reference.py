@@ -29,7 +29,7 @@ def test_philox_known_answers(ctr, key, out):
 )
 def test_normals_match_reference(seed, traj, step):
     np.testing.assert_allclose(
-        _engine.normals4(seed, traj, step), ref.normals(seed, traj, step), rtol=1e-13
+        _engine.normals4(seed, traj, step), ref.normals(seed, traj, step), rtol=2e-15, atol=1e-15
     )
 
 

@@ -1,14 +1,13 @@
 //! The batch engine: many trajectories in parallel, recorded states and/or
 //! online gait events with memory independent of the number of steps.
 
-use std::f64::consts::{PI, TAU};
+use ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewMut3, Axis};
+use rayon::prelude::*;
 
-use ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewMut2, Zip};
-
-use crate::integrate::{check_step, step, Method};
+use crate::integrate::{check_step, Method};
+use crate::kernel::{run_block, BlockIn};
 use crate::model::{ModelError, Params, DIM, LEGS, MODES};
-use crate::noise::normals4;
-use crate::schedule::{Cursor, Schedule};
+use crate::schedule::Schedule;
 
 /// Which states to keep: every `every`-th step from step `start` on, ending
 /// with the last step if it falls on that grid.
@@ -159,235 +158,6 @@ pub struct BatchOutput {
     pub mode_rms: Array2<f64>,
 }
 
-/// Online events of one leg kept in a ring buffer.
-struct Ring<'a> {
-    buf: ndarray::ArrayViewMut1<'a, f64>,
-    count: u64,
-}
-
-impl Ring<'_> {
-    #[inline(always)]
-    fn push(&mut self, t: f64) {
-        let cap = self.buf.len() as u64;
-        if cap > 0 {
-            self.buf[(self.count % cap) as usize] = t;
-        }
-        self.count += 1;
-    }
-
-    /// Rotate so that the oldest kept event comes first.
-    fn finish(&mut self) {
-        let cap = self.buf.len() as u64;
-        if cap > 0 && self.count > cap {
-            let start = (self.count % cap) as usize;
-            let v: Vec<f64> = self.buf.iter().copied().collect();
-            for j in 0..cap as usize {
-                self.buf[j] = v[(start + j) % cap as usize];
-            }
-        }
-    }
-}
-
-/// Integrate one trajectory. `rec` is `(R, DIM)`, `td` and `lo` are `(LEGS, K)`.
-///
-/// The phases are kept wrapped in `[0, 2π)` with an integer cycle count, so
-/// long runs lose no precision; events are the crossings of `θ = π` (touchdown)
-/// and `θ = 2π` (lift-off) in the forward direction, located inside the step
-/// by linear interpolation. A phase that slips backwards produces no event
-/// until it passes its last crossed level again.
-#[allow(clippy::too_many_arguments)]
-pub fn run_trajectory(
-    p: &Params,
-    s: &Schedule,
-    y0: &[f64; DIM],
-    traj: u32,
-    cfg: &RunConfig,
-    mut rec: ArrayViewMut2<f64>,
-    mut td: ArrayViewMut2<f64>,
-    mut lo: ArrayViewMut2<f64>,
-) -> Summary {
-    let dt = cfg.dt;
-    let noise = p.sigma * dt.sqrt();
-    let mut y = *y0;
-    let mut cycles = [0i64; LEGS];
-    let mut h_max = [0i64; LEGS];
-    for i in 0..LEGS {
-        let m = (y[i] / TAU).floor();
-        y[i] -= m * TAU;
-        cycles[i] = m as i64;
-        h_max[i] = 2 * cycles[i] + half_cycle(y[i]);
-    }
-    let (mut tds, mut los): (Vec<Ring>, Vec<Ring>) = (
-        td.outer_iter_mut()
-            .map(|buf| Ring { buf, count: 0 })
-            .collect(),
-        lo.outer_iter_mut()
-            .map(|buf| Ring { buf, count: 0 })
-            .collect(),
-    );
-    let w0 = cfg.stats.map(|st| st.start).unwrap_or(u64::MAX);
-    let mut in_stance = [false; LEGS];
-    let mut stance_since = [0.0; LEGS];
-    let mut stance_time = [0.0; LEGS];
-    let mut mode_min = [f64::INFINITY; MODES];
-    let mut mode_max = [f64::NEG_INFINITY; MODES];
-    let mut mode_sq = [0.0; MODES];
-    let mut samples = 0u64;
-    let mut status = status::OK;
-    let mut fail_time = f64::NAN;
-    let mut cursor = Cursor::default();
-    let mut dw = [0.0; LEGS];
-
-    let unwrapped = |y: &[f64; DIM], cycles: &[i64; LEGS]| {
-        let mut u = *y;
-        for i in 0..LEGS {
-            u[i] += cycles[i] as f64 * TAU;
-        }
-        u
-    };
-    let mut sample_modes = |y: &[f64; DIM]| {
-        for x in 0..MODES {
-            let m = y[LEGS + x];
-            mode_min[x] = mode_min[x].min(m);
-            mode_max[x] = mode_max[x].max(m);
-            mode_sq[x] += m * m;
-        }
-        samples += 1;
-    };
-    let (rec_start, rec_every) = cfg
-        .record
-        .map(|r| (r.start, r.every))
-        .unwrap_or((u64::MAX, 1));
-    let n_rec = rec.nrows() as u64;
-
-    let mut n_done = cfg.n_steps;
-    for n in 0..cfg.n_steps {
-        let t = n as f64 * dt;
-        if n >= rec_start && (n - rec_start).is_multiple_of(rec_every) {
-            let j = (n - rec_start) / rec_every;
-            if j < n_rec {
-                let u = unwrapped(&y, &cycles);
-                rec.row_mut(j as usize)
-                    .iter_mut()
-                    .zip(u)
-                    .for_each(|(r, v)| *r = v);
-            }
-        }
-        if n >= w0 {
-            if n == w0 {
-                for i in 0..LEGS {
-                    in_stance[i] = h_max[i] % 2 != 0;
-                    stance_since[i] = t;
-                }
-            }
-            sample_modes(&y);
-        }
-        if noise != 0.0 {
-            let z = normals4(cfg.seed, traj, n);
-            for i in 0..LEGS {
-                dw[i] = noise * z[i];
-            }
-        }
-        let old = y;
-        step(cfg.method, p, s, &mut cursor, t, dt, &mut y, &dw);
-        // Decaying body modes would otherwise fall into subnormal numbers, which
-        // are up to 100x slower on x86; values this small are zero for the model.
-        for v in &mut y[LEGS..] {
-            if v.abs() < FLUSH_BELOW {
-                *v = 0.0;
-            }
-        }
-        if !y.iter().all(|v| v.is_finite()) {
-            status = status::NON_FINITE;
-            fail_time = t + dt;
-            n_done = n;
-            break;
-        }
-        for i in 0..LEGS {
-            let h_new = 2 * cycles[i] + (y[i] / PI).floor() as i64;
-            while h_new > h_max[i] {
-                h_max[i] += 1;
-                if n >= w0 {
-                    let level = (h_max[i] - 2 * cycles[i]) as f64 * PI;
-                    let frac = ((level - old[i]) / (y[i] - old[i])).clamp(0.0, 1.0);
-                    let te = t + frac * dt;
-                    if h_max[i] % 2 != 0 {
-                        tds[i].push(te);
-                        in_stance[i] = true;
-                        stance_since[i] = te;
-                    } else {
-                        los[i].push(te);
-                        if in_stance[i] {
-                            stance_time[i] += te - stance_since[i];
-                        }
-                        in_stance[i] = false;
-                    }
-                }
-            }
-            let m = (y[i] / TAU).floor();
-            if m != 0.0 {
-                y[i] -= m * TAU;
-                cycles[i] += m as i64;
-            }
-        }
-    }
-    let t_final = n_done as f64 * dt;
-    if status == status::OK {
-        let n = cfg.n_steps;
-        if n >= rec_start && (n - rec_start).is_multiple_of(rec_every) {
-            let j = (n - rec_start) / rec_every;
-            if j < n_rec {
-                let u = unwrapped(&y, &cycles);
-                rec.row_mut(j as usize)
-                    .iter_mut()
-                    .zip(u)
-                    .for_each(|(r, v)| *r = v);
-            }
-        }
-        if n >= w0 {
-            sample_modes(&y);
-        }
-    }
-    if w0 <= n_done {
-        for i in 0..LEGS {
-            if in_stance[i] {
-                stance_time[i] += t_final - stance_since[i];
-            }
-        }
-    }
-    let mut summary = Summary {
-        status,
-        fail_time,
-        state: unwrapped(&y, &cycles),
-        n_touchdown: [0; LEGS],
-        n_liftoff: [0; LEGS],
-        stance_time,
-        mode_min: [f64::NAN; MODES],
-        mode_max: [f64::NAN; MODES],
-        mode_rms: [f64::NAN; MODES],
-    };
-    for i in 0..LEGS {
-        tds[i].finish();
-        los[i].finish();
-        summary.n_touchdown[i] = tds[i].count;
-        summary.n_liftoff[i] = los[i].count;
-    }
-    if samples > 0 {
-        for x in 0..MODES {
-            summary.mode_min[x] = mode_min[x];
-            summary.mode_max[x] = mode_max[x];
-            summary.mode_rms[x] = (mode_sq[x] / samples as f64).sqrt();
-        }
-    }
-    summary
-}
-
-/// `floor(θ/π)` for a wrapped phase in `[0, 2π)`: 0 in swing, 1 in stance.
-#[inline(always)]
-fn half_cycle(theta: f64) -> i64 {
-    (theta / PI).floor() as i64
-}
-
 /// Trajectory inputs of a batch: one row of parameters, one schedule, one
 /// initial state and one id per trajectory. `params` and `schedules` may also
 /// hold a single entry shared by all.
@@ -507,25 +277,34 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
     let mut touchdown = Array3::from_elem((b, LEGS, cap), f64::NAN);
     let mut liftoff = Array3::from_elem((b, LEGS, cap), f64::NAN);
     let pick = |v: usize, j: usize| if v == 1 { 0 } else { j };
-    let summaries = Zip::indexed(records.outer_iter_mut())
-        .and(touchdown.outer_iter_mut())
-        .and(liftoff.outer_iter_mut())
-        .par_map_collect(|j, rec, td, lo| {
-            let mut y0 = [0.0; DIM];
-            y0.iter_mut()
-                .zip(batch.init.row(j))
-                .for_each(|(a, &v)| *a = v);
-            run_trajectory(
-                &batch.params[pick(batch.params.len(), j)],
-                &batch.schedules[pick(batch.schedules.len(), j)],
-                &y0,
-                batch.ids[j] as u32,
-                cfg,
-                rec,
-                td,
-                lo,
-            )
-        });
+    let simd = Simd::detect();
+    let lanes = simd.lanes();
+    let summaries: Vec<Summary> = records
+        .axis_chunks_iter_mut(Axis(0), lanes)
+        .into_par_iter()
+        .zip(touchdown.axis_chunks_iter_mut(Axis(0), lanes))
+        .zip(liftoff.axis_chunks_iter_mut(Axis(0), lanes))
+        .enumerate()
+        .map(|(c, ((rec, td), lo))| {
+            let j0 = c * lanes;
+            let len = rec.shape()[0];
+            let traj = |j: usize| {
+                let mut y0 = [0.0; DIM];
+                y0.iter_mut().zip(batch.init.row(j)).for_each(|(a, &v)| *a = v);
+                (
+                    &batch.params[pick(batch.params.len(), j)],
+                    &batch.schedules[pick(batch.schedules.len(), j)],
+                    y0,
+                    batch.ids[j] as u32,
+                )
+            };
+            simd.run(j0, len, &traj, cfg, rec, td, lo)
+        })
+        .collect::<Vec<_>>()
+        .into_iter()
+        .flatten()
+        .collect();
+    let summaries = ndarray::Array1::from(summaries);
     let mut out = BatchOutput {
         status: summaries.mapv(|s| s.status),
         fail_time: summaries.mapv(|s| s.fail_time),
@@ -579,4 +358,145 @@ pub fn run_batch_threads(
         .build()
         .map_err(|e| ModelError::Shape(format!("could not start {threads} threads: {e}")))?;
     pool.install(|| run_batch(batch, cfg))
+}
+
+/// The instruction set the kernel runs on; every choice gives the same bits.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Simd {
+    /// Baseline x86-64 / any architecture, blocks of 4 lanes.
+    Generic,
+    /// AVX2, blocks of 8 lanes.
+    Avx2,
+    /// AVX-512 (F, DQ, VL), blocks of 16 lanes.
+    Avx512,
+}
+
+type TrajFn<'f, 'a> = dyn Fn(usize) -> (&'a Params, &'a Schedule, [f64; DIM], u32) + Sync + 'f;
+
+impl Simd {
+    /// The best level this CPU has, unless `GAITMODES_SIMD` (`generic`, `avx2`,
+    /// `avx512`) asks for a lower one.
+    pub fn detect() -> Self {
+        let best = Self::best();
+        match std::env::var("GAITMODES_SIMD").as_deref() {
+            Ok("generic") => Simd::Generic,
+            Ok("avx2") if best != Simd::Generic => Simd::Avx2,
+            _ => best,
+        }
+    }
+
+    fn best() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if is_x86_feature_detected!("avx512f")
+                && is_x86_feature_detected!("avx512dq")
+                && is_x86_feature_detected!("avx512vl")
+            {
+                return Simd::Avx512;
+            }
+            if is_x86_feature_detected!("avx2") {
+                return Simd::Avx2;
+            }
+        }
+        Simd::Generic
+    }
+
+    /// Trajectories per block.
+    pub fn lanes(self) -> usize {
+        match self {
+            Simd::Avx512 => 16,
+            Simd::Avx2 => 8,
+            Simd::Generic => 4,
+        }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        self,
+        j0: usize,
+        len: usize,
+        traj: &TrajFn<'_, '_>,
+        cfg: &RunConfig,
+        rec: ArrayViewMut3<f64>,
+        td: ArrayViewMut3<f64>,
+        lo: ArrayViewMut3<f64>,
+    ) -> Vec<Summary> {
+        match self {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: detect() chose this level only if the CPU has the features.
+            Simd::Avx512 => unsafe { chunk_avx512(j0, len, traj, cfg, rec, td, lo) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: as above.
+            Simd::Avx2 => unsafe { chunk_avx2(j0, len, traj, cfg, rec, td, lo) },
+            _ => chunk::<4>(j0, len, traj, cfg, rec, td, lo),
+        }
+    }
+}
+
+/// A chunk of trajectories: one full block of `L` lanes, or single lanes for a
+/// short last chunk (a trajectory's bits do not depend on its block).
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn chunk<const L: usize>(
+    j0: usize,
+    len: usize,
+    traj: &TrajFn<'_, '_>,
+    cfg: &RunConfig,
+    mut rec: ArrayViewMut3<f64>,
+    mut td: ArrayViewMut3<f64>,
+    mut lo: ArrayViewMut3<f64>,
+) -> Vec<Summary> {
+    if len == L {
+        let lanes: [_; L] = std::array::from_fn(|l| traj(j0 + l));
+        let input = BlockIn {
+            params: std::array::from_fn(|l| lanes[l].0),
+            schedules: std::array::from_fn(|l| lanes[l].1),
+            init: std::array::from_fn(|l| lanes[l].2),
+            ids: std::array::from_fn(|l| lanes[l].3),
+        };
+        return run_block::<L>(&input, cfg, rec, td, lo).to_vec();
+    }
+    (0..len)
+        .map(|l| {
+            let (p, s, y0, id) = traj(j0 + l);
+            let input = BlockIn {
+                params: [p],
+                schedules: [s],
+                init: [y0],
+                ids: [id],
+            };
+            let r = ndarray::s![l..l + 1, .., ..];
+            run_block::<1>(&input, cfg, rec.slice_mut(r), td.slice_mut(r), lo.slice_mut(r))[0]
+        })
+        .collect()
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn chunk_avx512(
+    j0: usize,
+    len: usize,
+    traj: &TrajFn<'_, '_>,
+    cfg: &RunConfig,
+    rec: ArrayViewMut3<f64>,
+    td: ArrayViewMut3<f64>,
+    lo: ArrayViewMut3<f64>,
+) -> Vec<Summary> {
+    chunk::<16>(j0, len, traj, cfg, rec, td, lo)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn chunk_avx2(
+    j0: usize,
+    len: usize,
+    traj: &TrajFn<'_, '_>,
+    cfg: &RunConfig,
+    rec: ArrayViewMut3<f64>,
+    td: ArrayViewMut3<f64>,
+    lo: ArrayViewMut3<f64>,
+) -> Vec<Summary> {
+    chunk::<8>(j0, len, traj, cfg, rec, td, lo)
 }

@@ -28,9 +28,11 @@
 
 pub mod engine;
 pub mod integrate;
+mod kernel;
 pub mod model;
 pub mod noise;
 pub mod schedule;
+pub mod vmath;
 
 pub use engine::{run_batch, run_batch_threads, Batch, BatchOutput, Record, RunConfig, Stats};
 pub use integrate::Method;

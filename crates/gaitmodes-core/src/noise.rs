@@ -19,12 +19,6 @@ const W1: u32 = 0xBB67_AE85;
 /// Step index reserved for the initial-phase draw.
 pub const INIT_STEP: u64 = u64::MAX;
 
-#[inline(always)]
-fn mulhilo(a: u32, b: u32) -> (u32, u32) {
-    let p = (a as u64) * (b as u64);
-    ((p >> 32) as u32, p as u32)
-}
-
 /// One Philox4x32 block with 10 rounds.
 ///
 /// ```
@@ -34,6 +28,13 @@ fn mulhilo(a: u32, b: u32) -> (u32, u32) {
 /// ```
 #[inline]
 pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
+    let out = philox_lanes::<1>([[ctr[0]], [ctr[1]], [ctr[2]], [ctr[3]]], key);
+    [out[0][0], out[1][0], out[2][0], out[3][0]]
+}
+
+/// Philox4x32-10 on `L` counters at once (one per lane, same key).
+#[inline(always)]
+pub fn philox_lanes<const L: usize>(ctr: [[u32; L]; 4], key: [u32; 2]) -> [[u32; L]; 4] {
     let mut c = ctr;
     let mut k = key;
     for round in 0..10 {
@@ -41,52 +42,66 @@ pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
             k[0] = k[0].wrapping_add(W0);
             k[1] = k[1].wrapping_add(W1);
         }
-        let (hi0, lo0) = mulhilo(M0, c[0]);
-        let (hi1, lo1) = mulhilo(M1, c[2]);
-        c = [hi1 ^ c[1] ^ k[0], lo1, hi0 ^ c[3] ^ k[1], lo0];
+        let mut next = [[0u32; L]; 4];
+        for l in 0..L {
+            let p0 = (M0 as u64) * (c[0][l] as u64);
+            let p1 = (M1 as u64) * (c[2][l] as u64);
+            next[0][l] = ((p1 >> 32) as u32) ^ c[1][l] ^ k[0];
+            next[1][l] = p1 as u32;
+            next[2][l] = ((p0 >> 32) as u32) ^ c[3][l] ^ k[1];
+            next[3][l] = p0 as u32;
+        }
+        c = next;
     }
     c
 }
 
-/// A uniform in `[0, 1)` with 53 random bits from two 32-bit words.
+/// A uniform in `[0, 1)` with 52 random bits from two 32-bit words, built from
+/// the bits of a double in [1, 2) (no integer-to-float conversion, so it
+/// vectorises on every instruction set).
 #[inline(always)]
 pub fn unit_f64(hi: u32, lo: u32) -> f64 {
-    let bits = ((hi as u64) << 21) ^ ((lo as u64) >> 11);
-    bits as f64 * (1.0 / 9_007_199_254_740_992.0)
+    let bits = (((hi as u64) << 32) | lo as u64) >> 12;
+    f64::from_bits(0x3ff0_0000_0000_0000 | bits) - 1.0
 }
 
-/// The key and counter of one block.
+/// Four standard normals per lane for `(seed, trajectory, step)`, one per leg.
+///
+/// Box–Muller on two Philox blocks (sub-counters 0 and 1): block words
+/// `(w0, w1)` give `u1 = 1 - U`, `(w2, w3)` give `u2`, and the pair
+/// `√(−2 ln u1)·(cos 2πu2, sin 2πu2)` feeds legs (0, 1) from block 0 and
+/// legs (2, 3) from block 1.
 #[inline(always)]
-fn block(seed: u64, traj: u32, step: u64, sub: u32) -> [u32; 4] {
-    philox4x32_10(
-        [step as u32, (step >> 32) as u32, traj, sub],
-        [seed as u32, (seed >> 32) as u32],
-    )
-}
-
-/// Two standard normals by Box–Muller from one Philox block.
-#[inline(always)]
-fn box_muller(w: [u32; 4]) -> (f64, f64) {
-    // 1 - u lies in (0, 1], so the logarithm is finite.
-    let u1 = 1.0 - unit_f64(w[0], w[1]);
-    let u2 = unit_f64(w[2], w[3]);
-    let r = (-2.0 * u1.ln()).sqrt();
-    let (s, c) = (TAU * u2).sin_cos();
-    (r * c, r * s)
+pub fn normals_lanes<const L: usize>(seed: u64, trajs: &[u32; L], step: u64) -> [[f64; L]; 4] {
+    let key = [seed as u32, (seed >> 32) as u32];
+    let mut out = [[0.0; L]; 4];
+    for sub in 0..2u32 {
+        let w = philox_lanes::<L>([[step as u32; L], [(step >> 32) as u32; L], *trajs, [sub; L]], key);
+        for l in 0..L {
+            let u1 = 1.0 - unit_f64(w[0][l], w[1][l]);
+            let u2 = unit_f64(w[2][l], w[3][l]);
+            let r = (-2.0 * crate::vmath::ln(u1)).sqrt();
+            let (s, c) = crate::vmath::sin_cos(TAU * u2);
+            out[2 * sub as usize][l] = r * c;
+            out[2 * sub as usize + 1][l] = r * s;
+        }
+    }
+    out
 }
 
 /// Four independent standard normals for `(seed, trajectory, step)`, one per leg.
 #[inline]
 pub fn normals4(seed: u64, traj: u32, step: u64) -> [f64; 4] {
-    let (a, b) = box_muller(block(seed, traj, step, 0));
-    let (c, d) = box_muller(block(seed, traj, step, 1));
-    [a, b, c, d]
+    let z = normals_lanes::<1>(seed, &[traj], step);
+    [z[0][0], z[1][0], z[2][0], z[3][0]]
 }
 
 /// Four initial phases, uniform in `[0, 2π)`, for `(seed, trajectory)`.
 pub fn initial_phases(seed: u64, traj: u32) -> [f64; 4] {
-    let w0 = block(seed, traj, INIT_STEP, 0);
-    let w1 = block(seed, traj, INIT_STEP, 1);
+    let key = [seed as u32, (seed >> 32) as u32];
+    let ctr = |sub| [INIT_STEP as u32, (INIT_STEP >> 32) as u32, traj, sub];
+    let w0 = philox4x32_10(ctr(0), key);
+    let w1 = philox4x32_10(ctr(1), key);
     [
         TAU * unit_f64(w0[0], w0[1]),
         TAU * unit_f64(w0[2], w0[3]),
