@@ -29,14 +29,14 @@ test-python: install
 	$(BIN)/pytest -q
 
 lint: install
-	$(BIN)/ruff format --check python tests
-	$(BIN)/ruff check python tests
+	$(BIN)/ruff format --check python tests benches
+	$(BIN)/ruff check python tests benches
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 fmt: install
-	$(BIN)/ruff format python tests
-	$(BIN)/ruff check --fix python tests
+	$(BIN)/ruff format python tests benches
+	$(BIN)/ruff check --fix python tests benches
 	cargo fmt --all
 
 # The main job: the paper reproduced claim by claim, in report/ (index.html, report.md, report.json, figures/).
@@ -45,6 +45,12 @@ reproduce: install
 
 demo: install
 	$(BIN)/gaitmodes demo --out demo
+
+# Side-by-side benchmarks (not part of `make test`, which runs only a smoke check).
+bench: install
+	$(BIN)/pip install --quiet -r benches/requirements.txt
+	cargo bench -p gaitmodes-core
+	$(BIN)/python benches/run.py --write benches/RESULTS.md
 
 clean:
 	rm -rf target $(VENV) demo report python/gaitmodes/*.so

@@ -91,7 +91,9 @@ def test_instruction_sets_give_the_same_bits(tmp_path):
         for level in ("generic", "avx2", "avx512"):
             path = tmp_path / f"{level}-{method}.npy"
             env = {**os.environ, "GAITMODES_SIMD": level}
-            subprocess.run([sys.executable, "-c", SIMD_SCRIPT, str(path), method], check=True, env=env)
+            subprocess.run(
+                [sys.executable, "-c", SIMD_SCRIPT, str(path), method], check=True, env=env
+            )
             outs.append(np.load(path))
         for other in outs[1:]:
             np.testing.assert_array_equal(outs[0].view(np.uint64), other.view(np.uint64))
