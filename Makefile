@@ -51,6 +51,7 @@ bench: install
 	$(BIN)/pip install --quiet -r benches/requirements.txt
 	cargo bench -p gaitmodes-core
 	$(BIN)/python benches/run.py --write benches/RESULTS.md
+	$(BIN)/python benches/memory.py
 
 clean:
 	rm -rf target $(VENV) demo report python/gaitmodes/*.so

@@ -10,6 +10,10 @@ use gaitmodes_core::{Method, Params, Schedule, DIM};
 use ndarray::Array2;
 
 fn rate(b: usize, n_steps: u64, sigma: f64, threads: usize) -> f64 {
+    rate_with(b, n_steps, sigma, threads, true)
+}
+
+fn rate_with(b: usize, n_steps: u64, sigma: f64, threads: usize, stats: bool) -> f64 {
     let mut init = Array2::zeros((b, DIM));
     for j in 0..b {
         let ph = initial_phases(1, j as u32);
@@ -27,7 +31,7 @@ fn rate(b: usize, n_steps: u64, sigma: f64, threads: usize) -> f64 {
         n_steps,
         seed: 1,
         record: None,
-        stats: Some(Stats { start: n_steps / 2, capacity: 64 }),
+        stats: stats.then_some(Stats { start: n_steps / 2, capacity: 64 }),
     };
     let mut times: Vec<f64> = (0..5)
         .map(|_| {
@@ -53,5 +57,11 @@ fn main() {
                 println!("{b:>6} {sigma:>6} {th:>8} {r:>14.3e}");
             }
         }
+    }
+    println!("online events and statistics on vs off (B = 4096, all threads):");
+    for sigma in [0.0, 0.05] {
+        let on = rate_with(4096, 2_000, sigma, threads, true);
+        let off = rate_with(4096, 2_000, sigma, threads, false);
+        println!("  sigma {sigma}: on {on:.3e}, off {off:.3e}, slowdown {:.1} %", 100.0 * (off / on - 1.0));
     }
 }
