@@ -19,7 +19,11 @@ def child(n: int, t_end: float) -> None:
     import gaitmodes as gm
 
     gm.ensemble("horse", 1.5, n=n, t_end=t_end, window=50.0, sigma=0.05, capacity=32)
-    print(json.dumps({"t_end": t_end, "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}))
+    print(
+        json.dumps(
+            {"t_end": t_end, "peak_mib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+        )
+    )
 
 
 def main() -> None:
@@ -32,9 +36,16 @@ def main() -> None:
         return
     rows = []
     for t_end in (100.0, 1000.0):
-        out = subprocess.run([sys.executable, __file__, "--child", str(a.n), str(t_end)], capture_output=True, text=True, check=True)
+        out = subprocess.run(
+            [sys.executable, __file__, "--child", str(a.n), str(t_end)],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
         rows.append(json.loads(out.stdout))
-        print(f"n = {a.n}, t_end = {t_end:g} ({t_end / 0.01:.0f} steps): peak {rows[-1]['peak_mib']:.0f} MiB")
+        print(
+            f"n = {a.n}, t_end = {t_end:g} ({t_end / 0.01:.0f} steps): peak {rows[-1]['peak_mib']:.0f} MiB"
+        )
     print(f"ratio of peaks (10x the steps): {rows[1]['peak_mib'] / rows[0]['peak_mib']:.3f}")
 
 

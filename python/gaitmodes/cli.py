@@ -385,6 +385,72 @@ def reproduce(out: str, quick: bool, progress: bool | None) -> None:
 
 
 @main.command()
+@click.argument("spec_file", metavar="SPEC.toml", type=click.Path(exists=True, dir_okay=False))
+@click.option("--out", type=click.Path(file_okay=False), default="sweep", show_default=True)
+@click.option("--scheduler", help="address of a dask.distributed scheduler (tcp://host:8786)")
+@click.option("--workers", type=int, help="start a local dask.distributed cluster of N workers")
+@click.option("--resume", is_flag=True, help="finish a stopped sweep; recompute nothing stored")
+@click.option("--threads", type=int, default=0, show_default=True, help="engine threads (local)")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+@click.option("--plot", type=click.Path(dir_okay=False), help="gait map (.png/.svg)")
+@click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
+def sweep(
+    spec_file: str,
+    out: str,
+    scheduler: str | None,
+    workers: int | None,
+    resume: bool,
+    threads: int,
+    as_json: bool,
+    plot: str | None,
+    progress: bool | None,
+) -> None:
+    """Run the sweep of SPEC.toml into OUT/sweep.zarr (resumable; local or on Dask)."""
+    from collections import Counter
+
+    from .gait import GAITS
+    from .sweep import load_spec
+    from .sweep import sweep as run
+
+    if scheduler and workers:
+        raise ConfigError("--scheduler and --workers: give one or the other")
+    spec = load_spec(spec_file)
+    show = sys.stderr.isatty() if progress is None else progress
+    ds = run(
+        spec,
+        out,
+        resume=resume,
+        scheduler=scheduler,
+        workers=workers,
+        threads=threads,
+        progress=show,
+    )
+    codes = Counter(int(c) for c in ds["gait_code"].values.ravel())
+    summary = {
+        "out": str(Path(out) / "sweep.zarr"),
+        "dims": {k: len(v) for k, v in spec.axes().items()} | {"seed": spec.run.seeds},
+        "n_runs": spec.n_runs,
+        "gaits": {("not run" if c < 0 else GAITS[c]): n for c, n in sorted(codes.items())},
+        "failed": int((ds["status"].values == 1).sum()),
+        "spec_digest": spec.digest(),
+    }
+    if plot:
+        from .plot import gait_map_1d, gait_map_2d, save
+
+        axes = [k for k in spec.axes() if len(spec.axes()[k]) > 1]
+        fig = gait_map_2d(ds, axes[0], axes[1]) if len(axes) >= 2 else gait_map_1d(ds, axes[0])
+        stem, ext = plot.rsplit(".", 1) if "." in plot else (plot, "png")
+        save(fig, stem, (f".{ext}",))
+        summary["plot"] = plot
+    if as_json:
+        _emit_json(summary)
+        return
+    click.echo(f"{summary['n_runs']} runs -> {summary['out']}")
+    for g, n in summary["gaits"].items():
+        click.echo(f"  {g:>18}: {n / summary['n_runs']:.3f}")
+
+
+@main.command()
 @click.option("--out", type=click.Path(file_okay=False), default="demo", show_default=True)
 @click.option("--t-end", type=float, default=10_000.0, show_default=True)
 def demo(out: str, t_end: float) -> None:

@@ -238,3 +238,105 @@ def save(fig: Figure, stem: str, formats: tuple[str, ...] = (".png", ".svg")) ->
         paths.append(stem + ext)
     plt.close(fig)
     return paths
+
+
+def _gait_colors() -> dict[str, Any]:
+    plt = _pyplot()
+    cmap = plt.get_cmap("tab10")
+    from .gait import GAITS
+
+    return {g: cmap(i) for i, g in enumerate(GAITS)}
+
+
+def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
+    """Fraction of starts ending in each gait against ``x``, one panel per other grid value."""
+    from .sweep import gait_fractions
+
+    plt = _pyplot()
+    frac = gait_fractions(ds)
+    others = [d for d in frac.dims if d not in ("gait", x)]
+    stacked = frac.stack(panel=others) if others else frac.expand_dims(panel=[0])
+    n = stacked.sizes["panel"]
+    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.6), sharex=True, squeeze=False)
+    colors = _gait_colors()
+    for k in range(n):
+        ax = axes[k, 0]
+        sub = stacked.isel(panel=k)
+        for g in sub["gait"].values:
+            f = sub.sel(gait=g)
+            if float(f.max()) > 0:
+                ax.plot(sub[x], f, marker="o", ms=3, color=colors[str(g)], label=str(g))
+        label = ", ".join(f"{d} = {sub[d].item():g}" for d in others) if others else ""
+        ax.set_title(label, fontsize=9)
+        ax.set_ylabel("fraction")
+        ax.set_ylim(-0.03, 1.03)
+        ax.legend(fontsize=7, ncol=5, loc="upper center")
+    axes[-1, 0].set_xlabel(x)
+    fig.tight_layout()
+    return fig
+
+
+def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
+    """The most frequent gait on the (x, y) plane; opacity is its share of the starts."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.patches import Patch
+
+    from .sweep import gait_fractions
+
+    plt = _pyplot()
+    frac = gait_fractions(ds)
+    others = [d for d in frac.dims if d not in ("gait", x, y)]
+    if others:
+        frac = frac.isel({d: 0 for d in others})
+    frac = frac.transpose("gait", y, x).fillna(0)
+    best = frac.argmax("gait").values
+    share = frac.max("gait").values
+    colors = _gait_colors()
+    gaits = list(frac["gait"].values)
+    img = np.zeros((*best.shape, 4))
+    for iy in range(best.shape[0]):
+        for ix in range(best.shape[1]):
+            r, g, b, _ = to_rgba(colors[str(gaits[best[iy, ix]])])
+            img[iy, ix] = (r, g, b, 0.25 + 0.75 * share[iy, ix])
+    xs, ys = frac[x].values, frac[y].values
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    ax.imshow(
+        img,
+        origin="lower",
+        aspect="auto",
+        interpolation="nearest",
+        extent=(xs[0], xs[-1], ys[0], ys[-1]) if len(xs) > 1 and len(ys) > 1 else None,
+    )
+    ax.set_xlabel(x)
+    ax.set_ylabel(y)
+    used = sorted({gaits[k] for k in np.unique(best)})
+    ax.legend(
+        handles=[Patch(color=colors[str(g)], label=str(g)) for g in used],
+        fontsize=8,
+        loc="upper left",
+    )
+    ax.set_title("most frequent gait (opacity: its fraction of the starts)", fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def hildebrand(ds: Any) -> Figure:
+    """Hildebrand's plot: mean duty factor against limb phase, one dot per run."""
+    from .gait import GAITS
+
+    plt = _pyplot()
+    code = ds["gait_code"].values.ravel()
+    duty = ds["duty_factor"].mean("leg").values.ravel()
+    limb = ds["limb_phase"].values.ravel()
+    colors = _gait_colors()
+    fig, ax = plt.subplots(figsize=(6, 4.5))
+    for c, g in enumerate(GAITS):
+        sel = code == c
+        if sel.any():
+            ax.scatter(limb[sel], duty[sel], s=12, color=colors[g], label=g)
+    ax.set_xlabel("limb phase (LF touchdown after LH, fraction of stride)")
+    ax.set_ylabel("duty factor")
+    ax.set_xlim(0, 1)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    return fig

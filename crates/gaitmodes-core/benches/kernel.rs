@@ -22,16 +22,27 @@ fn rate_with(b: usize, n_steps: u64, sigma: f64, threads: usize, stats: bool) ->
         }
     }
     let ids: Vec<u64> = (0..b as u64).collect();
-    let params = [Params { sigma, ..Params::horse() }];
+    let params = [Params {
+        sigma,
+        ..Params::horse()
+    }];
     let scheds = [Schedule::constant(1.5)];
-    let batch = Batch { params: &params, schedules: &scheds, init: init.view(), ids: &ids };
+    let batch = Batch {
+        params: &params,
+        schedules: &scheds,
+        init: init.view(),
+        ids: &ids,
+    };
     let cfg = RunConfig {
         method: Method::Euler,
         dt: 0.01,
         n_steps,
         seed: 1,
         record: None,
-        stats: stats.then_some(Stats { start: n_steps / 2, capacity: 64 }),
+        stats: stats.then_some(Stats {
+            start: n_steps / 2,
+            capacity: 64,
+        }),
     };
     let mut times: Vec<f64> = (0..5)
         .map(|_| {
@@ -47,9 +58,17 @@ fn rate_with(b: usize, n_steps: u64, sigma: f64, threads: usize, stats: bool) ->
 
 fn main() {
     let simd = Simd::detect();
-    let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
-    println!("instruction set {simd:?} ({} lanes), {threads} threads available", simd.lanes());
-    println!("{:>6} {:>6} {:>8} {:>14}", "B", "sigma", "threads", "traj-steps/s");
+    let threads = std::thread::available_parallelism()
+        .map(|n| n.get())
+        .unwrap_or(1);
+    println!(
+        "instruction set {simd:?} ({} lanes), {threads} threads available",
+        simd.lanes()
+    );
+    println!(
+        "{:>6} {:>6} {:>8} {:>14}",
+        "B", "sigma", "threads", "traj-steps/s"
+    );
     for (b, steps) in [(1usize, 200_000u64), (64, 20_000), (4096, 2_000)] {
         for sigma in [0.0, 0.05] {
             for th in [1, threads] {
@@ -62,6 +81,9 @@ fn main() {
     for sigma in [0.0, 0.05] {
         let on = rate_with(4096, 2_000, sigma, threads, true);
         let off = rate_with(4096, 2_000, sigma, threads, false);
-        println!("  sigma {sigma}: on {on:.3e}, off {off:.3e}, slowdown {:.1} %", 100.0 * (off / on - 1.0));
+        println!(
+            "  sigma {sigma}: on {on:.3e}, off {off:.3e}, slowdown {:.1} %",
+            100.0 * (off / on - 1.0)
+        );
     }
 }

@@ -290,7 +290,9 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
             let len = rec.shape()[0];
             let traj = |j: usize| {
                 let mut y0 = [0.0; DIM];
-                y0.iter_mut().zip(batch.init.row(j)).for_each(|(a, &v)| *a = v);
+                y0.iter_mut()
+                    .zip(batch.init.row(j))
+                    .for_each(|(a, &v)| *a = v);
                 (
                     &batch.params[pick(batch.params.len(), j)],
                     &batch.schedules[pick(batch.schedules.len(), j)],
@@ -466,7 +468,13 @@ fn chunk<const L: usize>(
                 ids: [id],
             };
             let r = ndarray::s![l..l + 1, .., ..];
-            run_block::<1>(&input, cfg, rec.slice_mut(r), td.slice_mut(r), lo.slice_mut(r))[0]
+            run_block::<1>(
+                &input,
+                cfg,
+                rec.slice_mut(r),
+                td.slice_mut(r),
+                lo.slice_mut(r),
+            )[0]
         })
         .collect()
 }

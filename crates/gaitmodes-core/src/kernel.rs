@@ -71,8 +71,7 @@ fn drift<const L: usize>(p: &LaneParams<L>, omega: &Lanes<L>, y: &State<L>, dy: 
     for i in 0..LEGS {
         let n = &p.n[i];
         for l in 0..L {
-            let normal =
-                -p.g[l] + n[0][l] * y[4][l] + n[1][l] * y[5][l] + n[2][l] * y[6][l];
+            let normal = -p.g[l] + n[0][l] * y[4][l] + n[1][l] * y[5][l] + n[2][l] * y[6][l];
             dy[i][l] = omega[l] + normal * cos[i][l];
         }
     }
@@ -109,7 +108,9 @@ struct Omega<'a, const L: usize> {
 
 impl<'a, const L: usize> Omega<'a, L> {
     fn new(scheds: [&'a Schedule; L]) -> Self {
-        let shared = scheds.iter().all(|s| std::ptr::eq(*s, scheds[0]) || **s == *scheds[0]);
+        let shared = scheds
+            .iter()
+            .all(|s| std::ptr::eq(*s, scheds[0]) || **s == *scheds[0]);
         Self {
             scheds,
             cursors: [Cursor::default(); L],
@@ -182,7 +183,10 @@ pub(crate) fn run_block<const L: usize>(
     let mut samples = 0u64;
     let mut failed = [false; L];
     let mut fail_time = [f64::NAN; L];
-    let (rec_start, rec_every) = cfg.record.map(|r| (r.start, r.every)).unwrap_or((u64::MAX, 1));
+    let (rec_start, rec_every) = cfg
+        .record
+        .map(|r| (r.start, r.every))
+        .unwrap_or((u64::MAX, 1));
     let n_rec = rec.shape()[1] as u64;
 
     let record = |rec: &mut ArrayViewMut3<f64>, n: u64, y: &State<L>, cycles: &[Lanes<L>; LEGS]| {
@@ -268,7 +272,8 @@ pub(crate) fn run_block<const L: usize>(
                 drift(&p, &omega.at(t + dt), &axpy(&y, dt, &k3), &mut k4);
                 for j in 0..DIM {
                     for l in 0..L {
-                        y[j][l] += dt / 6.0 * (k1[j][l] + 2.0 * k2[j][l] + 2.0 * k3[j][l] + k4[j][l]);
+                        y[j][l] +=
+                            dt / 6.0 * (k1[j][l] + 2.0 * k2[j][l] + 2.0 * k3[j][l] + k4[j][l]);
                     }
                 }
             }
@@ -283,7 +288,11 @@ pub(crate) fn run_block<const L: usize>(
         // Decaying modes would otherwise sink into slow subnormal arithmetic.
         for j in LEGS..DIM {
             for l in 0..L {
-                y[j][l] = if y[j][l].abs() < FLUSH_BELOW { 0.0 } else { y[j][l] };
+                y[j][l] = if y[j][l].abs() < FLUSH_BELOW {
+                    0.0
+                } else {
+                    y[j][l]
+                };
             }
         }
         let mut bad = false;
@@ -292,7 +301,7 @@ pub(crate) fn run_block<const L: usize>(
             for j in 0..DIM {
                 acc += y[j][l];
             }
-            bad |= acc - acc != 0.0;
+            bad |= !acc.is_finite();
         }
         if bad {
             for l in 0..L {
@@ -376,9 +385,15 @@ pub(crate) fn run_block<const L: usize>(
             rotate(&mut lo, l, i, n_lo[i][l]);
         }
         let mut s = Summary {
-            status: if failed[l] { status::NON_FINITE } else { status::OK },
+            status: if failed[l] {
+                status::NON_FINITE
+            } else {
+                status::OK
+            },
             fail_time: fail_time[l],
-            state: std::array::from_fn(|c| y[c][l] + if c < LEGS { cycles[c][l] * TAU } else { 0.0 }),
+            state: std::array::from_fn(|c| {
+                y[c][l] + if c < LEGS { cycles[c][l] * TAU } else { 0.0 }
+            }),
             n_touchdown: std::array::from_fn(|i| n_td[i][l]),
             n_liftoff: std::array::from_fn(|i| n_lo[i][l]),
             stance_time: std::array::from_fn(|i| stance_time[i][l]),

@@ -76,7 +76,10 @@ pub fn normals_lanes<const L: usize>(seed: u64, trajs: &[u32; L], step: u64) -> 
     let key = [seed as u32, (seed >> 32) as u32];
     let mut out = [[0.0; L]; 4];
     for sub in 0..2u32 {
-        let w = philox_lanes::<L>([[step as u32; L], [(step >> 32) as u32; L], *trajs, [sub; L]], key);
+        let w = philox_lanes::<L>(
+            [[step as u32; L], [(step >> 32) as u32; L], *trajs, [sub; L]],
+            key,
+        );
         for l in 0..L {
             let u1 = 1.0 - unit_f64(w[0][l], w[1][l]);
             let u2 = unit_f64(w[2][l], w[3][l]);

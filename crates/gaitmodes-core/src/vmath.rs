@@ -127,7 +127,10 @@ mod tests {
         for k in -8..=8 {
             let x = k as f64 * FRAC_PI_2;
             let (s, c) = sin_cos(x);
-            assert!((s - x.sin()).abs() < 1e-15 && (c - x.cos()).abs() < 1e-15, "{k}");
+            assert!(
+                (s - x.sin()).abs() < 1e-15 && (c - x.cos()).abs() < 1e-15,
+                "{k}"
+            );
         }
     }
 

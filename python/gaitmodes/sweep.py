@@ -1,0 +1,509 @@
+"""Sweeps and gait maps: a grid over model parameters × random starts.
+
+A sweep is described by a TOML spec (see ``docs/sweeps.md``)::
+
+    preset = "horse"
+    [params]            # overrides of the preset
+    sigma = 0.0
+    [grid]              # one dimension per key, in this order
+    omega = { start = 0.4, stop = 3.2, num = 15 }
+    gamma_P = [1.8, 2.0]
+    [run]
+    seeds = 8
+    t_end = 2000.0
+    window = 200.0
+    dt = 0.01
+    method = "euler"
+
+Run ``r`` (grid points in C order, then seeds) is trajectory id ``r`` of the
+noise and of its random initial phases, so every run's numbers are fixed by
+the spec alone: the same whatever the chunking, the thread count, the number
+of workers or which worker ran it. The work is cut into chunks of grid
+points, each one batch-engine call; each finished chunk is written to the
+Zarr store at once and recorded in ``progress.json``, so a killed sweep
+resumes (``resume=True``) without recomputing what was stored.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+
+from .gait import GAITS
+from .model import PRESETS, ConfigError, Params
+from .simulate import ensemble
+
+__all__ = ["SweepSpec", "load_spec", "open_sweep", "sweep"]
+
+GRID_KEYS = ("omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
+STORE = "sweep.zarr"
+PROGRESS = "progress.json"
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+
+class Linspace(_Strict):
+    """``{ start, stop, num }``: ``num`` evenly spaced values, both ends included."""
+
+    start: float
+    stop: float
+    num: int = Field(ge=1, le=100_000)
+
+    def values(self) -> list[float]:
+        """The grid values."""
+        return [float(x) for x in np.linspace(self.start, self.stop, self.num)]
+
+
+class RunSpec(_Strict):
+    """The ``[run]`` table."""
+
+    seeds: int = Field(ge=1, le=1_000_000, description="random initial conditions per grid point")
+    t_end: float = Field(gt=0)
+    window: float = Field(gt=0)
+    dt: float = Field(0.01, gt=0)
+    method: Literal["euler", "heun", "rk4"] = "euler"
+    seed: int = Field(0, ge=0, lt=2**64, description="seed of the noise and initial phases")
+    init: Literal["random"] | float = "random"
+    chunk: int | None = Field(None, ge=1, description="grid points per engine call")
+
+
+class SweepSpec(_Strict):
+    """A validated sweep spec."""
+
+    preset: str = "horse"
+    params: dict[str, float] = {}
+    grid: dict[str, list[float] | Linspace]
+    run: RunSpec
+
+    @field_validator("preset")
+    @classmethod
+    def _preset(cls, v: str) -> str:
+        if v not in PRESETS:
+            raise ValueError(f"unknown preset (allowed: {', '.join(sorted(PRESETS))})")
+        return v
+
+    @field_validator("params")
+    @classmethod
+    def _params(cls, v: dict[str, float]) -> dict[str, float]:
+        allowed = set(Params.field_names()) - {"n"}
+        for k in v:
+            if k not in allowed:
+                raise ValueError(f"{k}: unknown parameter (allowed: {', '.join(sorted(allowed))})")
+        return v
+
+    @field_validator("grid")
+    @classmethod
+    def _grid(cls, v: dict[str, Any]) -> dict[str, Any]:
+        if not v:
+            raise ValueError("needs at least one swept parameter")
+        for k, vals in v.items():
+            if k not in GRID_KEYS:
+                raise ValueError(f"{k}: cannot be swept (allowed: {', '.join(GRID_KEYS)})")
+            if isinstance(vals, list) and not vals:
+                raise ValueError(f"{k}: empty list")
+        return v
+
+    def axes(self) -> dict[str, list[float]]:
+        """Grid values per swept parameter, in spec order."""
+        return {
+            k: (v.values() if isinstance(v, Linspace) else [float(x) for x in v])
+            for k, v in self.grid.items()
+        }
+
+    @property
+    def shape(self) -> tuple[int, ...]:
+        """Grid shape (without seeds)."""
+        return tuple(len(v) for v in self.axes().values())
+
+    @property
+    def n_points(self) -> int:
+        """Number of grid points."""
+        return math.prod(self.shape)
+
+    @property
+    def n_runs(self) -> int:
+        """Number of runs (grid points × seeds)."""
+        return self.n_points * self.run.seeds
+
+    def point(self, flat: int) -> dict[str, float]:
+        """The parameter values of grid point ``flat`` (C order)."""
+        idx = np.unravel_index(flat, self.shape)
+        return {k: v[i] for (k, v), i in zip(self.axes().items(), idx, strict=True)}
+
+    def params_at(self, flat: int) -> tuple[Params, float]:
+        """Model parameters and ω of grid point ``flat``."""
+        pt = self.point(flat)
+        omega = pt.pop("omega", self.params.get("omega"))
+        over = {k: v for k, v in self.params.items() if k != "omega"}
+        if omega is None:
+            raise ConfigError("omega: neither swept in [grid] nor set in [params]")
+        return Params.preset(self.preset, **{**over, **pt}), float(omega)
+
+    def chunk_points(self) -> int:
+        """Grid points per engine call."""
+        if self.run.chunk:
+            return self.run.chunk
+        return max(1, 512 // self.run.seeds)
+
+    def chunks(self) -> list[tuple[int, int]]:
+        """Work chunks as ranges of grid points."""
+        c = self.chunk_points()
+        return [(a, min(self.n_points, a + c)) for a in range(0, self.n_points, c)]
+
+    def digest(self) -> str:
+        """Hash of everything that determines the results."""
+        return hashlib.sha256(self.model_dump_json().encode()).hexdigest()[:16]
+
+
+def _line_of(text: str, key: str) -> int | None:
+    for n, line in enumerate(text.splitlines(), 1):
+        if re.match(rf"\s*{re.escape(str(key))}\s*=", line) or line.strip() == f"[{key}]":
+            return n
+    return None
+
+
+def load_spec(source: str | Path | dict) -> SweepSpec:
+    """A :class:`SweepSpec` from a TOML file, TOML text, or a dict.
+
+    Errors name the key, its line in the file, and what is allowed.
+    """
+    text = ""
+    if isinstance(source, dict):
+        data = source
+    else:
+        try:
+            import tomllib
+        except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+            import tomli as tomllib
+        is_text = isinstance(source, str) and ("\n" in source or "=" in source)
+        path = None if is_text else Path(source)
+        if path is not None and not path.exists():
+            raise ConfigError(f"spec {source}: no such file")
+        text = path.read_text() if path is not None else str(source)
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise ConfigError(f"spec: not valid TOML: {exc}") from None
+    try:
+        return SweepSpec(**data)
+    except ValidationError as exc:
+        msgs = []
+        for err in exc.errors():
+            loc = [str(p) for p in err["loc"] if not str(p).startswith(("list[", "Linspace"))]
+            key = ".".join(loc)
+            line = _line_of(text, loc[-1]) if text and loc else None
+            where = f" (line {line})" if line else ""
+            msg = err["msg"].removeprefix("Value error, ")
+            if err["type"] == "extra_forbidden":
+                msg = "unknown key"
+            msgs.append(f"{key}{where}: {msg}")
+        raise ConfigError("invalid sweep spec: " + "; ".join(msgs)) from None
+
+
+# ---------------------------------------------------------------------------
+
+
+FIELDS = {
+    "gait_code": ((), np.int8, -1),
+    "status": ((), np.int8, -1),
+    "stride_period": ((), np.float64, np.nan),
+    "limb_phase": ((), np.float64, np.nan),
+    "duty_factor": (("leg",), np.float64, np.nan),
+    "phase_lag": (("leg",), np.float64, np.nan),
+    "lock": (("leg",), np.float64, np.nan),
+    "mode_amplitude": (("mode",), np.float64, np.nan),
+}
+
+
+def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.ndarray]:
+    """Integrate and analyse grid points ``a..b`` (all seeds): one engine call.
+
+    A pure function of the spec and the range, so any process may run it.
+    """
+    spec = SweepSpec.model_validate_json(spec_json)
+    seeds = spec.run.seeds
+    cases = [spec.params_at(p) for p in range(a, b)]
+    params = [c[0] for c in cases for _ in range(seeds)]
+    omegas = [c[1] for c in cases for _ in range(seeds)]
+    ens = ensemble(
+        params,
+        omegas,
+        n=len(params),
+        t_end=spec.run.t_end,
+        window=spec.run.window,
+        dt=spec.run.dt,
+        method=spec.run.method,
+        seed=spec.run.seed,
+        init=spec.run.init,
+        first_id=a * seeds,
+        threads=threads,
+    )
+    code = {g: c for c, g in enumerate(GAITS)}
+    gs = ens.gaits
+    shape = (b - a, seeds)
+    out = {
+        "gait_code": np.array([code[g.gait] for g in gs], dtype=np.int8).reshape(shape),
+        "status": ens.status.astype(np.int8).reshape(shape),
+        "stride_period": np.array([g.stride_period for g in gs]).reshape(shape),
+        "limb_phase": np.array([g.limb_phase for g in gs]).reshape(shape),
+        "duty_factor": np.array([g.duty_factor for g in gs]).reshape((*shape, 4)),
+        "phase_lag": np.array([g.phase_lag for g in gs]).reshape((*shape, 4)),
+        "lock": np.array([g.lock for g in gs]).reshape((*shape, 4)),
+        "mode_amplitude": ((ens.raw["mode_max"] - ens.raw["mode_min"]) / 2).reshape((*shape, 3)),
+    }
+    # A failed run has no gait; its status says why.
+    out["gait_code"][out["status"] != 0] = -1
+    return out
+
+
+def _template(spec: SweepSpec) -> Any:
+    import xarray as xr
+
+    from . import __version__
+
+    axes = spec.axes()
+    dims = (*axes, "seed")
+    shape = (*spec.shape, spec.run.seeds)
+    extra = {"leg": 4, "mode": 3}
+    data = {}
+    for name, (more, dtype, fill) in FIELDS.items():
+        full = shape + tuple(extra[d] for d in more)
+        data[name] = ((*dims, *more), np.full(full, fill, dtype=dtype))
+    ds = xr.Dataset(
+        data,
+        coords={
+            **{k: (k, np.array(v)) for k, v in axes.items()},
+            "seed": np.arange(spec.run.seeds),
+            "leg": ["LF", "RF", "LH", "RH"],
+            "mode": ["P", "T", "B"],
+        },
+        attrs={
+            "title": "gaitmodes sweep",
+            "spec": spec.model_dump_json(),
+            "spec_digest": spec.digest(),
+            "gaitmodes_version": __version__,
+            "gait_vocabulary": json.dumps(list(GAITS)),
+            "status_codes": json.dumps({"-1": "not run", "0": "ok", "1": "non-finite"}),
+        },
+    )
+    ds["gait_code"].attrs["vocabulary"] = json.dumps(list(GAITS))
+    ds["phase_lag"].attrs["units"] = "fraction of stride"
+    ds["stride_period"].attrs["units"] = "model time"
+    return ds
+
+
+def _encoding(ds: Any, spec: SweepSpec) -> dict[str, Any]:
+    # One Zarr chunk per grid point: a chunk's writes touch only its own points.
+    enc = {}
+    for name in FIELDS:
+        v = ds[name]
+        enc[name] = {"chunks": tuple(1 if d in spec.axes() else v.sizes[d] for d in v.dims)}
+    return enc
+
+
+def _write_chunk(store: Path, spec: SweepSpec, a: int, res: dict[str, np.ndarray]) -> None:
+    import zarr
+
+    root = zarr.open_group(str(store), mode="r+")
+    for name, arr in res.items():
+        z = root[name]
+        for k in range(arr.shape[0]):
+            idx = np.unravel_index(a + k, spec.shape)
+            z[tuple(int(i) for i in idx)] = arr[k]
+
+
+def _read_progress(out: Path) -> dict[str, Any]:
+    p = out / PROGRESS
+    return json.loads(p.read_text()) if p.exists() else {"done": []}
+
+
+def _write_progress(out: Path, progress: dict[str, Any]) -> None:
+    tmp = out / (PROGRESS + ".tmp")
+    tmp.write_text(json.dumps(progress))
+    os.replace(tmp, out / PROGRESS)
+
+
+def sweep(
+    spec: SweepSpec | str | Path | dict,
+    out: str | Path = "sweep",
+    *,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    threads: int = 0,
+    progress: bool | Callable[[int, int], None] = False,
+) -> Any:
+    """Run a sweep into ``out/sweep.zarr`` and return it as an xarray Dataset.
+
+    Parameters
+    ----------
+    spec : SweepSpec, path, TOML text or dict
+        What to run.
+    out : path
+        Output folder: ``sweep.zarr`` and ``progress.json``.
+    resume : bool
+        Finish a sweep that was stopped; chunks already stored are not recomputed.
+        A store written by a different spec is refused.
+    scheduler : str, optional
+        Address of a running dask.distributed scheduler (``tcp://host:8786``).
+    workers : int, optional
+        Start a local dask.distributed cluster of this many worker processes.
+    threads : int
+        Engine threads per chunk (0: all cores; under Dask, 1 per worker thread).
+    progress : bool or callable
+        A progress bar, or ``progress(runs_done, runs_total)`` after each chunk.
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions: one per swept parameter, ``seed``, ``leg``, ``mode``.
+    """
+    import xarray as xr
+
+    spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
+    out = Path(out)
+    store = out / STORE
+    if store.exists():
+        if not resume:
+            raise ConfigError(
+                f"out = {out}: a sweep is already stored there; pass resume or another out"
+            )
+        have = xr.open_zarr(store).attrs.get("spec_digest")
+        if have != spec.digest():
+            raise ConfigError(
+                f"out = {out}: the store was written by a different spec "
+                f"(digest {have}, this spec {spec.digest()}); refusing to mix them"
+            )
+    else:
+        out.mkdir(parents=True, exist_ok=True)
+        ds = _template(spec)
+        ds.to_zarr(store, mode="w", encoding=_encoding(ds, spec), consolidated=True, zarr_format=2)
+        _write_progress(out, {"done": [], "digest": spec.digest()})
+    prog = _read_progress(out)
+    done = {tuple(x) for x in prog["done"]}
+    todo = [c for c in spec.chunks() if c not in done]
+    total = spec.n_runs
+    finished = sum((b - a) * spec.run.seeds for a, b in done)
+    tick = _bar(progress, total)
+    tick(finished)
+    spec_json = spec.model_dump_json()
+
+    def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
+        nonlocal finished
+        _write_chunk(store, spec, a, res)
+        prog["done"].append([a, b])
+        _write_progress(out, prog)
+        finished += (b - a) * spec.run.seeds
+        tick(finished)
+
+    try:
+        if scheduler or workers:
+            _run_dask(spec_json, todo, record, scheduler, workers)
+        else:
+            for a, b in todo:
+                record(a, b, run_chunk(spec_json, a, b, threads))
+    finally:
+        tick(None)
+    return xr.open_zarr(store).load()
+
+
+def _run_dask(
+    spec_json: str,
+    todo: list[tuple[int, int]],
+    record: Callable[[int, int, dict[str, np.ndarray]], None],
+    scheduler: str | None,
+    workers: int | None,
+) -> None:
+    from distributed import Client, LocalCluster, as_completed
+
+    cluster = None
+    if scheduler:
+        client = Client(scheduler)
+    else:
+        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
+        client = Client(cluster)
+    try:
+        futures = {
+            client.submit(run_chunk, spec_json, a, b, 1, pure=False, key=f"chunk-{a}-{b}"): (a, b)
+            for a, b in todo
+        }
+        for fut in as_completed(futures):
+            a, b = futures[fut]
+            record(a, b, fut.result())
+    finally:
+        client.close()
+        if cluster is not None:
+            cluster.close()
+
+
+def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
+    if callable(progress):
+        return lambda done: None if done is None else progress(done, total)
+    if not progress:
+        return lambda done: None
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+    from rich.text import Text
+
+    class Rate(ProgressColumn):
+        def render(self, task: Any) -> Text:
+            return Text(f"{task.speed:,.0f} runs/s" if task.speed else "")
+
+    bar = Progress(
+        TextColumn("runs"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        Rate(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+    )
+    task = bar.add_task("sweep", total=total)
+    bar.start()
+
+    def tick(done: int | None) -> None:
+        if done is None:
+            bar.stop()
+        else:
+            bar.update(task, completed=done)
+
+    return tick
+
+
+def open_sweep(out: str | Path) -> Any:
+    """Open a stored sweep (``out`` or ``out/sweep.zarr``) as an xarray Dataset."""
+    import xarray as xr
+
+    p = Path(out)
+    if (p / STORE).exists():
+        p = p / STORE
+    return xr.open_zarr(p)
+
+
+def gait_fractions(ds: Any) -> Any:
+    """Fraction of runs in each gait per grid point: a DataArray with a ``gait`` dimension."""
+    import xarray as xr
+
+    codes = ds["gait_code"]
+    ok = codes >= 0
+    n = ok.sum("seed")
+    return xr.concat(
+        [((codes == c) & ok).sum("seed") / n for c in range(len(GAITS))], dim="gait"
+    ).assign_coords(gait=list(GAITS))

@@ -1,0 +1,226 @@
+"""Sweeps: spec validation, the dataset, chunking, kill and resume, Dask, failures."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+from click.testing import CliRunner
+
+from gaitmodes import ConfigError
+from gaitmodes.cli import main
+from gaitmodes.gait import GAITS
+from gaitmodes.sweep import gait_fractions, load_spec, open_sweep, sweep
+
+SMALL = """
+preset = "horse"
+[params]
+sigma = 0.0
+[grid]
+omega = [0.7, 1.5, 3.0]
+[run]
+seeds = 2
+t_end = 1500.0
+window = 200.0
+"""
+
+VARS = (
+    "gait_code",
+    "status",
+    "duty_factor",
+    "phase_lag",
+    "lock",
+    "stride_period",
+    "limb_phase",
+    "mode_amplitude",
+)
+
+
+def assert_same(a, b):
+    for v in VARS:
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)
+
+
+def test_small_sweep_dataset(tmp_path):
+    ds = sweep(SMALL, tmp_path)
+    assert dict(ds["gait_code"].sizes) == {"omega": 3, "seed": 2}
+    assert ds["duty_factor"].dims == ("omega", "seed", "leg")
+    labels = np.array(GAITS)[ds["gait_code"].values]
+    assert labels.tolist() == [["walk"] * 2, ["trot"] * 2, ["bound"] * 2]
+    assert (ds["status"].values == 0).all()
+    np.testing.assert_allclose(ds["duty_factor"].sel(omega=0.7).values, 0.69, atol=0.01)
+    plain = xr.open_zarr(tmp_path / "sweep.zarr")  # readable with plain xarray
+    assert json.loads(plain.attrs["gait_vocabulary"]) == list(GAITS)
+    assert (
+        load_spec(plain.attrs["spec"] and json.loads(plain.attrs["spec"])).digest()
+        == plain.attrs["spec_digest"]
+    )
+    frac = gait_fractions(ds)
+    np.testing.assert_allclose(frac.sum("gait").values, 1.0)
+
+
+def test_chunking_does_not_change_bits(tmp_path):
+    a = sweep(SMALL, tmp_path / "a")
+    spec = load_spec(SMALL).model_dump()
+    spec["run"]["chunk"] = 1
+    b = sweep(spec, tmp_path / "b")
+    assert_same(a, b)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        (SMALL.replace("seeds = 2", "seeds = 2\nsteps = 9"), r"run.steps \(line 9\): unknown key"),
+        (
+            SMALL.replace("omega = [0.7, 1.5, 3.0]", "n = [1.0]"),
+            r"grid: Value error|n: cannot be swept",
+        ),
+        (
+            SMALL.replace('preset = "horse"', 'preset = "zebra"'),
+            r"preset \(line 2\): unknown preset",
+        ),
+        (SMALL.replace("sigma = 0.0", "sigmaa = 0.0"), r"sigmaa: unknown parameter"),
+        (
+            SMALL.replace("seeds = 2", "seeds = 0"),
+            r"run.seeds \(line 8\): Input should be greater than or equal to 1",
+        ),
+        (
+            SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = { start = 0.4, stop = 1.0 }"),
+            r"grid.omega.num",
+        ),
+        (SMALL.replace("t_end = 1500.0", 't_end = "long"'), r"run.t_end \(line 9\)"),
+        ("preset = [", r"not valid TOML"),
+    ],
+)
+def test_broken_specs(text, message):
+    with pytest.raises(ConfigError, match=message):
+        load_spec(text)
+
+
+def test_store_is_not_mixed(tmp_path):
+    sweep(SMALL, tmp_path)
+    with pytest.raises(ConfigError, match="already stored"):
+        sweep(SMALL, tmp_path)
+    with pytest.raises(ConfigError, match="different spec"):
+        sweep(SMALL.replace("seeds = 2", "seeds = 3"), tmp_path, resume=True)
+
+
+def test_non_finite_run_is_recorded_and_the_sweep_goes_on(tmp_path):
+    spec = SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = [1.5]\ng = [0.5, 1e200]")
+    ds = sweep(spec, tmp_path)
+    assert (ds["status"].sel(g=0.5).values == 0).all()
+    assert (ds["status"].sel(g=1e200).values == 1).all()
+    assert (ds["gait_code"].sel(g=1e200).values == -1).all()
+    assert (np.array(GAITS)[ds["gait_code"].sel(g=0.5).values] == "trot").all()
+
+
+KILL_SPEC = """
+preset = "camel"
+[grid]
+omega = { start = 0.5, stop = 3.0, num = 12 }
+[run]
+seeds = 2
+t_end = 6000.0
+window = 200.0
+chunk = 1
+"""
+
+
+def test_sigkill_and_resume_is_bit_identical(tmp_path):
+    spec_file = tmp_path / "spec.toml"
+    spec_file.write_text(KILL_SPEC)
+    out = tmp_path / "killed"
+    exe = Path(sys.executable).parent / "gaitmodes"
+    proc = subprocess.Popen([exe, "sweep", str(spec_file), "--out", str(out), "--no-progress"])
+    progress = out / "progress.json"
+    deadline = time.time() + 120
+    done = 0
+    while time.time() < deadline and proc.poll() is None:
+        if progress.exists():
+            try:
+                done = len(json.loads(progress.read_text())["done"])
+            except (json.JSONDecodeError, KeyError):
+                done = 0
+            if done >= 3:
+                break
+        time.sleep(0.05)
+    assert proc.poll() is None, "the sweep finished before it could be killed"
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    stored = len(json.loads(progress.read_text())["done"])
+    assert 3 <= stored < 12
+    seen = []
+    resumed = sweep(spec_file, out, resume=True, progress=lambda d, t: seen.append(d))
+    assert seen[0] == stored * 2  # the stored chunks were not recomputed
+    assert seen[-1] == 24
+    whole = sweep(spec_file, tmp_path / "whole")
+    assert_same(resumed, whole)
+    assert_same(open_sweep(out).load(), whole)
+
+
+def test_dask_local_cluster_gives_the_same_bits(tmp_path):
+    a = sweep(SMALL, tmp_path / "local")
+    b = sweep(SMALL, tmp_path / "dask", workers=2)
+    assert_same(a, b)
+
+
+def test_lost_worker_costs_only_its_chunk(tmp_path):
+    from distributed import LocalCluster
+
+    spec = load_spec(KILL_SPEC)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
+        killed = []
+
+        def kill_one(done, total):
+            if done >= 4 and not killed:
+                nanny = next(iter(cluster.workers.values()))
+                killed.append(nanny)
+                os.kill(nanny.process.process.pid, signal.SIGKILL)
+
+        ds = sweep(spec, tmp_path / "dask", scheduler=cluster.scheduler_address, progress=kill_one)
+    assert killed
+    whole = sweep(spec, tmp_path / "whole")
+    assert_same(ds, whole)
+
+
+def test_cli_sweep_json_and_plot(tmp_path):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(
+        SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = [0.7, 1.5, 3.0]\ngamma_P = [1.8, 2.0]")
+    )
+    png = tmp_path / "map.png"
+    r = CliRunner().invoke(
+        main,
+        [
+            "sweep",
+            str(spec),
+            "--out",
+            str(tmp_path / "o"),
+            "--json",
+            "--plot",
+            str(png),
+            "--no-progress",
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.output)
+    assert d["n_runs"] == 12 and d["dims"] == {"omega": 3, "gamma_P": 2, "seed": 2}
+    assert sum(d["gaits"].values()) == 12
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    bad = tmp_path / "bad.toml"
+    bad.write_text(SMALL.replace("seeds = 2", "seeds = 2\nbogus = 1"))
+    r = CliRunner().invoke(main, ["sweep", str(bad), "--out", str(tmp_path / "x")])
+    assert r.exit_code == 2 and "run.bogus (line 9): unknown key" in r.output
+
+
+def test_example_specs_are_valid():
+    root = Path(__file__).resolve().parents[1] / "examples"
+    for f in root.glob("*.toml"):
+        spec = load_spec(f)
+        assert spec.n_runs > 0
