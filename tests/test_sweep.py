@@ -66,11 +66,16 @@ def test_small_sweep_dataset(tmp_path):
 
 
 def test_chunking_does_not_change_bits(tmp_path):
-    a = sweep(SMALL, tmp_path / "a")
-    spec = load_spec(SMALL).model_dump()
-    spec["run"]["chunk"] = 1
-    b = sweep(spec, tmp_path / "b")
-    assert_same(a, b)
+    text = SMALL.replace(
+        "omega = [0.7, 1.5, 3.0]", "omega = [0.7, 1.5, 3.0]\ngamma_P = [1.8, 2.0, 2.2]"
+    )
+    a = sweep(text, tmp_path / "a")
+    for chunk in (1, 5):  # 5 points: chunks that cross rows of the grid
+        spec = load_spec(text).model_dump()
+        spec["run"]["chunk"] = chunk
+        b = sweep(spec, tmp_path / f"b{chunk}")
+        assert_same(a, b)
+    assert (a["status"].values == 0).all()
 
 
 @pytest.mark.parametrize(

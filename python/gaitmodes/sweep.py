@@ -316,11 +316,17 @@ def _write_chunk(store: Path, spec: SweepSpec, a: int, res: dict[str, np.ndarray
     import zarr
 
     root = zarr.open_group(str(store), mode="r+")
-    for name, arr in res.items():
-        z = root[name]
-        for k in range(arr.shape[0]):
-            idx = np.unravel_index(a + k, spec.shape)
-            z[tuple(int(i) for i in idx)] = arr[k]
+    # Points a.. are consecutive in C order: write each run of them that shares
+    # the leading grid indices as one slice along the last grid axis.
+    n = next(iter(res.values())).shape[0]
+    k = 0
+    while k < n:
+        idx = [int(i) for i in np.unravel_index(a + k, spec.shape)]
+        length = min(n - k, spec.shape[-1] - idx[-1])
+        sel = (*idx[:-1], slice(idx[-1], idx[-1] + length))
+        for name, arr in res.items():
+            root[name][sel] = arr[k : k + length]
+        k += length
 
 
 def _read_progress(out: Path) -> dict[str, Any]:
