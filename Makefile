@@ -52,6 +52,7 @@ bench: install
 	cargo bench -p gaitmodes-core
 	$(BIN)/python benches/run.py --write benches/RESULTS.md
 	$(BIN)/python benches/memory.py
+	$(BIN)/python benches/sweep.py
 
 clean:
 	rm -rf target $(VENV) demo report python/gaitmodes/*.so

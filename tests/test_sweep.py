@@ -65,6 +65,13 @@ def test_small_sweep_dataset(tmp_path):
     np.testing.assert_allclose(frac.sum("gait").values, 1.0)
 
 
+def test_netcdf_output(tmp_path):
+    a = sweep(SMALL, tmp_path, format="netcdf")
+    b = xr.open_dataset(tmp_path / "sweep.nc", engine="scipy")
+    assert_same(a, b)
+    assert b.attrs["spec_digest"] == a.attrs["spec_digest"]
+
+
 def test_chunking_does_not_change_bits(tmp_path):
     text = SMALL.replace(
         "omega = [0.7, 1.5, 3.0]", "omega = [0.7, 1.5, 3.0]\ngamma_P = [1.8, 2.0, 2.2]"

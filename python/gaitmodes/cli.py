@@ -393,6 +393,14 @@ def reproduce(out: str, quick: bool, progress: bool | None) -> None:
 @click.option("--threads", type=int, default=0, show_default=True, help="engine threads (local)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option("--plot", type=click.Path(dir_okay=False), help="gait map (.png/.svg)")
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["zarr", "netcdf"]),
+    default="zarr",
+    show_default=True,
+    help="netcdf: also write OUT/sweep.nc when done",
+)
 @click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
 def sweep(
     spec_file: str,
@@ -403,6 +411,7 @@ def sweep(
     threads: int,
     as_json: bool,
     plot: str | None,
+    fmt: str,
     progress: bool | None,
 ) -> None:
     """Run the sweep of SPEC.toml into OUT/sweep.zarr (resumable; local or on Dask)."""
@@ -424,10 +433,11 @@ def sweep(
         workers=workers,
         threads=threads,
         progress=show,
+        format=fmt,
     )
     codes = Counter(int(c) for c in ds["gait_code"].values.ravel())
     summary = {
-        "out": str(Path(out) / "sweep.zarr"),
+        "out": str(Path(out) / ("sweep.nc" if fmt == "netcdf" else "sweep.zarr")),
         "dims": {k: len(v) for k, v in spec.axes().items()} | {"seed": spec.run.seeds},
         "n_runs": spec.n_runs,
         "gaits": {("not run" if c < 0 else GAITS[c]): n for c, n in sorted(codes.items())},

@@ -349,6 +349,7 @@ def sweep(
     workers: int | None = None,
     threads: int = 0,
     progress: bool | Callable[[int, int], None] = False,
+    format: Literal["zarr", "netcdf"] = "zarr",
 ) -> Any:
     """Run a sweep into ``out/sweep.zarr`` and return it as an xarray Dataset.
 
@@ -369,6 +370,9 @@ def sweep(
         Engine threads per chunk (0: all cores; under Dask, 1 per worker thread).
     progress : bool or callable
         A progress bar, or ``progress(runs_done, runs_total)`` after each chunk.
+    format : {"zarr", "netcdf"}
+        ``"netcdf"`` also writes the finished dataset to ``out/sweep.nc``
+        (the Zarr store stays, as the resumable working copy).
 
     Returns
     -------
@@ -377,6 +381,8 @@ def sweep(
     """
     import xarray as xr
 
+    if format not in ("zarr", "netcdf"):
+        raise ConfigError(f"format = {format!r}: allowed 'zarr', 'netcdf'")
     spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
     out = Path(out)
     store = out / STORE
@@ -421,7 +427,10 @@ def sweep(
                 record(a, b, run_chunk(spec_json, a, b, threads))
     finally:
         tick(None)
-    return xr.open_zarr(store).load()
+    ds = xr.open_zarr(store).load()
+    if format == "netcdf":
+        ds.to_netcdf(out / "sweep.nc", engine="scipy")
+    return ds
 
 
 def _run_dask(

@@ -132,6 +132,38 @@ impl<'a, const L: usize> Omega<'a, L> {
     }
 }
 
+/// Minimum, maximum and sum of squares of each body mode over the window.
+struct ModeStats<const L: usize> {
+    min: [Lanes<L>; MODES],
+    max: [Lanes<L>; MODES],
+    sq: [Lanes<L>; MODES],
+    samples: u64,
+}
+
+impl<const L: usize> ModeStats<L> {
+    fn new() -> Self {
+        Self {
+            min: [[f64::INFINITY; L]; MODES],
+            max: [[f64::NEG_INFINITY; L]; MODES],
+            sq: [[0.0; L]; MODES],
+            samples: 0,
+        }
+    }
+
+    #[inline(always)]
+    fn sample(&mut self, y: &State<L>) {
+        for x in 0..MODES {
+            for l in 0..L {
+                let m = y[LEGS + x][l];
+                self.min[x][l] = self.min[x][l].min(m);
+                self.max[x][l] = self.max[x][l].max(m);
+                self.sq[x][l] += m * m;
+            }
+        }
+        self.samples += 1;
+    }
+}
+
 /// Inputs of one block.
 pub(crate) struct BlockIn<'a, const L: usize> {
     pub params: [&'a Params; L],
@@ -177,10 +209,7 @@ pub(crate) fn run_block<const L: usize>(
     let mut in_stance = [[false; L]; LEGS];
     let mut stance_since = [[0.0; L]; LEGS];
     let mut stance_time = [[0.0; L]; LEGS];
-    let mut mode_min = [[f64::INFINITY; L]; MODES];
-    let mut mode_max = [[f64::NEG_INFINITY; L]; MODES];
-    let mut mode_sq = [[0.0; L]; MODES];
-    let mut samples = 0u64;
+    let mut modes = ModeStats::<L>::new();
     let mut failed = [false; L];
     let mut fail_time = [f64::NAN; L];
     let (rec_start, rec_every) = cfg
@@ -217,15 +246,7 @@ pub(crate) fn run_block<const L: usize>(
                     }
                 }
             }
-            for x in 0..MODES {
-                for l in 0..L {
-                    let m = y[LEGS + x][l];
-                    mode_min[x][l] = mode_min[x][l].min(m);
-                    mode_max[x][l] = mode_max[x][l].max(m);
-                    mode_sq[x][l] += m * m;
-                }
-            }
-            samples += 1;
+            modes.sample(&y);
         }
         if noisy {
             let z = normals_lanes::<L>(cfg.seed, &input.ids, n);
@@ -362,15 +383,7 @@ pub(crate) fn run_block<const L: usize>(
     record(&mut rec, cfg.n_steps, &y, &cycles);
     let t_end = cfg.n_steps as f64 * dt;
     if cfg.n_steps >= w0 {
-        for x in 0..MODES {
-            for l in 0..L {
-                let m = y[LEGS + x][l];
-                mode_min[x][l] = mode_min[x][l].min(m);
-                mode_max[x][l] = mode_max[x][l].max(m);
-                mode_sq[x][l] += m * m;
-            }
-        }
-        samples += 1;
+        modes.sample(&y);
         for i in 0..LEGS {
             for l in 0..L {
                 if in_stance[i][l] {
@@ -401,11 +414,11 @@ pub(crate) fn run_block<const L: usize>(
             mode_max: [f64::NAN; MODES],
             mode_rms: [f64::NAN; MODES],
         };
-        if samples > 0 {
+        if modes.samples > 0 {
             for x in 0..MODES {
-                s.mode_min[x] = mode_min[x][l];
-                s.mode_max[x] = mode_max[x][l];
-                s.mode_rms[x] = (mode_sq[x][l] / samples as f64).sqrt();
+                s.mode_min[x] = modes.min[x][l];
+                s.mode_max[x] = modes.max[x][l];
+                s.mode_rms[x] = (modes.sq[x][l] / modes.samples as f64).sqrt();
             }
         }
         s
