@@ -18,7 +18,7 @@ import time
 
 
 def child(mode: str, runs: int, t_end: float) -> None:
-    from gaitmodes.sweep import sweep
+    from gaitmodes.sweeps import sweep
 
     points = runs // 10
     spec = {

@@ -16,7 +16,7 @@ from click.testing import CliRunner
 from gaitmodes import ConfigError
 from gaitmodes.cli import main
 from gaitmodes.gait import GAITS
-from gaitmodes.sweep import gait_fractions, load_spec, open_sweep, sweep
+from gaitmodes.sweeps import gait_fractions, load_spec, open_sweep, sweep
 
 SMALL = """
 preset = "horse"
@@ -206,7 +206,7 @@ def test_cli_sweep_json_and_plot(tmp_path):
     spec.write_text(
         SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = [0.7, 1.5, 3.0]\ngamma_P = [1.8, 2.0]")
     )
-    png = tmp_path / "map.png"
+    png, hil = tmp_path / "map.png", tmp_path / "hildebrand.svg"
     r = CliRunner().invoke(
         main,
         [
@@ -217,6 +217,8 @@ def test_cli_sweep_json_and_plot(tmp_path):
             "--json",
             "--plot",
             str(png),
+            "--hildebrand",
+            str(hil),
             "--no-progress",
         ],
     )
@@ -225,6 +227,7 @@ def test_cli_sweep_json_and_plot(tmp_path):
     assert d["n_runs"] == 12 and d["dims"] == {"omega": 3, "gamma_P": 2, "seed": 2}
     assert sum(d["gaits"].values()) == 12
     assert png.read_bytes()[:4] == b"\x89PNG"
+    assert b"<svg" in hil.read_bytes()[:500]
     bad = tmp_path / "bad.toml"
     bad.write_text(SMALL.replace("seeds = 2", "seeds = 2\nbogus = 1"))
     r = CliRunner().invoke(main, ["sweep", str(bad), "--out", str(tmp_path / "x")])

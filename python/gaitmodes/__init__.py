@@ -17,6 +17,7 @@ from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, pr
 from .result import Ensemble, IntegrationError, Simulation
 from .schedule import Schedule
 from .simulate import Interrupted, ensemble, simulate
+from .sweeps import SweepSpec, gait_fractions, load_spec, open_sweep, sweep
 
 try:
     __version__ = version("gaitmodes")
@@ -37,12 +38,17 @@ __all__ = [
     "Params",
     "Schedule",
     "Simulation",
+    "SweepSpec",
     "__version__",
     "analyse_events",
     "classify",
     "ensemble",
     "events_from_phases",
     "gait_along",
+    "gait_fractions",
+    "load_spec",
+    "open_sweep",
     "preset",
     "simulate",
+    "sweep",
 ]

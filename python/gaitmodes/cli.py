@@ -394,6 +394,9 @@ def reproduce(out: str, quick: bool, progress: bool | None) -> None:
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option("--plot", type=click.Path(dir_okay=False), help="gait map (.png/.svg)")
 @click.option(
+    "--hildebrand", type=click.Path(dir_okay=False), help="duty factor against limb phase"
+)
+@click.option(
     "--format",
     "fmt",
     type=click.Choice(["zarr", "netcdf"]),
@@ -411,6 +414,7 @@ def sweep(
     threads: int,
     as_json: bool,
     plot: str | None,
+    hildebrand: str | None,
     fmt: str,
     progress: bool | None,
 ) -> None:
@@ -418,8 +422,8 @@ def sweep(
     from collections import Counter
 
     from .gait import GAITS
-    from .sweep import load_spec
-    from .sweep import sweep as run
+    from .sweeps import load_spec
+    from .sweeps import sweep as run
 
     if scheduler and workers:
         raise ConfigError("--scheduler and --workers: give one or the other")
@@ -452,6 +456,13 @@ def sweep(
         stem, ext = plot.rsplit(".", 1) if "." in plot else (plot, "png")
         save(fig, stem, (f".{ext}",))
         summary["plot"] = plot
+    if hildebrand:
+        from .plot import hildebrand as hildebrand_plot
+        from .plot import save
+
+        stem, ext = hildebrand.rsplit(".", 1) if "." in hildebrand else (hildebrand, "png")
+        save(hildebrand_plot(ds), stem, (f".{ext}",))
+        summary["hildebrand"] = hildebrand
     if as_json:
         _emit_json(summary)
         return

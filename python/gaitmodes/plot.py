@@ -250,7 +250,7 @@ def _gait_colors() -> dict[str, Any]:
 
 def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
     """Fraction of starts ending in each gait against ``x``, one panel per other grid value."""
-    from .sweep import gait_fractions
+    from .sweeps import gait_fractions
 
     plt = _pyplot()
     frac = gait_fractions(ds)
@@ -276,12 +276,19 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
     return fig
 
 
+def _cell_extent(xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
+    """Image extent with cells centred on the grid values."""
+    dx = (xs[-1] - xs[0]) / (len(xs) - 1) if len(xs) > 1 else 1.0
+    dy = (ys[-1] - ys[0]) / (len(ys) - 1) if len(ys) > 1 else 1.0
+    return (xs[0] - dx / 2, xs[-1] + dx / 2, ys[0] - dy / 2, ys[-1] + dy / 2)
+
+
 def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
     """The most frequent gait on the (x, y) plane; opacity is its share of the starts."""
     from matplotlib.colors import to_rgba
     from matplotlib.patches import Patch
 
-    from .sweep import gait_fractions
+    from .sweeps import gait_fractions
 
     plt = _pyplot()
     frac = gait_fractions(ds)
@@ -305,7 +312,7 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
         origin="lower",
         aspect="auto",
         interpolation="nearest",
-        extent=(xs[0], xs[-1], ys[0], ys[-1]) if len(xs) > 1 and len(ys) > 1 else None,
+        extent=_cell_extent(xs, ys),
     )
     ax.set_xlabel(x)
     ax.set_ylabel(y)

@@ -42,7 +42,7 @@ from .gait import GAITS
 from .model import PRESETS, ConfigError, Params
 from .simulate import ensemble
 
-__all__ = ["SweepSpec", "load_spec", "open_sweep", "sweep"]
+__all__ = ["SweepSpec", "gait_fractions", "load_spec", "open_sweep", "run_chunk", "sweep"]
 
 GRID_KEYS = ("omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
 STORE = "sweep.zarr"
