@@ -65,6 +65,20 @@ def test_small_sweep_dataset(tmp_path):
     np.testing.assert_allclose(frac.sum("gait").values, 1.0)
 
 
+def test_preset_is_a_grid_dimension(tmp_path):
+    text = SMALL.replace('preset = "horse"', "").replace(
+        "[grid]", '[grid]\npreset = ["horse", "camel"]'
+    )
+    ds = sweep(text, tmp_path)
+    labels = np.array(GAITS)[ds["gait_code"].sel(omega=1.5).values]
+    assert labels.tolist() == [["trot", "trot"], ["pace", "pace"]]
+    assert list(open_sweep(tmp_path)["preset"].values) == ["horse", "camel"]
+    from gaitmodes.plot import gait_map_1d
+
+    fig = gait_map_1d(ds)
+    assert [ax.get_title() for ax in fig.axes] == ["preset = horse", "preset = camel"]
+
+
 def test_netcdf_output(tmp_path):
     a = sweep(SMALL, tmp_path, format="netcdf")
     b = xr.open_dataset(tmp_path / "sweep.nc", engine="scipy")

@@ -248,6 +248,10 @@ def _gait_colors() -> dict[str, Any]:
     return {g: cmap(i) for i, g in enumerate(GAITS)}
 
 
+def _fmt_value(v: Any) -> str:
+    return f"{v:g}" if isinstance(v, (int, float)) else str(v)
+
+
 def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
     """Fraction of starts ending in each gait against ``x``, one panel per other grid value."""
     from .sweeps import gait_fractions
@@ -266,7 +270,7 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
             f = sub.sel(gait=g)
             if float(f.max()) > 0:
                 ax.plot(sub[x], f, marker="o", ms=3, color=colors[str(g)], label=str(g))
-        label = ", ".join(f"{d} = {sub[d].item():g}" for d in others) if others else ""
+        label = ", ".join(f"{d} = {_fmt_value(sub[d].item())}" for d in others) if others else ""
         ax.set_title(label, fontsize=9)
         ax.set_ylabel("fraction")
         ax.set_ylim(-0.03, 1.03)

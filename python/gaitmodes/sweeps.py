@@ -44,7 +44,7 @@ from .simulate import ensemble
 
 __all__ = ["SweepSpec", "gait_fractions", "load_spec", "open_sweep", "run_chunk", "sweep"]
 
-GRID_KEYS = ("omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
+GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
 STORE = "sweep.zarr"
 PROGRESS = "progress.json"
 
@@ -83,7 +83,7 @@ class SweepSpec(_Strict):
 
     preset: str = "horse"
     params: dict[str, float] = {}
-    grid: dict[str, list[float] | Linspace]
+    grid: dict[str, list[float] | list[str] | Linspace]
     run: RunSpec
 
     @field_validator("preset")
@@ -112,12 +112,23 @@ class SweepSpec(_Strict):
                 raise ValueError(f"{k}: cannot be swept (allowed: {', '.join(GRID_KEYS)})")
             if isinstance(vals, list) and not vals:
                 raise ValueError(f"{k}: empty list")
+            if k == "preset":
+                if not isinstance(vals, list) or any(x not in PRESETS for x in vals):
+                    raise ValueError(
+                        f"preset: a list of preset names ({', '.join(sorted(PRESETS))})"
+                    )
+            elif isinstance(vals, list) and any(isinstance(x, str) for x in vals):
+                raise ValueError(f"{k}: values must be numbers")
         return v
 
     def axes(self) -> dict[str, list[float]]:
         """Grid values per swept parameter, in spec order."""
         return {
-            k: (v.values() if isinstance(v, Linspace) else [float(x) for x in v])
+            k: (
+                v.values()
+                if isinstance(v, Linspace)
+                else [x if k == "preset" else float(x) for x in v]
+            )
             for k, v in self.grid.items()
         }
 
@@ -136,7 +147,7 @@ class SweepSpec(_Strict):
         """Number of runs (grid points × seeds)."""
         return self.n_points * self.run.seeds
 
-    def point(self, flat: int) -> dict[str, float]:
+    def point(self, flat: int) -> dict[str, Any]:
         """The parameter values of grid point ``flat`` (C order)."""
         idx = np.unravel_index(flat, self.shape)
         return {k: v[i] for (k, v), i in zip(self.axes().items(), idx, strict=True)}
@@ -144,11 +155,12 @@ class SweepSpec(_Strict):
     def params_at(self, flat: int) -> tuple[Params, float]:
         """Model parameters and ω of grid point ``flat``."""
         pt = self.point(flat)
+        preset = pt.pop("preset", self.preset)
         omega = pt.pop("omega", self.params.get("omega"))
         over = {k: v for k, v in self.params.items() if k != "omega"}
         if omega is None:
             raise ConfigError("omega: neither swept in [grid] nor set in [params]")
-        return Params.preset(self.preset, **{**over, **pt}), float(omega)
+        return Params.preset(preset, **{**over, **pt}), float(omega)
 
     def chunk_points(self) -> int:
         """Grid points per engine call."""
