@@ -119,3 +119,10 @@ def test_demo(tmp_path):
     assert [s["gait"] for s in summary] == ["walk", "trot", "bound"]
     assert (tmp_path / "horse_omega1.5.png").stat().st_size > 10_000
     assert (tmp_path / "horse_omega3.svg").exists()
+
+
+def test_cli_start_up_imports_nothing_heavy():
+    # simulate/ensemble must not pay for plotting, xarray, zarr or dask at start-up.
+    code = "import sys, gaitmodes.cli; print(sorted(m for m in ('xarray', 'matplotlib', 'zarr', 'dask', 'distributed') if m in sys.modules))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
