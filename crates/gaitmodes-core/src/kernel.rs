@@ -256,7 +256,8 @@ pub(crate) fn run_block<const L: usize>(
                 }
             }
         }
-        let old = y;
+        // Phases before the step, for locating crossings inside it.
+        let old: [Lanes<L>; LEGS] = [y[0], y[1], y[2], y[3]];
         match cfg.method {
             Method::Euler => {
                 drift(&p, &omega.at(t), &y, &mut k1);
@@ -373,8 +374,14 @@ pub(crate) fn run_block<const L: usize>(
                     }
                 }
             }
+            // A step moves a phase by far less than 2π, so the wrap is by at most one
+            // cycle: compares instead of floor(y / 2π), with the same result on
+            // [-2π, 4π); a phase beyond that is still exact (y + 2π·cycles) and is
+            // brought back one cycle per step.
             for l in 0..L {
-                let m = (y[i][l] / TAU).floor();
+                let up = if y[i][l] >= TAU { 1.0 } else { 0.0 };
+                let down = if y[i][l] < 0.0 { 1.0 } else { 0.0 };
+                let m = up - down;
                 y[i][l] -= m * TAU;
                 cycles[i][l] += m;
             }

@@ -35,25 +35,46 @@ pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
 /// Philox4x32-10 on `L` counters at once (one per lane, same key).
 #[inline(always)]
 pub fn philox_lanes<const L: usize>(ctr: [[u32; L]; 4], key: [u32; 2]) -> [[u32; L]; 4] {
+    let mut c = [[0u64; L]; 4];
+    for w in 0..4 {
+        for l in 0..L {
+            c[w][l] = ctr[w][l] as u64;
+        }
+    }
+    let out = philox_words(c, key);
+    std::array::from_fn(|w| std::array::from_fn(|l| out[w][l] as u32))
+}
+
+/// Philox4x32-10 with each 32-bit word held in a 64-bit lane (high half zero),
+/// so that the multiplies and xors vectorise without narrowing and widening.
+#[inline(always)]
+fn philox_words<const L: usize>(ctr: [[u64; L]; 4], key: [u32; 2]) -> [[u64; L]; 4] {
+    const LOW: u64 = 0xffff_ffff;
     let mut c = ctr;
-    let mut k = key;
+    let (mut k0, mut k1) = (key[0], key[1]);
     for round in 0..10 {
         if round > 0 {
-            k[0] = k[0].wrapping_add(W0);
-            k[1] = k[1].wrapping_add(W1);
+            k0 = k0.wrapping_add(W0);
+            k1 = k1.wrapping_add(W1);
         }
-        let mut next = [[0u32; L]; 4];
+        let (kk0, kk1) = (k0 as u64, k1 as u64);
         for l in 0..L {
-            let p0 = (M0 as u64) * (c[0][l] as u64);
-            let p1 = (M1 as u64) * (c[2][l] as u64);
-            next[0][l] = ((p1 >> 32) as u32) ^ c[1][l] ^ k[0];
-            next[1][l] = p1 as u32;
-            next[2][l] = ((p0 >> 32) as u32) ^ c[3][l] ^ k[1];
-            next[3][l] = p0 as u32;
+            let p0 = (M0 as u64) * c[0][l];
+            let p1 = (M1 as u64) * c[2][l];
+            let (c1, c3) = (c[1][l], c[3][l]);
+            c[0][l] = (p1 >> 32) ^ c1 ^ kk0;
+            c[1][l] = p1 & LOW;
+            c[2][l] = (p0 >> 32) ^ c3 ^ kk1;
+            c[3][l] = p0 & LOW;
         }
-        c = next;
     }
     c
+}
+
+/// A uniform in `[0, 1)` from two 32-bit words held in 64-bit lanes.
+#[inline(always)]
+fn unit_words(hi: u64, lo: u64) -> f64 {
+    f64::from_bits(0x3ff0_0000_0000_0000 | (((hi << 32) | lo) >> 12)) - 1.0
 }
 
 /// A uniform in `[0, 1)` with 52 random bits from two 32-bit words, built from
@@ -75,14 +96,15 @@ pub fn unit_f64(hi: u32, lo: u32) -> f64 {
 pub fn normals_lanes<const L: usize>(seed: u64, trajs: &[u32; L], step: u64) -> [[f64; L]; 4] {
     let key = [seed as u32, (seed >> 32) as u32];
     let mut out = [[0.0; L]; 4];
-    for sub in 0..2u32 {
-        let w = philox_lanes::<L>(
-            [[step as u32; L], [(step >> 32) as u32; L], *trajs, [sub; L]],
+    let traj: [u64; L] = std::array::from_fn(|l| trajs[l] as u64);
+    for sub in 0..2u64 {
+        let w = philox_words::<L>(
+            [[step & 0xffff_ffff; L], [step >> 32; L], traj, [sub; L]],
             key,
         );
         for l in 0..L {
-            let u1 = 1.0 - unit_f64(w[0][l], w[1][l]);
-            let u2 = unit_f64(w[2][l], w[3][l]);
+            let u1 = 1.0 - unit_words(w[0][l], w[1][l]);
+            let u2 = unit_words(w[2][l], w[3][l]);
             let r = (-2.0 * crate::vmath::ln(u1)).sqrt();
             let (s, c) = crate::vmath::sin_cos(TAU * u2);
             out[2 * sub as usize][l] = r * c;
