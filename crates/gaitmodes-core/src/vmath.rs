@@ -35,9 +35,9 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let k = (x * FRAC_2_PI + 0.5).floor();
     let r = ((x - k * P1) - k * P2) - k * P3;
     let z = r * r;
-    // |r| ≤ π/4: the first omitted terms, r^17/17! and r^18/18!, are below
-    // 5e-17 and 2e-18.
-    let ps = -inv_fact(15);
+    // |r| ≤ π/4: terms to r^17 (sin) and r^18 (cos) leave < 1e-19.
+    let ps = inv_fact(17);
+    let ps = ps * z - inv_fact(15);
     let ps = ps * z + inv_fact(13);
     let ps = ps * z - inv_fact(11);
     let ps = ps * z + inv_fact(9);
@@ -45,7 +45,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let ps = ps * z + inv_fact(5);
     let ps = ps * z - inv_fact(3);
     let sr = r + r * z * ps;
-    let pc = inv_fact(16);
+    let pc = -inv_fact(18);
+    let pc = pc * z + inv_fact(16);
     let pc = pc * z - inv_fact(14);
     let pc = pc * z + inv_fact(12);
     let pc = pc * z - inv_fact(10);
