@@ -307,43 +307,34 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
         .flatten()
         .collect();
     let summaries = ndarray::Array1::from(summaries);
-    let mut out = BatchOutput {
+    let out = BatchOutput {
         status: summaries.mapv(|s| s.status),
         fail_time: summaries.mapv(|s| s.fail_time),
-        state: Array2::zeros((b, DIM)),
+        state: stack(&summaries, |s| s.state),
         record_time: cfg.record_times(),
         records,
         touchdown,
         liftoff,
-        n_touchdown: Array2::zeros((b, LEGS)),
-        n_liftoff: Array2::zeros((b, LEGS)),
-        stance_time: Array2::zeros((b, LEGS)),
-        mode_min: Array2::zeros((b, MODES)),
-        mode_max: Array2::zeros((b, MODES)),
-        mode_rms: Array2::zeros((b, MODES)),
+        n_touchdown: stack(&summaries, |s| s.n_touchdown),
+        n_liftoff: stack(&summaries, |s| s.n_liftoff),
+        stance_time: stack(&summaries, |s| s.stance_time),
+        mode_min: stack(&summaries, |s| s.mode_min),
+        mode_max: stack(&summaries, |s| s.mode_max),
+        mode_rms: stack(&summaries, |s| s.mode_rms),
     };
-    for (j, s) in summaries.iter().enumerate() {
-        out.state.row_mut(j).assign(&ndarray::aview1(&s.state));
-        out.n_touchdown
-            .row_mut(j)
-            .assign(&ndarray::aview1(&s.n_touchdown));
-        out.n_liftoff
-            .row_mut(j)
-            .assign(&ndarray::aview1(&s.n_liftoff));
-        out.stance_time
-            .row_mut(j)
-            .assign(&ndarray::aview1(&s.stance_time));
-        out.mode_min
-            .row_mut(j)
-            .assign(&ndarray::aview1(&s.mode_min));
-        out.mode_max
-            .row_mut(j)
-            .assign(&ndarray::aview1(&s.mode_max));
-        out.mode_rms
-            .row_mut(j)
-            .assign(&ndarray::aview1(&s.mode_rms));
-    }
     Ok(out)
+}
+
+/// One row per trajectory of a fixed-size field of its summary.
+fn stack<T: Copy + Default, const N: usize>(
+    summaries: &Array1<Summary>,
+    field: impl Fn(&Summary) -> [T; N],
+) -> Array2<T> {
+    let mut out = Array2::from_elem((summaries.len(), N), T::default());
+    for (mut row, s) in out.outer_iter_mut().zip(summaries.iter()) {
+        row.iter_mut().zip(field(s)).for_each(|(a, v)| *a = v);
+    }
+    out
 }
 
 /// [`run_batch`] on a dedicated pool of `threads` threads (0: rayon's default).
