@@ -152,7 +152,7 @@ preset = "camel"
 omega = { start = 0.5, stop = 3.0, num = 12 }
 [run]
 seeds = 2
-t_end = 6000.0
+t_end = 15000.0
 window = 200.0
 chunk = 1
 """
