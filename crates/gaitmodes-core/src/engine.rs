@@ -470,32 +470,25 @@ fn chunk<const L: usize>(
         .collect()
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx512dq,avx512vl")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn chunk_avx512(
-    j0: usize,
-    len: usize,
-    traj: &TrajFn<'_, '_>,
-    cfg: &RunConfig,
-    rec: ArrayViewMut3<f64>,
-    td: ArrayViewMut3<f64>,
-    lo: ArrayViewMut3<f64>,
-) -> Vec<Summary> {
-    chunk::<16>(j0, len, traj, cfg, rec, td, lo)
+/// [`chunk`] compiled for one instruction set and block width.
+macro_rules! chunk_for {
+    ($name:ident, $features:literal, $lanes:literal) => {
+        #[cfg(target_arch = "x86_64")]
+        #[target_feature(enable = $features)]
+        #[allow(clippy::too_many_arguments)]
+        unsafe fn $name(
+            j0: usize,
+            len: usize,
+            traj: &TrajFn<'_, '_>,
+            cfg: &RunConfig,
+            rec: ArrayViewMut3<f64>,
+            td: ArrayViewMut3<f64>,
+            lo: ArrayViewMut3<f64>,
+        ) -> Vec<Summary> {
+            chunk::<$lanes>(j0, len, traj, cfg, rec, td, lo)
+        }
+    };
 }
 
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
-unsafe fn chunk_avx2(
-    j0: usize,
-    len: usize,
-    traj: &TrajFn<'_, '_>,
-    cfg: &RunConfig,
-    rec: ArrayViewMut3<f64>,
-    td: ArrayViewMut3<f64>,
-    lo: ArrayViewMut3<f64>,
-) -> Vec<Summary> {
-    chunk::<8>(j0, len, traj, cfg, rec, td, lo)
-}
+chunk_for!(chunk_avx512, "avx512f,avx512dq,avx512vl", 16);
+chunk_for!(chunk_avx2, "avx2", 8);
