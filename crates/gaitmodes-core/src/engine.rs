@@ -287,7 +287,6 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
         .enumerate()
         .map(|(c, ((rec, td), lo))| {
             let j0 = c * lanes;
-            let len = rec.shape()[0];
             let traj = |j: usize| {
                 let mut y0 = [0.0; DIM];
                 y0.iter_mut()
@@ -300,7 +299,16 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
                     batch.ids[j] as u32,
                 )
             };
-            simd.run(j0, len, &traj, cfg, rec, td, lo)
+            simd.run(
+                Chunk {
+                    j0,
+                    traj: &traj,
+                    rec,
+                    td,
+                    lo,
+                },
+                cfg,
+            )
         })
         .collect::<Vec<_>>()
         .into_iter()
@@ -403,42 +411,41 @@ impl Simd {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn run(
-        self,
-        j0: usize,
-        len: usize,
-        traj: &TrajFn<'_, '_>,
-        cfg: &RunConfig,
-        rec: ArrayViewMut3<f64>,
-        td: ArrayViewMut3<f64>,
-        lo: ArrayViewMut3<f64>,
-    ) -> Vec<Summary> {
+    fn run(self, chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
         match self {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: detect() chose this level only if the CPU has the features.
-            Simd::Avx512 => unsafe { chunk_avx512(j0, len, traj, cfg, rec, td, lo) },
+            Simd::Avx512 => unsafe { chunk_avx512(chunk, cfg) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
-            Simd::Avx2 => unsafe { chunk_avx2(j0, len, traj, cfg, rec, td, lo) },
-            _ => chunk::<4>(j0, len, traj, cfg, rec, td, lo),
+            Simd::Avx2 => unsafe { chunk_avx2(chunk, cfg) },
+            _ => run_chunk::<4>(chunk, cfg),
         }
     }
+}
+
+/// Consecutive trajectories from `j0` on, with their slices of the outputs
+/// (`rec` is `(len, R, DIM)`, `td`/`lo` are `(len, LEGS, K)`).
+struct Chunk<'v, 'f, 'a> {
+    j0: usize,
+    traj: &'f TrajFn<'f, 'a>,
+    rec: ArrayViewMut3<'v, f64>,
+    td: ArrayViewMut3<'v, f64>,
+    lo: ArrayViewMut3<'v, f64>,
 }
 
 /// A chunk of trajectories: one full block of `L` lanes, or single lanes for a
 /// short last chunk (a trajectory's bits do not depend on its block).
 #[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn chunk<const L: usize>(
-    j0: usize,
-    len: usize,
-    traj: &TrajFn<'_, '_>,
-    cfg: &RunConfig,
-    mut rec: ArrayViewMut3<f64>,
-    mut td: ArrayViewMut3<f64>,
-    mut lo: ArrayViewMut3<f64>,
-) -> Vec<Summary> {
+fn run_chunk<const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+    let Chunk {
+        j0,
+        traj,
+        mut rec,
+        mut td,
+        mut lo,
+    } = chunk;
+    let len = rec.shape()[0];
     if len == L {
         let lanes: [_; L] = std::array::from_fn(|l| traj(j0 + l));
         let input = BlockIn {
@@ -470,22 +477,13 @@ fn chunk<const L: usize>(
         .collect()
 }
 
-/// [`chunk`] compiled for one instruction set and block width.
+/// [`run_chunk`] compiled for one instruction set and block width.
 macro_rules! chunk_for {
     ($name:ident, $features:literal, $lanes:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        #[allow(clippy::too_many_arguments)]
-        unsafe fn $name(
-            j0: usize,
-            len: usize,
-            traj: &TrajFn<'_, '_>,
-            cfg: &RunConfig,
-            rec: ArrayViewMut3<f64>,
-            td: ArrayViewMut3<f64>,
-            lo: ArrayViewMut3<f64>,
-        ) -> Vec<Summary> {
-            chunk::<$lanes>(j0, len, traj, cfg, rec, td, lo)
+        unsafe fn $name(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+            run_chunk::<$lanes>(chunk, cfg)
         }
     };
 }
