@@ -31,17 +31,18 @@ def philox(ctr: list[int], key: list[int]) -> list[int]:
     return [int(x) for x in c]
 
 
-def _unit(hi: int, lo: int) -> float:
-    # 52 random bits: the top 52 of the 64-bit word hi:lo.
-    return float(((hi << 32) | lo) >> 12) / 2.0**52
+def _unit(word: int) -> float:
+    # A 32-bit word as a uniform on the grid j / 2**32 in [0, 1).
+    return word / 2.0**32
 
 
 def normals(seed: int, traj: int, step: int) -> np.ndarray:
+    # One Philox block per step; Box-Muller on (1 - U0, U1) and (1 - U2, U3).
+    w = philox([step & 0xFFFFFFFF, step >> 32, traj, 0], [seed & 0xFFFFFFFF, seed >> 32])
     out = []
-    for sub in (0, 1):
-        w = philox([step & 0xFFFFFFFF, step >> 32, traj, sub], [seed & 0xFFFFFFFF, seed >> 32])
-        u1 = 1.0 - _unit(w[0], w[1])
-        u2 = _unit(w[2], w[3])
+    for a, b in ((w[0], w[1]), (w[2], w[3])):
+        u1 = 1.0 - _unit(a)
+        u2 = _unit(b)
         r = np.sqrt(-2.0 * np.log(u1))
         out += [r * np.cos(2 * np.pi * u2), r * np.sin(2 * np.pi * u2)]
     return np.array(out)

@@ -8,6 +8,7 @@ use crate::integrate::{check_step, Method};
 use crate::kernel::{run_block, BlockIn};
 use crate::model::{ModelError, Params, DIM, LEGS, MODES};
 use crate::schedule::Schedule;
+use crate::simd::Vector;
 
 /// Which states to keep: every `every`-th step from step `start` on, ending
 /// with the last step if it falls on that grid.
@@ -395,7 +396,7 @@ impl Simd {
             {
                 return Simd::Avx512;
             }
-            if is_x86_feature_detected!("avx2") {
+            if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
                 return Simd::Avx2;
             }
         }
@@ -419,7 +420,7 @@ impl Simd {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
             Simd::Avx2 => unsafe { chunk_avx2(chunk, cfg) },
-            _ => run_chunk::<4>(chunk, cfg),
+            _ => run_chunk::<f64, 4>(chunk, cfg),
         }
     }
 }
@@ -437,7 +438,7 @@ struct Chunk<'v, 'f, 'a> {
 /// A chunk of trajectories: one full block of `L` lanes, or single lanes for a
 /// short last chunk (a trajectory's bits do not depend on its block).
 #[inline(always)]
-fn run_chunk<const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+fn run_chunk<V: Vector, const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
     let Chunk {
         j0,
         traj,
@@ -454,39 +455,53 @@ fn run_chunk<const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<S
             init: std::array::from_fn(|l| lanes[l].2),
             ids: std::array::from_fn(|l| lanes[l].3),
         };
-        return run_block::<L>(&input, cfg, rec, td, lo).to_vec();
+        return run_block::<V, L>(&input, cfg, rec, td, lo).to_vec();
     }
-    (0..len)
-        .map(|l| {
-            let (p, s, y0, id) = traj(j0 + l);
-            let input = BlockIn {
-                params: [p],
-                schedules: [s],
-                init: [y0],
-                ids: [id],
-            };
-            let r = ndarray::s![l..l + 1, .., ..];
-            run_block::<1>(
+    // A plain loop, not a closure: the kernel must be inlined into the caller
+    // that carries the target features.
+    let mut out = Vec::with_capacity(len);
+    for l in 0..len {
+        let (p, s, y0, id) = traj(j0 + l);
+        let input = BlockIn {
+            params: [p],
+            schedules: [s],
+            init: [y0],
+            ids: [id],
+        };
+        let r = ndarray::s![l..l + 1, .., ..];
+        out.push(
+            run_block::<f64, 1>(
                 &input,
                 cfg,
                 rec.slice_mut(r),
                 td.slice_mut(r),
                 lo.slice_mut(r),
-            )[0]
-        })
-        .collect()
+            )[0],
+        );
+    }
+    out
 }
 
 /// [`run_chunk`] compiled for one instruction set and block width.
 macro_rules! chunk_for {
-    ($name:ident, $features:literal, $lanes:literal) => {
+    ($name:ident, $features:literal, $vector:ty, $lanes:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         unsafe fn $name(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
-            run_chunk::<$lanes>(chunk, cfg)
+            run_chunk::<$vector, $lanes>(chunk, cfg)
         }
     };
 }
 
-chunk_for!(chunk_avx512, "avx512f,avx512dq,avx512vl", 16);
-chunk_for!(chunk_avx2, "avx2", 8);
+chunk_for!(
+    chunk_avx512,
+    "avx512f,avx512dq,avx512vl,fma",
+    crate::simd::Pair<crate::simd::F8>,
+    16
+);
+chunk_for!(
+    chunk_avx2,
+    "avx2,fma",
+    crate::simd::Pair<crate::simd::F4>,
+    8
+);

@@ -14,8 +14,8 @@ use ndarray::ArrayViewMut3;
 use crate::engine::{status, RunConfig, Summary, FLUSH_BELOW};
 use crate::integrate::Method;
 use crate::model::{Params, DIM, LEGS, MODES};
-use crate::noise::normals_lanes;
 use crate::schedule::{Cursor, Schedule};
+use crate::simd::Vector;
 
 type Lanes<const L: usize> = [f64; L];
 
@@ -56,47 +56,210 @@ impl<const L: usize> LaneParams<L> {
     }
 }
 
-/// The drift of the model for all lanes.
-#[inline(always)]
-fn drift<const L: usize>(p: &LaneParams<L>, omega: &Lanes<L>, y: &State<L>, dy: &mut State<L>) {
-    let mut sin = [[0.0; L]; LEGS];
-    let mut cos = [[0.0; L]; LEGS];
-    for i in 0..LEGS {
-        for l in 0..L {
-            let (s, c) = crate::vmath::sin_cos(y[i][l]);
-            sin[i][l] = s;
-            cos[i][l] = c;
+/// Parameters of the lanes of one vector.
+struct VecParams<V> {
+    g: V,
+    gamma: [V; MODES],
+    k: [V; MODES],
+    n: [[V; MODES]; LEGS],
+    noise: V,
+}
+
+impl<const L: usize> LaneParams<L> {
+    /// The parameters of lanes `at..at + V::W`.
+    #[inline(always)]
+    fn vector<V: Vector>(&self, at: usize) -> VecParams<V> {
+        let zero = V::splat(0.0);
+        let mut out = VecParams {
+            g: V::load(&self.g[at..]),
+            gamma: [zero; MODES],
+            k: [zero; MODES],
+            n: [[zero; MODES]; LEGS],
+            noise: V::load(&self.noise[at..]),
+        };
+        for x in 0..MODES {
+            out.gamma[x] = V::load(&self.gamma[x][at..]);
+            out.k[x] = V::load(&self.k[x][at..]);
+            for i in 0..LEGS {
+                out.n[i][x] = V::load(&self.n[i][x][at..]);
+            }
         }
-    }
-    for i in 0..LEGS {
-        let n = &p.n[i];
-        for l in 0..L {
-            let normal = -p.g[l] + n[0][l] * y[4][l] + n[1][l] * y[5][l] + n[2][l] * y[6][l];
-            dy[i][l] = omega[l] + normal * cos[i][l];
-        }
-    }
-    for x in 0..MODES {
-        for l in 0..L {
-            let force = p.n[0][x][l] * sin[0][l]
-                + p.n[1][x][l] * sin[1][l]
-                + p.n[2][x][l] * sin[2][l]
-                + p.n[3][x][l] * sin[3][l];
-            let v = y[LEGS + MODES + x][l];
-            dy[LEGS + x][l] = v;
-            dy[LEGS + MODES + x][l] = -p.gamma[x][l] * v - p.k[x][l] * y[LEGS + x][l] + force;
-        }
+        out
     }
 }
 
+/// The drift of the model on the lanes of one vector.
 #[inline(always)]
-fn axpy<const L: usize>(y: &State<L>, h: f64, k: &State<L>) -> State<L> {
-    let mut out = [[0.0; L]; DIM];
-    for j in 0..DIM {
-        for l in 0..L {
-            out[j][l] = y[j][l] + h * k[j][l];
+fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM]) -> [V; DIM] {
+    let mut sc = [(V::splat(0.0), V::splat(0.0)); LEGS];
+    for i in 0..LEGS {
+        sc[i] = crate::vmath::sin_cos(y[i]);
+    }
+    let mut dy = [V::splat(0.0); DIM];
+    for i in 0..LEGS {
+        let n = &p.n[i];
+        // N_i = −g + Σ_X n_iX μ_X
+        let normal = n[0].mul_add(y[4], n[1].mul_add(y[5], n[2].mul_add(y[6], -p.g)));
+        dy[i] = normal.mul_add(sc[i].1, omega);
+    }
+    for x in 0..MODES {
+        let mut force = p.n[0][x] * sc[0].0;
+        for i in 1..LEGS {
+            force = p.n[i][x].mul_add(sc[i].0, force);
         }
+        let v = y[LEGS + MODES + x];
+        dy[LEGS + x] = v;
+        dy[LEGS + MODES + x] = (-p.gamma[x]).mul_add(v, (-p.k[x]).mul_add(y[LEGS + x], force));
+    }
+    dy
+}
+
+/// `y + h·k`.
+#[inline(always)]
+fn axpy<V: Vector>(y: &[V; DIM], h: f64, k: &[V; DIM]) -> [V; DIM] {
+    let mut out = *y;
+    for j in 0..DIM {
+        out[j] = V::splat(h).mul_add(k[j], y[j]);
     }
     out
+}
+
+/// Method codes for the const parameter of [`step`].
+const EULER: u8 = 0;
+const HEUN: u8 = 1;
+const RK4: u8 = 2;
+
+/// What a step leaves for the rare, lane-by-lane work after it: the phases
+/// before the step and after it (before the wrap), both relative to the whole
+/// cycles in `frame`.
+struct Scratch<const L: usize> {
+    old: [Lanes<L>; LEGS],
+    raw: [Lanes<L>; LEGS],
+    frame: [Lanes<L>; LEGS],
+}
+
+/// Which lanes need attention after a step.
+struct Flags {
+    /// Per leg: some lane reached its next half-cycle level.
+    crossed: [bool; LEGS],
+    /// Some lane is not finite.
+    bad: bool,
+}
+
+/// The noise of a step: seed, the lanes' trajectory ids, the step index.
+#[derive(Clone, Copy)]
+struct NoiseAt<'a, const L: usize> {
+    seed: u64,
+    ids: &'a [u64; L],
+    step: u64,
+}
+
+/// One step of every lane, one vector of `V::W` lanes at a time with its
+/// state in registers: mode statistics (when `sample`), the noise, the
+/// integrator `M`, subnormal flush, the finiteness and crossing tests and the
+/// wrap of the phases to [0, 2π).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn step<V: Vector, const L: usize, const M: u8>(
+    p: &LaneParams<L>,
+    w: &[Lanes<L>; 3],
+    dt: f64,
+    noise: Option<NoiseAt<'_, L>>,
+    y: &mut State<L>,
+    cycles: &mut [Lanes<L>; LEGS],
+    h_max: &[Lanes<L>; LEGS],
+    modes: &mut ModeStats<L>,
+    sample: bool,
+    sc: &mut Scratch<L>,
+) -> Flags {
+    let mut crossed = [false; LEGS];
+    let mut bad = false;
+    let splat = V::splat;
+    for at in (0..L).step_by(V::W) {
+        let pv = p.vector::<V>(at);
+        let mut s = [splat(0.0); DIM];
+        for j in 0..DIM {
+            s[j] = V::load(&y[j][at..]);
+        }
+        if sample {
+            modes.add::<V>(at, &s[LEGS..LEGS + MODES]);
+        }
+        let dw: [V; LEGS] = match noise {
+            Some(nz) => {
+                let ids = <V::Bits as crate::simd::Bits>::load(&nz.ids[at..]);
+                let mut z = crate::noise::normals::<V>(nz.seed, ids, nz.step);
+                for v in &mut z {
+                    *v = pv.noise * *v;
+                }
+                z
+            }
+            None => [splat(0.0); LEGS],
+        };
+        let old = [s[0], s[1], s[2], s[3]];
+        let w0 = V::load(&w[0][at..]);
+        match M {
+            EULER => {
+                let k1 = drift(&pv, w0, &s);
+                s = axpy(&s, dt, &k1);
+            }
+            HEUN => {
+                let k1 = drift(&pv, w0, &s);
+                let mut pred = axpy(&s, dt, &k1);
+                for i in 0..LEGS {
+                    pred[i] = pred[i] + dw[i];
+                }
+                let k2 = drift(&pv, V::load(&w[2][at..]), &pred);
+                for j in 0..DIM {
+                    s[j] = splat(0.5 * dt).mul_add(k1[j] + k2[j], s[j]);
+                }
+            }
+            _ => {
+                let w1 = V::load(&w[1][at..]);
+                let k1 = drift(&pv, w0, &s);
+                let k2 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k1));
+                let k3 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k2));
+                let k4 = drift(&pv, V::load(&w[2][at..]), &axpy(&s, dt, &k3));
+                for j in 0..DIM {
+                    let sum = k2[j].mul_add(splat(2.0), k1[j]) + k3[j].mul_add(splat(2.0), k4[j]);
+                    s[j] = splat(dt / 6.0).mul_add(sum, s[j]);
+                }
+            }
+        }
+        for i in 0..LEGS {
+            s[i] = s[i] + dw[i];
+        }
+        // Decaying modes would otherwise sink into slow subnormal arithmetic.
+        for v in &mut s[LEGS..] {
+            *v = V::select(v.abs().lt(splat(FLUSH_BELOW)), splat(0.0), *v);
+        }
+        let mut acc = s[0];
+        for v in &s[1..] {
+            acc = acc + *v;
+        }
+        bad |= !V::all(acc.abs().lt(splat(f64::INFINITY)));
+        for i in 0..LEGS {
+            let c = V::load(&cycles[i][at..]);
+            let h = V::load(&h_max[i][at..]);
+            let next = (h + splat(1.0) - c * splat(2.0)) * splat(PI);
+            crossed[i] |= V::any(s[i].ge(next));
+            old[i].store(&mut sc.old[i][at..]);
+            s[i].store(&mut sc.raw[i][at..]);
+            c.store(&mut sc.frame[i][at..]);
+            // A step moves a phase by far less than 2π, so the wrap is by at most
+            // one cycle: compares instead of floor(y / 2π), with the same result
+            // on [-2π, 4π); a phase beyond that is still exact (y + 2π·cycles)
+            // and is brought back one cycle per step.
+            let up = V::select(s[i].ge(splat(TAU)), splat(1.0), splat(0.0));
+            let down = V::select(s[i].lt(splat(0.0)), splat(1.0), splat(0.0));
+            let m = up - down;
+            s[i] = s[i] - m * splat(TAU);
+            (c + m).store(&mut cycles[i][at..]);
+        }
+        for j in 0..DIM {
+            s[j].store(&mut y[j][at..]);
+        }
+    }
+    Flags { crossed, bad }
 }
 
 /// ω of every lane at `t`: once for a shared schedule, lane by lane otherwise.
@@ -150,17 +313,20 @@ impl<const L: usize> ModeStats<L> {
         }
     }
 
+    /// Add the modes `mu` of lanes `at..at + V::W` (the caller counts samples).
     #[inline(always)]
-    fn sample(&mut self, y: &State<L>) {
+    fn add<V: Vector>(&mut self, at: usize, mu: &[V]) {
         for x in 0..MODES {
-            for l in 0..L {
-                let m = y[LEGS + x][l];
-                self.min[x][l] = self.min[x][l].min(m);
-                self.max[x][l] = self.max[x][l].max(m);
-                self.sq[x][l] += m * m;
-            }
+            let m = mu[x];
+            V::load(&self.min[x][at..])
+                .min(m)
+                .store(&mut self.min[x][at..]);
+            V::load(&self.max[x][at..])
+                .max(m)
+                .store(&mut self.max[x][at..]);
+            m.mul_add(m, V::load(&self.sq[x][at..]))
+                .store(&mut self.sq[x][at..]);
         }
-        self.samples += 1;
     }
 }
 
@@ -174,7 +340,7 @@ pub(crate) struct BlockIn<'a, const L: usize> {
 
 /// Integrate one block; `rec` is `(L, R, DIM)`, `td`/`lo` are `(L, LEGS, K)`.
 #[inline(always)]
-pub(crate) fn run_block<const L: usize>(
+pub(crate) fn run_block<V: Vector, const L: usize>(
     input: &BlockIn<'_, L>,
     cfg: &RunConfig,
     mut rec: ArrayViewMut3<f64>,
@@ -232,100 +398,51 @@ pub(crate) fn run_block<const L: usize>(
         }
     };
 
-    let mut k1: State<L> = [[0.0; L]; DIM];
-    let mut dw = [[0.0; L]; LEGS];
+    let ids: [u64; L] = input.ids.map(u64::from);
+    let mut sc = Scratch {
+        old: [[0.0; L]; LEGS],
+        raw: [[0.0; L]; LEGS],
+        frame: [[0.0; L]; LEGS],
+    };
     for n in 0..cfg.n_steps {
         let t = n as f64 * dt;
         record(&mut rec, n, &y, &cycles);
-        if n >= w0 {
-            if n == w0 {
-                for i in 0..LEGS {
-                    for l in 0..L {
-                        in_stance[i][l] = h_max[i][l].rem_euclid(2.0) != 0.0;
-                        stance_since[i][l] = t;
-                    }
-                }
-            }
-            modes.sample(&y);
-        }
-        if noisy {
-            let z = normals_lanes::<L>(cfg.seed, &input.ids, n);
+        let sample = n >= w0;
+        if n == w0 {
             for i in 0..LEGS {
                 for l in 0..L {
-                    dw[i][l] = p.noise[l] * z[i][l];
+                    in_stance[i][l] = h_max[i][l].rem_euclid(2.0) != 0.0;
+                    stance_since[i][l] = t;
                 }
             }
         }
-        // Phases before the step, for locating crossings inside it.
-        let old: [Lanes<L>; LEGS] = [y[0], y[1], y[2], y[3]];
-        match cfg.method {
+        if sample {
+            modes.samples += 1;
+        }
+        let nz = noisy.then_some(NoiseAt {
+            seed: cfg.seed,
+            ids: &ids,
+            step: n,
+        });
+        let (y_ref, c_ref, h_ref, m_ref) = (&mut y, &mut cycles, &h_max, &mut modes);
+        let flags = match cfg.method {
             Method::Euler => {
-                drift(&p, &omega.at(t), &y, &mut k1);
-                for j in 0..DIM {
-                    for l in 0..L {
-                        y[j][l] += dt * k1[j][l];
-                    }
-                }
+                let w = [omega.at(t), [0.0; L], [0.0; L]];
+                step::<V, L, EULER>(&p, &w, dt, nz, y_ref, c_ref, h_ref, m_ref, sample, &mut sc)
             }
             Method::Heun => {
-                let mut k2: State<L> = [[0.0; L]; DIM];
-                drift(&p, &omega.at(t), &y, &mut k1);
-                let mut pred = axpy(&y, dt, &k1);
-                for i in 0..LEGS {
-                    for l in 0..L {
-                        pred[i][l] += dw[i][l];
-                    }
-                }
-                drift(&p, &omega.at(t + dt), &pred, &mut k2);
-                for j in 0..DIM {
-                    for l in 0..L {
-                        y[j][l] += 0.5 * dt * (k1[j][l] + k2[j][l]);
-                    }
-                }
+                let w0 = omega.at(t);
+                let w = [w0, [0.0; L], omega.at(t + dt)];
+                step::<V, L, HEUN>(&p, &w, dt, nz, y_ref, c_ref, h_ref, m_ref, sample, &mut sc)
             }
             Method::Rk4 => {
-                let mut k2: State<L> = [[0.0; L]; DIM];
-                let mut k3: State<L> = [[0.0; L]; DIM];
-                let mut k4: State<L> = [[0.0; L]; DIM];
-                drift(&p, &omega.at(t), &y, &mut k1);
-                let w_half = omega.at(t + 0.5 * dt);
-                drift(&p, &w_half, &axpy(&y, 0.5 * dt, &k1), &mut k2);
-                drift(&p, &w_half, &axpy(&y, 0.5 * dt, &k2), &mut k3);
-                drift(&p, &omega.at(t + dt), &axpy(&y, dt, &k3), &mut k4);
-                for j in 0..DIM {
-                    for l in 0..L {
-                        y[j][l] +=
-                            dt / 6.0 * (k1[j][l] + 2.0 * k2[j][l] + 2.0 * k3[j][l] + k4[j][l]);
-                    }
-                }
+                let w0 = omega.at(t);
+                let w1 = omega.at(t + 0.5 * dt);
+                let w = [w0, w1, omega.at(t + dt)];
+                step::<V, L, RK4>(&p, &w, dt, nz, y_ref, c_ref, h_ref, m_ref, sample, &mut sc)
             }
-        }
-        if noisy {
-            for i in 0..LEGS {
-                for l in 0..L {
-                    y[i][l] += dw[i][l];
-                }
-            }
-        }
-        // Decaying modes would otherwise sink into slow subnormal arithmetic.
-        for j in LEGS..DIM {
-            for l in 0..L {
-                y[j][l] = if y[j][l].abs() < FLUSH_BELOW {
-                    0.0
-                } else {
-                    y[j][l]
-                };
-            }
-        }
-        let mut bad = false;
-        for l in 0..L {
-            let mut acc = 0.0;
-            for j in 0..DIM {
-                acc += y[j][l];
-            }
-            bad |= !acc.is_finite();
-        }
-        if bad {
+        };
+        if flags.bad {
             for l in 0..L {
                 if !failed[l] && !(0..DIM).all(|j| y[j][l].is_finite()) {
                     failed[l] = true;
@@ -334,63 +451,52 @@ pub(crate) fn run_block<const L: usize>(
             }
         }
         for i in 0..LEGS {
-            let mut crossed = false;
-            for l in 0..L {
-                let next = (h_max[i][l] + 1.0 - 2.0 * cycles[i][l]) * PI;
-                crossed |= y[i][l] >= next;
+            if !flags.crossed[i] {
+                continue;
             }
-            if crossed {
-                for l in 0..L {
-                    if failed[l] {
+            for l in 0..L {
+                if failed[l] {
+                    continue;
+                }
+                let (old, raw, frame) = (sc.old[i][l], sc.raw[i][l], sc.frame[i][l]);
+                let h_new = 2.0 * frame + (raw / PI).floor();
+                if h_new - h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {
+                    // A phase that jumps hundreds of cycles in one step is not a
+                    // solution of anything; stop counting it like a non-finite one.
+                    failed[l] = true;
+                    fail_time[l] = t + dt;
+                    continue;
+                }
+                while h_new > h_max[i][l] {
+                    h_max[i][l] += 1.0;
+                    if n < w0 {
                         continue;
                     }
-                    let h_new = 2.0 * cycles[i][l] + (y[i][l] / PI).floor();
-                    if h_new - h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {
-                        // A phase that jumps hundreds of cycles in one step is not a
-                        // solution of anything; stop counting it like a non-finite one.
-                        failed[l] = true;
-                        fail_time[l] = t + dt;
-                        continue;
-                    }
-                    while h_new > h_max[i][l] {
-                        h_max[i][l] += 1.0;
-                        if n < w0 {
-                            continue;
+                    let level = (h_max[i][l] - 2.0 * frame) * PI;
+                    let frac = ((level - old) / (raw - old)).clamp(0.0, 1.0);
+                    let te = t + frac * dt;
+                    if h_max[i][l].rem_euclid(2.0) != 0.0 {
+                        push(&mut td, l, i, cap, &mut n_td[i][l], te);
+                        in_stance[i][l] = true;
+                        stance_since[i][l] = te;
+                    } else {
+                        push(&mut lo, l, i, cap, &mut n_lo[i][l], te);
+                        if in_stance[i][l] {
+                            stance_time[i][l] += te - stance_since[i][l];
                         }
-                        let level = (h_max[i][l] - 2.0 * cycles[i][l]) * PI;
-                        let frac = ((level - old[i][l]) / (y[i][l] - old[i][l])).clamp(0.0, 1.0);
-                        let te = t + frac * dt;
-                        if h_max[i][l].rem_euclid(2.0) != 0.0 {
-                            push(&mut td, l, i, cap, &mut n_td[i][l], te);
-                            in_stance[i][l] = true;
-                            stance_since[i][l] = te;
-                        } else {
-                            push(&mut lo, l, i, cap, &mut n_lo[i][l], te);
-                            if in_stance[i][l] {
-                                stance_time[i][l] += te - stance_since[i][l];
-                            }
-                            in_stance[i][l] = false;
-                        }
+                        in_stance[i][l] = false;
                     }
                 }
-            }
-            // A step moves a phase by far less than 2π, so the wrap is by at most one
-            // cycle: compares instead of floor(y / 2π), with the same result on
-            // [-2π, 4π); a phase beyond that is still exact (y + 2π·cycles) and is
-            // brought back one cycle per step.
-            for l in 0..L {
-                let up = if y[i][l] >= TAU { 1.0 } else { 0.0 };
-                let down = if y[i][l] < 0.0 { 1.0 } else { 0.0 };
-                let m = up - down;
-                y[i][l] -= m * TAU;
-                cycles[i][l] += m;
             }
         }
     }
     record(&mut rec, cfg.n_steps, &y, &cycles);
     let t_end = cfg.n_steps as f64 * dt;
     if cfg.n_steps >= w0 {
-        modes.sample(&y);
+        for l in 0..L {
+            modes.add::<f64>(l, &std::array::from_fn::<_, MODES, _>(|x| y[LEGS + x][l]));
+        }
+        modes.samples += 1;
         for i in 0..LEGS {
             for l in 0..L {
                 if in_stance[i][l] {

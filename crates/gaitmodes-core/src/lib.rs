@@ -32,6 +32,7 @@ mod kernel;
 pub mod model;
 pub mod noise;
 pub mod schedule;
+pub mod simd;
 pub mod vmath;
 
 pub use engine::{run_batch, run_batch_threads, Batch, BatchOutput, Record, RunConfig, Stats};

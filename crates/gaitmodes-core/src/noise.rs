@@ -1,20 +1,23 @@
 //! Counter-based random numbers: Philox4x32-10 (Salmon et al., SC'11).
 //!
 //! Every random number of a run is a pure function of
-//! `(seed, trajectory id, step, sub-block)`. No generator state is carried
-//! between steps or shared between threads, so a trajectory's numbers are
-//! bit-identical whatever the thread count, the batch split or the machine.
+//! `(seed, trajectory id, step)`. No generator state is carried between steps
+//! or shared between threads, so a trajectory's numbers are bit-identical
+//! whatever the thread count, the batch split or the machine.
 //!
-//! Counter layout (four 32-bit words): `[step_lo, step_hi, trajectory, block]`;
-//! key: `[seed_lo, seed_hi]`. The step `u64::MAX` is reserved for drawing
-//! initial phases.
+//! Counter layout (four 32-bit words): `[step_lo, step_hi, trajectory, sub]`;
+//! key: `[seed_lo, seed_hi]`. The noise of a step uses `sub = 0`; the step
+//! `u64::MAX` is reserved for drawing initial phases (`sub` 0 and 1).
 
 use std::f64::consts::TAU;
+
+use crate::simd::{Bits, Vector};
 
 const M0: u32 = 0xD251_1F53;
 const M1: u32 = 0xCD9E_8D57;
 const W0: u32 = 0x9E37_79B9;
 const W1: u32 = 0xBB67_AE85;
+const LOW: u64 = 0xffff_ffff;
 
 /// Step index reserved for the initial-phase draw.
 pub const INIT_STEP: u64 = u64::MAX;
@@ -28,28 +31,16 @@ pub const INIT_STEP: u64 = u64::MAX;
 /// ```
 #[inline]
 pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
-    let out = philox_lanes::<1>([[ctr[0]], [ctr[1]], [ctr[2]], [ctr[3]]], key);
-    [out[0][0], out[1][0], out[2][0], out[3][0]]
+    philox::<u64>(ctr.map(u64::from), key).map(|w| w as u32)
 }
 
-/// Philox4x32-10 on `L` counters at once (one per lane, same key).
+/// Philox4x32-10 on `W` counters at once (one per lane, same key), each
+/// 32-bit word held in a 64-bit lane with its high half zero, so that the
+/// multiplies are 32×32→64-bit lane multiplies on every instruction set.
 #[inline(always)]
-pub fn philox_lanes<const L: usize>(ctr: [[u32; L]; 4], key: [u32; 2]) -> [[u32; L]; 4] {
-    let mut c = [[0u64; L]; 4];
-    for w in 0..4 {
-        for l in 0..L {
-            c[w][l] = ctr[w][l] as u64;
-        }
-    }
-    let out = philox_words(c, key);
-    std::array::from_fn(|w| std::array::from_fn(|l| out[w][l] as u32))
-}
-
-/// Philox4x32-10 with each 32-bit word held in a 64-bit lane (high half zero),
-/// so that the multiplies and xors vectorise without narrowing and widening.
-#[inline(always)]
-fn philox_words<const L: usize>(ctr: [[u64; L]; 4], key: [u32; 2]) -> [[u64; L]; 4] {
-    const LOW: u64 = 0xffff_ffff;
+pub fn philox<B: Bits>(ctr: [B; 4], key: [u32; 2]) -> [B; 4] {
+    let low = B::splat(LOW);
+    let (m0, m1) = (B::splat(M0 as u64), B::splat(M1 as u64));
     let mut c = ctr;
     let (mut k0, mut k1) = (key[0], key[1]);
     for round in 0..10 {
@@ -57,59 +48,52 @@ fn philox_words<const L: usize>(ctr: [[u64; L]; 4], key: [u32; 2]) -> [[u64; L];
             k0 = k0.wrapping_add(W0);
             k1 = k1.wrapping_add(W1);
         }
-        let (kk0, kk1) = (k0 as u64, k1 as u64);
-        for l in 0..L {
-            let p0 = (M0 as u64) * c[0][l];
-            let p1 = (M1 as u64) * c[2][l];
-            let (c1, c3) = (c[1][l], c[3][l]);
-            c[0][l] = (p1 >> 32) ^ c1 ^ kk0;
-            c[1][l] = p1 & LOW;
-            c[2][l] = (p0 >> 32) ^ c3 ^ kk1;
-            c[3][l] = p0 & LOW;
-        }
+        let p0 = c[0].mul32(m0);
+        let p1 = c[2].mul32(m1);
+        c = [
+            p1.shr::<32>() ^ c[1] ^ B::splat(k0 as u64),
+            p1 & low,
+            p0.shr::<32>() ^ c[3] ^ B::splat(k1 as u64),
+            p0 & low,
+        ];
     }
     c
 }
 
-/// A uniform in `[0, 1)` from two 32-bit words held in 64-bit lanes.
-#[inline(always)]
-fn unit_words(hi: u64, lo: u64) -> f64 {
-    f64::from_bits(0x3ff0_0000_0000_0000 | (((hi << 32) | lo) >> 12)) - 1.0
-}
-
 /// A uniform in `[0, 1)` with 52 random bits from two 32-bit words, built from
-/// the bits of a double in [1, 2) (no integer-to-float conversion, so it
-/// vectorises on every instruction set).
+/// the bits of a double in [1, 2) (no integer-to-float conversion).
 #[inline(always)]
 pub fn unit_f64(hi: u32, lo: u32) -> f64 {
     let bits = (((hi as u64) << 32) | lo as u64) >> 12;
     f64::from_bits(0x3ff0_0000_0000_0000 | bits) - 1.0
 }
 
+/// A uniform in `[0, 1)` on the grid `j / 2³²` from one 32-bit word per lane.
+#[inline(always)]
+fn unit32<V: Vector>(w: V::Bits) -> V {
+    V::from_bits(w.shl::<20>() | <V::Bits as Bits>::splat(0x3ff0_0000_0000_0000)) - V::splat(1.0)
+}
+
 /// Four standard normals per lane for `(seed, trajectory, step)`, one per leg.
 ///
-/// Box–Muller on two Philox blocks (sub-counters 0 and 1): block words
-/// `(w0, w1)` give `u1 = 1 - U`, `(w2, w3)` give `u2`, and the pair
-/// `√(−2 ln u1)·(cos 2πu2, sin 2πu2)` feeds legs (0, 1) from block 0 and
-/// legs (2, 3) from block 1.
+/// One Philox block (sub-counter 0) gives four 32-bit uniforms `U_0..U_3`;
+/// Box–Muller turns `(1 − U_0, U_1)` into the normals of legs 0 and 1 and
+/// `(1 − U_2, U_3)` into those of legs 2 and 3:
+/// `√(−2 ln u)·(cos 2πv, sin 2πv)`. With 32-bit uniforms `|z| ≤ 6.66`
+/// (the tail beyond has probability 3·10⁻¹¹).
 #[inline(always)]
-pub fn normals_lanes<const L: usize>(seed: u64, trajs: &[u32; L], step: u64) -> [[f64; L]; 4] {
+pub fn normals<V: Vector>(seed: u64, traj: V::Bits, step: u64) -> [V; 4] {
     let key = [seed as u32, (seed >> 32) as u32];
-    let mut out = [[0.0; L]; 4];
-    let traj: [u64; L] = std::array::from_fn(|l| trajs[l] as u64);
-    for sub in 0..2u64 {
-        let w = philox_words::<L>(
-            [[step & 0xffff_ffff; L], [step >> 32; L], traj, [sub; L]],
-            key,
-        );
-        for l in 0..L {
-            let u1 = 1.0 - unit_words(w[0][l], w[1][l]);
-            let u2 = unit_words(w[2][l], w[3][l]);
-            let r = (-2.0 * crate::vmath::ln(u1)).sqrt();
-            let (s, c) = crate::vmath::sin_cos(TAU * u2);
-            out[2 * sub as usize][l] = r * c;
-            out[2 * sub as usize + 1][l] = r * s;
-        }
+    let splat = <V::Bits as Bits>::splat;
+    let w = philox::<V::Bits>([splat(step & LOW), splat(step >> 32), traj, splat(0)], key);
+    let mut out = [V::splat(0.0); 4];
+    for pair in 0..2 {
+        let u = V::splat(1.0) - unit32::<V>(w[2 * pair]);
+        let v = unit32::<V>(w[2 * pair + 1]);
+        let r = (crate::vmath::ln(u) * V::splat(-2.0)).sqrt();
+        let (s, c) = crate::vmath::sin_cos(V::splat(TAU) * v);
+        out[2 * pair] = r * c;
+        out[2 * pair + 1] = r * s;
     }
     out
 }
@@ -117,8 +101,7 @@ pub fn normals_lanes<const L: usize>(seed: u64, trajs: &[u32; L], step: u64) -> 
 /// Four independent standard normals for `(seed, trajectory, step)`, one per leg.
 #[inline]
 pub fn normals4(seed: u64, traj: u32, step: u64) -> [f64; 4] {
-    let z = normals_lanes::<1>(seed, &[traj], step);
-    [z[0][0], z[1][0], z[2][0], z[3][0]]
+    normals::<f64>(seed, traj as u64, step)
 }
 
 /// Four initial phases, uniform in `[0, 2π)`, for `(seed, trajectory)`.

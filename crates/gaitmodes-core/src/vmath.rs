@@ -1,14 +1,17 @@
-//! Branch-free `sin_cos` and `ln` for the lane loops of the kernel.
+//! Branch-free `sin_cos` and `ln` on any [`Vector`] (plain `f64` included).
 //!
-//! Written with plain IEEE operations (no fused multiply-add, no lookup
-//! tables, no branches), so that LLVM vectorises them across lanes and every
-//! instruction set gives the same bits. Accuracy is within a few ulp of libm
-//! over the ranges the kernel uses (tested below).
+//! Written with exact IEEE operations and fused multiply-adds only (no lookup
+//! tables, no branches), so every lane of every implementation gives the
+//! same bits. Accuracy is within a few ulp of libm over the ranges the kernel
+//! uses (tested below).
 
 use std::f64::consts::{FRAC_2_PI, FRAC_PI_2, LN_2};
 
-// π/2 split for Cody–Waite reduction: P1 keeps 32 significant bits, so k·P1 is
-// exact for |k| < 2^21; P2 is the rest of the f64 π/2, P3 the part beyond it.
+use crate::simd::{Bits, Vector};
+
+// π/2 in three parts for Cody–Waite reduction (the products k·P are exact
+// inside the fused multiply-adds): P1 keeps 32 significant bits, P2 is the
+// rest of the f64 π/2, P3 the part beyond it.
 const P1: f64 = f64::from_bits(FRAC_PI_2.to_bits() & !((1u64 << 21) - 1));
 const P2: f64 = FRAC_PI_2 - P1;
 const P3: f64 = 6.123_233_995_736_766e-17;
@@ -24,6 +27,12 @@ const fn inv_fact(n: u32) -> f64 {
     1.0 / f
 }
 
+/// `a·b + c` for splatted constants `b`, `c`.
+#[inline(always)]
+fn fma<V: Vector>(a: V, b: f64, c: f64) -> V {
+    a.mul_add(V::splat(b), V::splat(c))
+}
+
 /// `(sin x, cos x)`, accurate for |x| up to about 10⁵.
 ///
 /// ```
@@ -31,40 +40,46 @@ const fn inv_fact(n: u32) -> f64 {
 /// assert!((s - 1f64.sin()).abs() < 1e-15 && (c - 1f64.cos()).abs() < 1e-15);
 /// ```
 #[inline(always)]
-pub fn sin_cos(x: f64) -> (f64, f64) {
-    let k = (x * FRAC_2_PI + 0.5).floor();
-    let r = ((x - k * P1) - k * P2) - k * P3;
+pub fn sin_cos<V: Vector>(x: V) -> (V, V) {
+    let k = fma(x, FRAC_2_PI, 0.5).floor();
+    let r = (-k).mul_add(V::splat(P1), x);
+    let r = (-k).mul_add(V::splat(P2), r);
+    let r = (-k).mul_add(V::splat(P3), r);
     let z = r * r;
     // |r| ≤ π/4: terms to r^17 (sin) and r^18 (cos) leave < 1e-19.
-    let ps = inv_fact(17);
-    let ps = ps * z - inv_fact(15);
-    let ps = ps * z + inv_fact(13);
-    let ps = ps * z - inv_fact(11);
-    let ps = ps * z + inv_fact(9);
-    let ps = ps * z - inv_fact(7);
-    let ps = ps * z + inv_fact(5);
-    let ps = ps * z - inv_fact(3);
-    let sr = r + r * z * ps;
-    let pc = -inv_fact(18);
-    let pc = pc * z + inv_fact(16);
-    let pc = pc * z - inv_fact(14);
-    let pc = pc * z + inv_fact(12);
-    let pc = pc * z - inv_fact(10);
-    let pc = pc * z + inv_fact(8);
-    let pc = pc * z - inv_fact(6);
-    let pc = pc * z + inv_fact(4);
-    let cr = 1.0 - 0.5 * z + z * z * pc;
+    let ps = fma(z, inv_fact(17), -inv_fact(15));
+    let ps = ps.mul_add(z, V::splat(inv_fact(13)));
+    let ps = ps.mul_add(z, V::splat(-inv_fact(11)));
+    let ps = ps.mul_add(z, V::splat(inv_fact(9)));
+    let ps = ps.mul_add(z, V::splat(-inv_fact(7)));
+    let ps = ps.mul_add(z, V::splat(inv_fact(5)));
+    let ps = ps.mul_add(z, V::splat(-inv_fact(3)));
+    let sr = (r * z).mul_add(ps, r);
+    let pc = fma(z, -inv_fact(18), inv_fact(16));
+    let pc = pc.mul_add(z, V::splat(-inv_fact(14)));
+    let pc = pc.mul_add(z, V::splat(inv_fact(12)));
+    let pc = pc.mul_add(z, V::splat(-inv_fact(10)));
+    let pc = pc.mul_add(z, V::splat(inv_fact(8)));
+    let pc = pc.mul_add(z, V::splat(-inv_fact(6)));
+    let pc = pc.mul_add(z, V::splat(inv_fact(4)));
+    let cr = (z * z).mul_add(pc, fma(z, -0.5, 1.0));
     // Quadrant q = k mod 4, kept in floating point so it vectorises everywhere.
-    let q = k - 4.0 * (k * 0.25).floor();
-    let swap = q == 1.0 || q == 3.0;
-    let (s, c) = if swap { (cr, sr) } else { (sr, cr) };
-    let s = if q >= 2.0 { -s } else { s };
-    let c = if q == 1.0 || q == 2.0 { -c } else { c };
+    let q = (-(k * V::splat(0.25)).floor()).mul_add(V::splat(4.0), k);
+    let (q1, q2, q3) = (
+        q.eq(V::splat(1.0)),
+        q.eq(V::splat(2.0)),
+        q.eq(V::splat(3.0)),
+    );
+    let swap = q1 | q3;
+    let s = V::select(swap, cr, sr);
+    let c = V::select(swap, sr, cr);
+    let s = V::select(q2 | q3, -s, s);
+    let c = V::select(q1 | q2, -c, c);
     (s, c)
 }
 
-// ln 2 split: LN2_HI keeps 32 significant bits (e·LN2_HI is exact), LN2_LO the
-// rest, including the part of ln 2 beyond the f64 constant.
+// ln 2 in two parts: LN2_HI keeps 32 significant bits, LN2_LO the rest,
+// including the part of ln 2 beyond the f64 constant.
 const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 const LN2_LO: f64 = (LN_2 - LN2_HI) + 2.319_046_813_846_299_6e-17;
 
@@ -74,31 +89,31 @@ const LN2_LO: f64 = (LN_2 - LN2_HI) + 2.319_046_813_846_299_6e-17;
 /// assert!((gaitmodes_core::vmath::ln(0.3) - 0.3f64.ln()).abs() < 1e-15);
 /// ```
 #[inline(always)]
-pub fn ln(x: f64) -> f64 {
+pub fn ln<V: Vector>(x: V) -> V {
+    const MANTISSA: u64 = 0x000f_ffff_ffff_ffff;
+    const ONE: u64 = 0x3ff0_0000_0000_0000;
+    // 2^52 + the biased exponent, read as a double, minus 2^52 + 1023: the
+    // exponent as an exact f64 without an integer conversion.
+    const TWO52: u64 = 0x4330_0000_0000_0000;
     let bits = x.to_bits();
-    let exp = ((bits >> 52) & 0x7ff) as i64 - 1023;
-    let mut m = f64::from_bits((bits & 0x000f_ffff_ffff_ffff) | 0x3ff0_0000_0000_0000);
-    let mut e = exp as f64;
+    let biased = V::from_bits(bits.shr::<52>() | <V::Bits as Bits>::splat(TWO52));
+    let e = biased - V::splat((1u64 << 52) as f64 + 1023.0);
+    let m =
+        V::from_bits((bits & <V::Bits as Bits>::splat(MANTISSA)) | <V::Bits as Bits>::splat(ONE));
     // Centre the mantissa on 1: m in [√½, √2).
-    let big = m > std::f64::consts::SQRT_2;
-    m = if big { m * 0.5 } else { m };
-    e = if big { e + 1.0 } else { e };
+    let big = V::ge(m, V::splat(std::f64::consts::SQRT_2));
+    let m = V::select(big, m * V::splat(0.5), m);
+    let e = V::select(big, e + V::splat(1.0), e);
     // ln m = 2 atanh s, s = (m − 1)/(m + 1), |s| ≤ 0.1716: odd series to s^23.
-    let s = (m - 1.0) / (m + 1.0);
+    let s = (m - V::splat(1.0)) / (m + V::splat(1.0));
     let z = s * s;
-    let mut p = 1.0 / 23.0;
-    p = p * z + 1.0 / 21.0;
-    p = p * z + 1.0 / 19.0;
-    p = p * z + 1.0 / 17.0;
-    p = p * z + 1.0 / 15.0;
-    p = p * z + 1.0 / 13.0;
-    p = p * z + 1.0 / 11.0;
-    p = p * z + 1.0 / 9.0;
-    p = p * z + 1.0 / 7.0;
-    p = p * z + 1.0 / 5.0;
-    p = p * z + 1.0 / 3.0;
-    let lnm = 2.0 * s + 2.0 * s * z * p;
-    e * LN2_HI + (lnm + e * LN2_LO)
+    let mut p = fma(z, 1.0 / 23.0, 1.0 / 21.0);
+    for c in [19.0, 17.0, 15.0, 13.0, 11.0, 9.0, 7.0, 5.0, 3.0] {
+        p = p.mul_add(z, V::splat(1.0 / c));
+    }
+    let s2 = s + s;
+    let lnm = (s2 * z).mul_add(p, s2);
+    e.mul_add(V::splat(LN2_HI), e.mul_add(V::splat(LN2_LO), lnm))
 }
 
 #[cfg(test)]

@@ -1,0 +1,646 @@
+//! The few vector operations the kernel needs, over `W` lanes of `f64`.
+//!
+//! [`Vector`] is implemented for `f64` itself (one lane, any architecture),
+//! for AVX2 + FMA (4 lanes) and for AVX-512 (8 lanes). The math of the model,
+//! the noise and the elementary functions is written once, generically, on
+//! top of it. Every operation is exact IEEE arithmetic (add, sub, mul, fused
+//! multiply-add, div, sqrt, floor, compares, selects, integer bit operations),
+//! so each lane gives the same bits whatever the implementation.
+//!
+//! The AVX implementations wrap `core::arch` intrinsics in `#[inline(always)]`
+//! methods; they are only sound inside a function compiled with the matching
+//! `#[target_feature]` on a CPU that has it (the engine's runtime dispatch).
+
+use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
+
+/// `W` lanes of 64-bit unsigned integers (the bits of the lanes of a vector).
+pub trait Bits:
+    Copy + BitAnd<Output = Self> + BitOr<Output = Self> + BitXor<Output = Self>
+{
+    /// Number of lanes.
+    const W: usize;
+    /// Every lane `v`.
+    fn splat(v: u64) -> Self;
+    /// Lanes from the first `W` elements of `s`.
+    fn load(s: &[u64]) -> Self;
+    /// Low 32 bits of each lane times low 32 bits of `o`, as 64-bit products.
+    fn mul32(self, o: Self) -> Self;
+    /// Logical shift right by `N`.
+    fn shr<const N: u32>(self) -> Self;
+    /// Shift left by `N`.
+    fn shl<const N: u32>(self) -> Self;
+}
+
+/// `W` lanes of `f64`.
+pub trait Vector:
+    Copy
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+{
+    /// Number of lanes.
+    const W: usize;
+    /// Lane-wise booleans.
+    type Mask: Copy + BitOr<Output = Self::Mask>;
+    /// The lanes' bits.
+    type Bits: Bits;
+
+    /// Every lane `v`.
+    fn splat(v: f64) -> Self;
+    /// Lanes from the first `W` elements of `s`.
+    fn load(s: &[f64]) -> Self;
+    /// Write the lanes to the first `W` elements of `s`.
+    fn store(self, s: &mut [f64]);
+    /// `self · a + b`, rounded once.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+    /// Absolute value.
+    fn abs(self) -> Self;
+    /// Round towards −∞.
+    fn floor(self) -> Self;
+    /// Square root.
+    fn sqrt(self) -> Self;
+    /// `self < o ? self : o` lane by lane.
+    fn min(self, o: Self) -> Self;
+    /// `self > o ? self : o` lane by lane.
+    fn max(self, o: Self) -> Self;
+    /// `self < o` (false where either is NaN).
+    fn lt(self, o: Self) -> Self::Mask;
+    /// `self >= o` (false where either is NaN).
+    fn ge(self, o: Self) -> Self::Mask;
+    /// `self == o`.
+    fn eq(self, o: Self) -> Self::Mask;
+    /// `if m { a } else { b }` lane by lane.
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// Whether any lane of `m` is set.
+    fn any(m: Self::Mask) -> bool;
+    /// Whether every lane of `m` is set.
+    fn all(m: Self::Mask) -> bool;
+    /// The lanes' bit patterns.
+    fn to_bits(self) -> Self::Bits;
+    /// Lanes from bit patterns.
+    fn from_bits(b: Self::Bits) -> Self;
+}
+
+impl Bits for u64 {
+    const W: usize = 1;
+    #[inline(always)]
+    fn splat(v: u64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn load(s: &[u64]) -> Self {
+        s[0]
+    }
+    #[inline(always)]
+    fn mul32(self, o: Self) -> Self {
+        (self & 0xffff_ffff) * (o & 0xffff_ffff)
+    }
+    #[inline(always)]
+    fn shr<const N: u32>(self) -> Self {
+        self >> N
+    }
+    #[inline(always)]
+    fn shl<const N: u32>(self) -> Self {
+        self << N
+    }
+}
+
+impl Vector for f64 {
+    const W: usize = 1;
+    type Mask = bool;
+    type Bits = u64;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn load(s: &[f64]) -> Self {
+        s[0]
+    }
+    #[inline(always)]
+    fn store(self, s: &mut [f64]) {
+        s[0] = self;
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        f64::floor(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        f64::sqrt(self)
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        if self < o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        if self > o {
+            self
+        } else {
+            o
+        }
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> bool {
+        self < o
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> bool {
+        self >= o
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> bool {
+        self == o
+    }
+    #[inline(always)]
+    fn select(m: bool, a: Self, b: Self) -> Self {
+        if m {
+            a
+        } else {
+            b
+        }
+    }
+    #[inline(always)]
+    fn any(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn all(m: bool) -> bool {
+        m
+    }
+    #[inline(always)]
+    fn to_bits(self) -> u64 {
+        f64::to_bits(self)
+    }
+    #[inline(always)]
+    fn from_bits(b: u64) -> Self {
+        f64::from_bits(b)
+    }
+}
+
+/// Implements the operator traits of a wrapper type with intrinsics.
+#[cfg(target_arch = "x86_64")]
+macro_rules! binops {
+    ($ty:ident, $($tr:ident $method:ident $intr:ident),*) => {
+        $(impl $tr for $ty {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                // SAFETY: only used inside functions compiled with the feature
+                // (module docs).
+                unsafe { $ty($intr(self.0, o.0)) }
+            }
+        })*
+    };
+}
+
+#[cfg(target_arch = "x86_64")]
+pub use x86::{F4, F8, M4, M8, U4, U8};
+
+#[cfg(target_arch = "x86_64")]
+mod x86 {
+    use super::{Bits, Vector};
+    use std::arch::x86_64::*;
+    use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
+
+    /// Four `f64` lanes (AVX2 + FMA).
+    #[derive(Clone, Copy)]
+    pub struct F4(__m256d);
+    /// Four `u64` lanes (AVX2).
+    #[derive(Clone, Copy)]
+    pub struct U4(__m256i);
+    /// Lane mask of [`F4`] (all-ones lanes).
+    #[derive(Clone, Copy)]
+    pub struct M4(__m256d);
+
+    binops!(F4, Add add _mm256_add_pd, Sub sub _mm256_sub_pd, Mul mul _mm256_mul_pd,
+            Div div _mm256_div_pd);
+    binops!(U4, BitAnd bitand _mm256_and_si256, BitOr bitor _mm256_or_si256,
+            BitXor bitxor _mm256_xor_si256);
+    binops!(M4, BitOr bitor _mm256_or_pd);
+
+    impl Neg for F4 {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_xor_pd(self.0, _mm256_set1_pd(-0.0))) }
+        }
+    }
+
+    impl Bits for U4 {
+        const W: usize = 4;
+        #[inline(always)]
+        fn splat(v: u64) -> Self {
+            // SAFETY: module docs.
+            unsafe { U4(_mm256_set1_epi64x(v as i64)) }
+        }
+        #[inline(always)]
+        fn load(s: &[u64]) -> Self {
+            assert!(s.len() >= 4);
+            // SAFETY: four elements checked above; unaligned load.
+            unsafe { U4(_mm256_loadu_si256(s.as_ptr().cast())) }
+        }
+        #[inline(always)]
+        fn mul32(self, o: Self) -> Self {
+            // SAFETY: module docs.
+            unsafe { U4(_mm256_mul_epu32(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn shr<const N: u32>(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { U4(_mm256_srl_epi64(self.0, _mm_cvtsi32_si128(N as i32))) }
+        }
+        #[inline(always)]
+        fn shl<const N: u32>(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { U4(_mm256_sll_epi64(self.0, _mm_cvtsi32_si128(N as i32))) }
+        }
+    }
+
+    impl Vector for F4 {
+        const W: usize = 4;
+        type Mask = M4;
+        type Bits = U4;
+
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_set1_pd(v)) }
+        }
+        #[inline(always)]
+        fn load(s: &[f64]) -> Self {
+            assert!(s.len() >= 4);
+            // SAFETY: four elements checked above; unaligned load.
+            unsafe { F4(_mm256_loadu_pd(s.as_ptr())) }
+        }
+        #[inline(always)]
+        fn store(self, s: &mut [f64]) {
+            assert!(s.len() >= 4);
+            // SAFETY: four elements checked above; unaligned store.
+            unsafe { _mm256_storeu_pd(s.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn mul_add(self, a: Self, b: Self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_fmadd_pd(self.0, a.0, b.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_andnot_pd(_mm256_set1_pd(-0.0), self.0)) }
+        }
+        #[inline(always)]
+        fn floor(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_floor_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_sqrt_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            Self::select(self.lt(o), self, o)
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            Self::select(o.lt(self), self, o)
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> M4 {
+            // SAFETY: module docs.
+            unsafe { M4(_mm256_cmp_pd::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn ge(self, o: Self) -> M4 {
+            // SAFETY: module docs.
+            unsafe { M4(_mm256_cmp_pd::<_CMP_GE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn eq(self, o: Self) -> M4 {
+            // SAFETY: module docs.
+            unsafe { M4(_mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn select(m: M4, a: Self, b: Self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_blendv_pd(b.0, a.0, m.0)) }
+        }
+        #[inline(always)]
+        fn any(m: M4) -> bool {
+            // SAFETY: module docs.
+            unsafe { _mm256_movemask_pd(m.0) != 0 }
+        }
+        #[inline(always)]
+        fn all(m: M4) -> bool {
+            // SAFETY: module docs.
+            unsafe { _mm256_movemask_pd(m.0) == 0xf }
+        }
+        #[inline(always)]
+        fn to_bits(self) -> U4 {
+            // SAFETY: module docs.
+            unsafe { U4(_mm256_castpd_si256(self.0)) }
+        }
+        #[inline(always)]
+        fn from_bits(b: U4) -> Self {
+            // SAFETY: module docs.
+            unsafe { F4(_mm256_castsi256_pd(b.0)) }
+        }
+    }
+
+    /// Eight `f64` lanes (AVX-512 F).
+    #[derive(Clone, Copy)]
+    pub struct F8(__m512d);
+    /// Eight `u64` lanes (AVX-512 F).
+    #[derive(Clone, Copy)]
+    pub struct U8(__m512i);
+    /// Lane mask of [`F8`].
+    #[derive(Clone, Copy)]
+    pub struct M8(__mmask8);
+
+    binops!(F8, Add add _mm512_add_pd, Sub sub _mm512_sub_pd, Mul mul _mm512_mul_pd,
+            Div div _mm512_div_pd);
+    binops!(U8, BitAnd bitand _mm512_and_si512, BitOr bitor _mm512_or_si512,
+            BitXor bitxor _mm512_xor_si512);
+
+    impl BitOr for M8 {
+        type Output = Self;
+        #[inline(always)]
+        fn bitor(self, o: Self) -> Self {
+            M8(self.0 | o.0)
+        }
+    }
+
+    impl Neg for F8 {
+        type Output = Self;
+        #[inline(always)]
+        fn neg(self) -> Self {
+            Self::from_bits(self.to_bits() ^ U8::splat(1 << 63))
+        }
+    }
+
+    impl Bits for U8 {
+        const W: usize = 8;
+        #[inline(always)]
+        fn splat(v: u64) -> Self {
+            // SAFETY: module docs.
+            unsafe { U8(_mm512_set1_epi64(v as i64)) }
+        }
+        #[inline(always)]
+        fn load(s: &[u64]) -> Self {
+            assert!(s.len() >= 8);
+            // SAFETY: eight elements checked above; unaligned load.
+            unsafe { U8(_mm512_loadu_si512(s.as_ptr().cast())) }
+        }
+        #[inline(always)]
+        fn mul32(self, o: Self) -> Self {
+            // SAFETY: module docs.
+            unsafe { U8(_mm512_mul_epu32(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn shr<const N: u32>(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { U8(_mm512_srli_epi64::<N>(self.0)) }
+        }
+        #[inline(always)]
+        fn shl<const N: u32>(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { U8(_mm512_slli_epi64::<N>(self.0)) }
+        }
+    }
+
+    impl Vector for F8 {
+        const W: usize = 8;
+        type Mask = M8;
+        type Bits = U8;
+
+        #[inline(always)]
+        fn splat(v: f64) -> Self {
+            // SAFETY: module docs.
+            unsafe { F8(_mm512_set1_pd(v)) }
+        }
+        #[inline(always)]
+        fn load(s: &[f64]) -> Self {
+            assert!(s.len() >= 8);
+            // SAFETY: eight elements checked above; unaligned load.
+            unsafe { F8(_mm512_loadu_pd(s.as_ptr())) }
+        }
+        #[inline(always)]
+        fn store(self, s: &mut [f64]) {
+            assert!(s.len() >= 8);
+            // SAFETY: eight elements checked above; unaligned store.
+            unsafe { _mm512_storeu_pd(s.as_mut_ptr(), self.0) }
+        }
+        #[inline(always)]
+        fn mul_add(self, a: Self, b: Self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F8(_mm512_fmadd_pd(self.0, a.0, b.0)) }
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            Self::from_bits(self.to_bits() & U8::splat(!(1 << 63)))
+        }
+        #[inline(always)]
+        fn floor(self) -> Self {
+            // SAFETY: module docs. Round down (imm 0x01), exceptions suppressed (0x08).
+            unsafe { F8(_mm512_roundscale_pd::<0x09>(self.0)) }
+        }
+        #[inline(always)]
+        fn sqrt(self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F8(_mm512_sqrt_pd(self.0)) }
+        }
+        #[inline(always)]
+        fn min(self, o: Self) -> Self {
+            Self::select(self.lt(o), self, o)
+        }
+        #[inline(always)]
+        fn max(self, o: Self) -> Self {
+            Self::select(o.lt(self), self, o)
+        }
+        #[inline(always)]
+        fn lt(self, o: Self) -> M8 {
+            // SAFETY: module docs.
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_LT_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn ge(self, o: Self) -> M8 {
+            // SAFETY: module docs.
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn eq(self, o: Self) -> M8 {
+            // SAFETY: module docs.
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
+        fn select(m: M8, a: Self, b: Self) -> Self {
+            // SAFETY: module docs.
+            unsafe { F8(_mm512_mask_blend_pd(m.0, b.0, a.0)) }
+        }
+        #[inline(always)]
+        fn any(m: M8) -> bool {
+            m.0 != 0
+        }
+        #[inline(always)]
+        fn all(m: M8) -> bool {
+            m.0 == 0xff
+        }
+        #[inline(always)]
+        fn to_bits(self) -> U8 {
+            // SAFETY: module docs.
+            unsafe { U8(_mm512_castpd_si512(self.0)) }
+        }
+        #[inline(always)]
+        fn from_bits(b: U8) -> Self {
+            // SAFETY: module docs.
+            unsafe { F8(_mm512_castsi512_pd(b.0)) }
+        }
+    }
+}
+
+/// Two vectors side by side: `2·W` lanes whose two halves are independent
+/// instruction streams, so that the latency of one hides behind the other.
+#[derive(Clone, Copy)]
+pub struct Pair<T>(T, T);
+
+/// Implements the operator traits of [`Pair`] half by half.
+macro_rules! pair_ops {
+    ($($tr:ident $method:ident),*) => {
+        $(impl<T: $tr<Output = T>> $tr for Pair<T> {
+            type Output = Self;
+            #[inline(always)]
+            fn $method(self, o: Self) -> Self {
+                Pair(self.0.$method(o.0), self.1.$method(o.1))
+            }
+        })*
+    };
+}
+
+pair_ops!(Add add, Sub sub, Mul mul, Div div, BitAnd bitand, BitOr bitor, BitXor bitxor);
+
+impl<T: Neg<Output = T>> Neg for Pair<T> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Pair(-self.0, -self.1)
+    }
+}
+
+impl<B: Bits> Bits for Pair<B> {
+    const W: usize = 2 * B::W;
+    #[inline(always)]
+    fn splat(v: u64) -> Self {
+        Pair(B::splat(v), B::splat(v))
+    }
+    #[inline(always)]
+    fn load(s: &[u64]) -> Self {
+        Pair(B::load(s), B::load(&s[B::W..]))
+    }
+    #[inline(always)]
+    fn mul32(self, o: Self) -> Self {
+        Pair(self.0.mul32(o.0), self.1.mul32(o.1))
+    }
+    #[inline(always)]
+    fn shr<const N: u32>(self) -> Self {
+        Pair(self.0.shr::<N>(), self.1.shr::<N>())
+    }
+    #[inline(always)]
+    fn shl<const N: u32>(self) -> Self {
+        Pair(self.0.shl::<N>(), self.1.shl::<N>())
+    }
+}
+
+impl<V: Vector> Vector for Pair<V> {
+    const W: usize = 2 * V::W;
+    type Mask = Pair<V::Mask>;
+    type Bits = Pair<V::Bits>;
+
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Pair(V::splat(v), V::splat(v))
+    }
+    #[inline(always)]
+    fn load(s: &[f64]) -> Self {
+        Pair(V::load(s), V::load(&s[V::W..]))
+    }
+    #[inline(always)]
+    fn store(self, s: &mut [f64]) {
+        self.0.store(s);
+        self.1.store(&mut s[V::W..]);
+    }
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        Pair(self.0.mul_add(a.0, b.0), self.1.mul_add(a.1, b.1))
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Pair(self.0.abs(), self.1.abs())
+    }
+    #[inline(always)]
+    fn floor(self) -> Self {
+        Pair(self.0.floor(), self.1.floor())
+    }
+    #[inline(always)]
+    fn sqrt(self) -> Self {
+        Pair(self.0.sqrt(), self.1.sqrt())
+    }
+    #[inline(always)]
+    fn min(self, o: Self) -> Self {
+        Pair(self.0.min(o.0), self.1.min(o.1))
+    }
+    #[inline(always)]
+    fn max(self, o: Self) -> Self {
+        Pair(self.0.max(o.0), self.1.max(o.1))
+    }
+    #[inline(always)]
+    fn lt(self, o: Self) -> Self::Mask {
+        Pair(self.0.lt(o.0), self.1.lt(o.1))
+    }
+    #[inline(always)]
+    fn ge(self, o: Self) -> Self::Mask {
+        Pair(self.0.ge(o.0), self.1.ge(o.1))
+    }
+    #[inline(always)]
+    fn eq(self, o: Self) -> Self::Mask {
+        Pair(self.0.eq(o.0), self.1.eq(o.1))
+    }
+    #[inline(always)]
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self {
+        Pair(V::select(m.0, a.0, b.0), V::select(m.1, a.1, b.1))
+    }
+    #[inline(always)]
+    fn any(m: Self::Mask) -> bool {
+        V::any(m.0) | V::any(m.1)
+    }
+    #[inline(always)]
+    fn all(m: Self::Mask) -> bool {
+        V::all(m.0) & V::all(m.1)
+    }
+    #[inline(always)]
+    fn to_bits(self) -> Self::Bits {
+        Pair(self.0.to_bits(), self.1.to_bits())
+    }
+    #[inline(always)]
+    fn from_bits(b: Self::Bits) -> Self {
+        Pair(V::from_bits(b.0), V::from_bits(b.1))
+    }
+}
