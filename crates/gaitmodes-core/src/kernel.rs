@@ -19,6 +19,9 @@ use crate::simd::Vector;
 
 type Lanes<const L: usize> = [f64; L];
 
+/// Steps between two flushes of subnormal-bound body-mode values.
+const FLUSH_EVERY: u64 = 16;
+
 /// More half-cycles than this in one step count as a failed (diverged) trajectory.
 const MAX_HALF_CYCLES_PER_STEP: f64 = 1000.0;
 type State<const L: usize> = [Lanes<L>; DIM];
@@ -91,10 +94,14 @@ impl<const L: usize> LaneParams<L> {
 /// The drift of the model on the lanes of one vector.
 #[inline(always)]
 fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM]) -> [V; DIM] {
-    let mut sc = [(V::splat(0.0), V::splat(0.0)); LEGS];
-    for i in 0..LEGS {
-        sc[i] = crate::vmath::sin_cos(y[i]);
-    }
+    // Written out: a loop this large would not be unrolled, and its arrays
+    // would stay in memory.
+    let sc = [
+        crate::vmath::sin_cos(y[0]),
+        crate::vmath::sin_cos(y[1]),
+        crate::vmath::sin_cos(y[2]),
+        crate::vmath::sin_cos(y[3]),
+    ];
     let mut dy = [V::splat(0.0); DIM];
     for i in 0..LEGS {
         let n = &p.n[i];
@@ -129,19 +136,11 @@ const EULER: u8 = 0;
 const HEUN: u8 = 1;
 const RK4: u8 = 2;
 
-/// What a step leaves for the rare, lane-by-lane work after it: the phases
-/// before the step and after it (before the wrap), both relative to the whole
-/// cycles in `frame`.
-struct Scratch<const L: usize> {
-    old: [Lanes<L>; LEGS],
-    raw: [Lanes<L>; LEGS],
-    frame: [Lanes<L>; LEGS],
-}
-
 /// Which lanes need attention after a step.
 struct Flags {
-    /// Per leg: some lane reached its next half-cycle level.
-    crossed: [bool; LEGS],
+    /// Per leg: some lane reached its threshold (a half-cycle level or 2π) or
+    /// went below 0, so it has an event and/or a wrap due.
+    due: [bool; LEGS],
     /// Some lane is not finite.
     bad: bool,
 }
@@ -156,8 +155,10 @@ struct NoiseAt<'a, const L: usize> {
 
 /// One step of every lane, one vector of `V::W` lanes at a time with its
 /// state in registers: mode statistics (when `sample`), the noise, the
-/// integrator `M`, subnormal flush, the finiteness and crossing tests and the
-/// wrap of the phases to [0, 2π).
+/// integrator `M`, the subnormal flush (when `flush`), and the tests that
+/// send lanes to the rare path: non-finite state, or a phase at or above its
+/// threshold `thr` or below 0. The phases before the step go to `old`; the
+/// phases after it stay unwrapped in `y` (the rare path wraps them).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn step<V: Vector, const L: usize, const M: u8>(
@@ -166,13 +167,13 @@ fn step<V: Vector, const L: usize, const M: u8>(
     dt: f64,
     noise: Option<NoiseAt<'_, L>>,
     y: &mut State<L>,
-    cycles: &mut [Lanes<L>; LEGS],
-    h_max: &[Lanes<L>; LEGS],
+    thr: &[Lanes<L>; LEGS],
+    old: &mut [Lanes<L>; LEGS],
     modes: &mut ModeStats<L>,
     sample: bool,
-    sc: &mut Scratch<L>,
+    flush: bool,
 ) -> Flags {
-    let mut crossed = [false; LEGS];
+    let mut due = [false; LEGS];
     let mut bad = false;
     let splat = V::splat;
     for at in (0..L).step_by(V::W) {
@@ -195,7 +196,9 @@ fn step<V: Vector, const L: usize, const M: u8>(
             }
             None => [splat(0.0); LEGS],
         };
-        let old = [s[0], s[1], s[2], s[3]];
+        for i in 0..LEGS {
+            s[i].store(&mut old[i][at..]);
+        }
         let w0 = V::load(&w[0][at..]);
         match M {
             EULER => {
@@ -228,9 +231,10 @@ fn step<V: Vector, const L: usize, const M: u8>(
         for i in 0..LEGS {
             s[i] = s[i] + dw[i];
         }
-        // Decaying modes would otherwise sink into slow subnormal arithmetic.
-        for v in &mut s[LEGS..] {
-            *v = V::select(v.abs().lt(splat(FLUSH_BELOW)), splat(0.0), *v);
+        if flush {
+            for v in &mut s[LEGS..] {
+                *v = V::select(v.abs().lt(splat(FLUSH_BELOW)), splat(0.0), *v);
+            }
         }
         let mut acc = s[0];
         for v in &s[1..] {
@@ -238,28 +242,21 @@ fn step<V: Vector, const L: usize, const M: u8>(
         }
         bad |= !V::all(acc.abs().lt(splat(f64::INFINITY)));
         for i in 0..LEGS {
-            let c = V::load(&cycles[i][at..]);
-            let h = V::load(&h_max[i][at..]);
-            let next = (h + splat(1.0) - c * splat(2.0)) * splat(PI);
-            crossed[i] |= V::any(s[i].ge(next));
-            old[i].store(&mut sc.old[i][at..]);
-            s[i].store(&mut sc.raw[i][at..]);
-            c.store(&mut sc.frame[i][at..]);
-            // A step moves a phase by far less than 2π, so the wrap is by at most
-            // one cycle: compares instead of floor(y / 2π), with the same result
-            // on [-2π, 4π); a phase beyond that is still exact (y + 2π·cycles)
-            // and is brought back one cycle per step.
-            let up = V::select(s[i].ge(splat(TAU)), splat(1.0), splat(0.0));
-            let down = V::select(s[i].lt(splat(0.0)), splat(1.0), splat(0.0));
-            let m = up - down;
-            s[i] = s[i] - m * splat(TAU);
-            (c + m).store(&mut cycles[i][at..]);
+            let t = V::load(&thr[i][at..]);
+            due[i] |= V::any(s[i].ge(t) | s[i].lt(splat(0.0)));
         }
         for j in 0..DIM {
             s[j].store(&mut y[j][at..]);
         }
     }
-    Flags { crossed, bad }
+    Flags { due, bad }
+}
+
+/// The rare path's threshold of a phase in its frame of whole cycles: the
+/// next half-cycle level above the highest reached, or 2π if that is lower.
+#[inline(always)]
+fn threshold(h_max: f64, cycles: f64) -> f64 {
+    ((h_max + 1.0 - 2.0 * cycles) * PI).min(TAU)
 }
 
 /// ω of every lane at `t`: once for a shared schedule, lane by lane otherwise.
@@ -399,11 +396,13 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
     };
 
     let ids: [u64; L] = input.ids.map(u64::from);
-    let mut sc = Scratch {
-        old: [[0.0; L]; LEGS],
-        raw: [[0.0; L]; LEGS],
-        frame: [[0.0; L]; LEGS],
-    };
+    let mut old = [[0.0; L]; LEGS];
+    let mut thr = [[0.0; L]; LEGS];
+    for i in 0..LEGS {
+        for l in 0..L {
+            thr[i][l] = threshold(h_max[i][l], cycles[i][l]);
+        }
+    }
     for n in 0..cfg.n_steps {
         let t = n as f64 * dt;
         record(&mut rec, n, &y, &cycles);
@@ -424,22 +423,25 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
             ids: &ids,
             step: n,
         });
-        let (y_ref, c_ref, h_ref, m_ref) = (&mut y, &mut cycles, &h_max, &mut modes);
+        // Subnormals only appear after hundreds of steps of decay, so a flush
+        // every few steps keeps them out.
+        let flush = n.is_multiple_of(FLUSH_EVERY);
+        let (y_ref, o_ref, m_ref) = (&mut y, &mut old, &mut modes);
         let flags = match cfg.method {
             Method::Euler => {
                 let w = [omega.at(t), [0.0; L], [0.0; L]];
-                step::<V, L, EULER>(&p, &w, dt, nz, y_ref, c_ref, h_ref, m_ref, sample, &mut sc)
+                step::<V, L, EULER>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
             }
             Method::Heun => {
                 let w0 = omega.at(t);
                 let w = [w0, [0.0; L], omega.at(t + dt)];
-                step::<V, L, HEUN>(&p, &w, dt, nz, y_ref, c_ref, h_ref, m_ref, sample, &mut sc)
+                step::<V, L, HEUN>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
             }
             Method::Rk4 => {
                 let w0 = omega.at(t);
                 let w1 = omega.at(t + 0.5 * dt);
                 let w = [w0, w1, omega.at(t + dt)];
-                step::<V, L, RK4>(&p, &w, dt, nz, y_ref, c_ref, h_ref, m_ref, sample, &mut sc)
+                step::<V, L, RK4>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
             }
         };
         if flags.bad {
@@ -451,14 +453,15 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
             }
         }
         for i in 0..LEGS {
-            if !flags.crossed[i] {
+            if !flags.due[i] {
                 continue;
             }
             for l in 0..L {
-                if failed[l] {
+                let raw = y[i][l];
+                if failed[l] || !(raw >= thr[i][l] || raw < 0.0) {
                     continue;
                 }
-                let (old, raw, frame) = (sc.old[i][l], sc.raw[i][l], sc.frame[i][l]);
+                let (prev, frame) = (old[i][l], cycles[i][l]);
                 let h_new = 2.0 * frame + (raw / PI).floor();
                 if h_new - h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {
                     // A phase that jumps hundreds of cycles in one step is not a
@@ -473,7 +476,7 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
                         continue;
                     }
                     let level = (h_max[i][l] - 2.0 * frame) * PI;
-                    let frac = ((level - old) / (raw - old)).clamp(0.0, 1.0);
+                    let frac = ((level - prev) / (raw - prev)).clamp(0.0, 1.0);
                     let te = t + frac * dt;
                     if h_max[i][l].rem_euclid(2.0) != 0.0 {
                         push(&mut td, l, i, cap, &mut n_td[i][l], te);
@@ -487,6 +490,19 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
                         in_stance[i][l] = false;
                     }
                 }
+                // A step moves a phase by far less than 2π, so the wrap is by at
+                // most one cycle; a phase beyond [−2π, 4π) is still exact
+                // (y + 2π·cycles) and is brought back one cycle per step.
+                let m = if raw >= TAU {
+                    1.0
+                } else if raw < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                y[i][l] = raw - m * TAU;
+                cycles[i][l] = frame + m;
+                thr[i][l] = threshold(h_max[i][l], cycles[i][l]);
             }
         }
     }

@@ -37,9 +37,12 @@ pub fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
 /// Philox4x32-10 on `W` counters at once (one per lane, same key), each
 /// 32-bit word held in a 64-bit lane with its high half zero, so that the
 /// multiplies are 32×32→64-bit lane multiplies on every instruction set.
+///
+/// Between rounds the high halves of the lanes carry junk: the multiplies
+/// read only the low 32 bits and xor never moves bits down, so the words are
+/// masked once, at the end.
 #[inline(always)]
 pub fn philox<B: Bits>(ctr: [B; 4], key: [u32; 2]) -> [B; 4] {
-    let low = B::splat(LOW);
     let (m0, m1) = (B::splat(M0 as u64), B::splat(M1 as u64));
     let mut c = ctr;
     let (mut k0, mut k1) = (key[0], key[1]);
@@ -52,12 +55,13 @@ pub fn philox<B: Bits>(ctr: [B; 4], key: [u32; 2]) -> [B; 4] {
         let p1 = c[2].mul32(m1);
         c = [
             p1.shr::<32>() ^ c[1] ^ B::splat(k0 as u64),
-            p1 & low,
+            p1,
             p0.shr::<32>() ^ c[3] ^ B::splat(k1 as u64),
-            p0 & low,
+            p0,
         ];
     }
-    c
+    let low = B::splat(LOW);
+    [c[0] & low, c[1] & low, c[2] & low, c[3] & low]
 }
 
 /// A uniform in `[0, 1)` with 52 random bits from two 32-bit words, built from
@@ -86,16 +90,19 @@ pub fn normals<V: Vector>(seed: u64, traj: V::Bits, step: u64) -> [V; 4] {
     let key = [seed as u32, (seed >> 32) as u32];
     let splat = <V::Bits as Bits>::splat;
     let w = philox::<V::Bits>([splat(step & LOW), splat(step >> 32), traj, splat(0)], key);
-    let mut out = [V::splat(0.0); 4];
-    for pair in 0..2 {
-        let u = V::splat(1.0) - unit32::<V>(w[2 * pair]);
-        let v = unit32::<V>(w[2 * pair + 1]);
-        let r = (crate::vmath::ln(u) * V::splat(-2.0)).sqrt();
-        let (s, c) = crate::vmath::sin_cos(V::splat(TAU) * v);
-        out[2 * pair] = r * c;
-        out[2 * pair + 1] = r * s;
-    }
-    out
+    let (z0, z1) = box_muller::<V>(w[0], w[1]);
+    let (z2, z3) = box_muller::<V>(w[2], w[3]);
+    [z0, z1, z2, z3]
+}
+
+/// Two standard normals from two 32-bit words per lane.
+#[inline(always)]
+fn box_muller<V: Vector>(a: V::Bits, b: V::Bits) -> (V, V) {
+    let u = V::splat(1.0) - unit32::<V>(a);
+    let v = unit32::<V>(b);
+    let r = (crate::vmath::ln(u) * V::splat(-2.0)).sqrt();
+    let (s, c) = crate::vmath::sin_cos_turns(v);
+    (r * c, r * s)
 }
 
 /// Four independent standard normals for `(seed, trajectory, step)`, one per leg.

@@ -73,6 +73,8 @@ pub trait Vector:
     fn eq(self, o: Self) -> Self::Mask;
     /// `if m { a } else { b }` lane by lane.
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+    /// The lanes whose sign bit is set (negative numbers, −0, NaNs with it).
+    fn sign_mask(self) -> Self::Mask;
     /// Whether any lane of `m` is set.
     fn any(m: Self::Mask) -> bool;
     /// Whether every lane of `m` is set.
@@ -177,6 +179,10 @@ impl Vector for f64 {
         }
     }
     #[inline(always)]
+    fn sign_mask(self) -> bool {
+        self.is_sign_negative()
+    }
+    #[inline(always)]
     fn any(m: bool) -> bool {
         m
     }
@@ -225,7 +231,8 @@ mod x86 {
     /// Four `u64` lanes (AVX2).
     #[derive(Clone, Copy)]
     pub struct U4(__m256i);
-    /// Lane mask of [`F4`] (all-ones lanes).
+    /// Lane mask of [`F4`]: a lane is set when its sign bit is (compares give
+    /// all-ones lanes).
     #[derive(Clone, Copy)]
     pub struct M4(__m256d);
 
@@ -318,11 +325,14 @@ mod x86 {
         }
         #[inline(always)]
         fn min(self, o: Self) -> Self {
-            Self::select(self.lt(o), self, o)
+            // SAFETY: module docs. MINPD returns the second operand unless the
+            // first is less: exactly `self < o ? self : o`, NaNs included.
+            unsafe { F4(_mm256_min_pd(self.0, o.0)) }
         }
         #[inline(always)]
         fn max(self, o: Self) -> Self {
-            Self::select(o.lt(self), self, o)
+            // SAFETY: module docs. As `min`: `self > o ? self : o`.
+            unsafe { F4(_mm256_max_pd(self.0, o.0)) }
         }
         #[inline(always)]
         fn lt(self, o: Self) -> M4 {
@@ -343,6 +353,11 @@ mod x86 {
         fn select(m: M4, a: Self, b: Self) -> Self {
             // SAFETY: module docs.
             unsafe { F4(_mm256_blendv_pd(b.0, a.0, m.0)) }
+        }
+        #[inline(always)]
+        fn sign_mask(self) -> M4 {
+            // BLENDVPD and MOVMSKPD read only the sign bit of a mask lane.
+            M4(self.0)
         }
         #[inline(always)]
         fn any(m: M4) -> bool {
@@ -470,11 +485,13 @@ mod x86 {
         }
         #[inline(always)]
         fn min(self, o: Self) -> Self {
-            Self::select(self.lt(o), self, o)
+            // SAFETY: module docs. As for `F4::min`.
+            unsafe { F8(_mm512_min_pd(self.0, o.0)) }
         }
         #[inline(always)]
         fn max(self, o: Self) -> Self {
-            Self::select(o.lt(self), self, o)
+            // SAFETY: module docs.
+            unsafe { F8(_mm512_max_pd(self.0, o.0)) }
         }
         #[inline(always)]
         fn lt(self, o: Self) -> M8 {
@@ -495,6 +512,11 @@ mod x86 {
         fn select(m: M8, a: Self, b: Self) -> Self {
             // SAFETY: module docs.
             unsafe { F8(_mm512_mask_blend_pd(m.0, b.0, a.0)) }
+        }
+        #[inline(always)]
+        fn sign_mask(self) -> M8 {
+            // SAFETY: module docs (AVX-512 DQ).
+            unsafe { M8(_mm512_movepi64_mask(_mm512_castpd_si512(self.0))) }
         }
         #[inline(always)]
         fn any(m: M8) -> bool {
@@ -628,6 +650,10 @@ impl<V: Vector> Vector for Pair<V> {
         Pair(V::select(m.0, a.0, b.0), V::select(m.1, a.1, b.1))
     }
     #[inline(always)]
+    fn sign_mask(self) -> Self::Mask {
+        Pair(self.0.sign_mask(), self.1.sign_mask())
+    }
+    #[inline(always)]
     fn any(m: Self::Mask) -> bool {
         V::any(m.0) | V::any(m.1)
     }
@@ -642,5 +668,125 @@ impl<V: Vector> Vector for Pair<V> {
     #[inline(always)]
     fn from_bits(b: Self::Bits) -> Self {
         Pair(V::from_bits(b.0), V::from_bits(b.1))
+    }
+}
+
+#[cfg(all(test, target_arch = "x86_64"))]
+mod tests {
+    //! Every implementation gives the scalar bits, lane by lane, for the
+    //! functions the kernel is built from.
+    use super::*;
+    use crate::noise::normals;
+    use crate::vmath::{ln, sin_cos, sin_cos_turns};
+
+    /// Inputs that cover quadrant edges, tiny and huge values, and random ones.
+    fn inputs() -> Vec<f64> {
+        let mut v = vec![0.0, -0.0, 1e-300, 0.5, 1.0, 2.0, 3.0, 1e5, -1e5];
+        for k in -12..=12 {
+            let x = k as f64 * std::f64::consts::FRAC_PI_4;
+            v.extend([x, x.next_up(), x.next_down()]);
+        }
+        let mut s = 0x9e37_79b9_7f4a_7c15u64;
+        while v.len() % 16 != 0 || v.len() < 4096 {
+            s ^= s << 13;
+            s ^= s >> 7;
+            s ^= s << 17;
+            v.push(((s >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 80.0);
+        }
+        v
+    }
+
+    /// Everything the kernel uses, applied to `x` (and `y`, another input).
+    fn ops<V: Vector>(x: V, y: V) -> [V; 14] {
+        let (s, c) = sin_cos(x);
+        let (st, ct) = sin_cos_turns(x.abs() * V::splat(1.0 / 64.0));
+        let m = x.lt(y) | x.ge(V::splat(3.0));
+        [
+            s,
+            c,
+            st,
+            ct,
+            ln(x.abs() + V::splat(1e-300)),
+            x.min(y),
+            x.max(y),
+            V::select(m, x, -y),
+            V::select(x.eq(y) | y.sign_mask(), x, y),
+            x.floor(),
+            x.abs().sqrt() / (y.abs() + V::splat(1.0)),
+            x.mul_add(y, V::splat(0.1)) - x * y,
+            V::from_bits(x.to_bits().shr::<7>() ^ y.to_bits().shl::<3>()),
+            V::from_bits(x.to_bits().mul32(y.to_bits()) & y.to_bits()),
+        ]
+    }
+
+    fn check<V: Vector>() {
+        let xs = inputs();
+        let mut ys: Vec<f64> = xs.iter().rev().copied().collect();
+        // Equal operands (signed zeros, 3.0) tell min/max and ≥ from their
+        // look-alikes.
+        ys[..3].copy_from_slice(&[-0.0, 0.0, 1e-300]);
+        ys[6] = 3.0;
+        let mut buf = vec![0.0; V::W];
+        for (cx, cy) in xs.chunks(V::W).zip(ys.chunks(V::W)) {
+            let got = ops(V::load(cx), V::load(cy));
+            for (k, v) in got.iter().enumerate() {
+                v.store(&mut buf);
+                for j in 0..V::W {
+                    let want = ops(cx[j], cy[j])[k];
+                    assert_eq!(
+                        buf[j].to_bits(),
+                        want.to_bits(),
+                        "x = {}, output {k}",
+                        cx[j]
+                    );
+                }
+            }
+            for j in 0..V::W {
+                let (any, all) = (
+                    V::any(V::load(cx).lt(V::load(cy))),
+                    V::all(V::load(cx).lt(V::load(cy))),
+                );
+                assert_eq!(any, (0..V::W).any(|j| cx[j] < cy[j]), "any, lane {j}");
+                assert_eq!(all, (0..V::W).all(|j| cx[j] < cy[j]), "all, lane {j}");
+            }
+        }
+        let ids: Vec<u64> = (0..V::W as u64).map(|j| j * 7919 + 3).collect();
+        for step in [0u64, 1, 1 << 33, u64::MAX - 1] {
+            let z = normals::<V>(99, <V::Bits as Bits>::load(&ids), step);
+            let mut buf = vec![0.0; V::W];
+            for (i, zi) in z.iter().enumerate() {
+                zi.store(&mut buf);
+                for j in 0..V::W {
+                    let want = normals::<f64>(99, ids[j], step)[i];
+                    assert_eq!(buf[j].to_bits(), want.to_bits(), "normal {i}, lane {j}");
+                }
+            }
+        }
+    }
+
+    #[target_feature(enable = "avx2,fma")]
+    fn check_avx2() {
+        check::<F4>();
+        check::<Pair<F4>>();
+    }
+
+    #[target_feature(enable = "avx512f,avx512dq,avx512vl,fma")]
+    fn check_avx512() {
+        check::<F8>();
+        check::<Pair<F8>>();
+    }
+
+    #[test]
+    fn vector_implementations_match_scalar_bits() {
+        check::<f64>();
+        check::<Pair<f64>>();
+        if is_x86_feature_detected!("avx2") && is_x86_feature_detected!("fma") {
+            // SAFETY: the features were just detected.
+            unsafe { check_avx2() };
+        }
+        if is_x86_feature_detected!("avx512f") && is_x86_feature_detected!("avx512dq") {
+            // SAFETY: as above.
+            unsafe { check_avx512() };
+        }
     }
 }

@@ -16,21 +16,46 @@ const P1: f64 = f64::from_bits(FRAC_PI_2.to_bits() & !((1u64 << 21) - 1));
 const P2: f64 = FRAC_PI_2 - P1;
 const P3: f64 = 6.123_233_995_736_766e-17;
 
-/// Taylor coefficients 1/n! (exact to f64 rounding), used by Horner in r².
-const fn inv_fact(n: u32) -> f64 {
-    let mut f = 1.0;
-    let mut k = 2;
-    while k <= n {
-        f *= k as f64;
-        k += 1;
-    }
-    1.0 / f
-}
+// Near-minimax coefficients of S and C (highest degree first), from
+// `tools/fit_sincos.py`: sin r = r + r·z·S(z), cos r = 1 − z/2 + z²·C(z),
+// z = r², |r| ≤ π/4.
+// Worst absolute error of the fit: 4.03e-17
+const SIN: [f64; 6] = [
+    1.587996130715031e-10,
+    -2.505043081313177e-08,
+    2.755731128735824e-06,
+    -0.00019841269821581174,
+    0.008333333333309594,
+    -0.16666666666666557,
+];
+// Worst absolute error of the fit: 7.13e-17
+const COS: [f64; 6] = [
+    -1.1363722066209877e-11,
+    2.08758030663761e-09,
+    -2.7557314940178067e-07,
+    2.4801587291447565e-05,
+    -0.0013888888888878015,
+    0.0416666666666665,
+];
+
+/// 1.5·2⁵²: adding it rounds a double of magnitude below 2⁵¹ to an integer
+/// and leaves that integer (mod 2⁵²) in the low bits of the sum.
+const ROUND: f64 = 6_755_399_441_055_744.0;
 
 /// `a·b + c` for splatted constants `b`, `c`.
 #[inline(always)]
 fn fma<V: Vector>(a: V, b: f64, c: f64) -> V {
     a.mul_add(V::splat(b), V::splat(c))
+}
+
+/// Horner's scheme on splatted coefficients, highest degree first.
+#[inline(always)]
+fn horner<V: Vector, const N: usize>(z: V, coef: &[f64; N]) -> V {
+    let mut p = V::splat(coef[0]);
+    for &c in &coef[1..] {
+        p = p.mul_add(z, V::splat(c));
+    }
+    p
 }
 
 /// `(sin x, cos x)`, accurate for |x| up to about 10⁵.
@@ -41,40 +66,42 @@ fn fma<V: Vector>(a: V, b: f64, c: f64) -> V {
 /// ```
 #[inline(always)]
 pub fn sin_cos<V: Vector>(x: V) -> (V, V) {
-    let k = fma(x, FRAC_2_PI, 0.5).floor();
+    // q = x·2/π rounded to an integer, in the low bits of `t`.
+    let t = fma(x, FRAC_2_PI, ROUND);
+    let k = t - V::splat(ROUND);
     let r = (-k).mul_add(V::splat(P1), x);
     let r = (-k).mul_add(V::splat(P2), r);
     let r = (-k).mul_add(V::splat(P3), r);
+    quadrant(r, t)
+}
+
+/// `(sin 2πv, cos 2πv)` for `v` in [0, 1) on a grid no finer than 2⁻⁵⁰
+/// (uniform random numbers): the reduction to a quadrant is exact.
+#[inline(always)]
+pub fn sin_cos_turns<V: Vector>(v: V) -> (V, V) {
+    let t = fma(v, 4.0, ROUND);
+    let k = t - V::splat(ROUND);
+    let f = v.mul_add(V::splat(4.0), -k);
+    quadrant(f * V::splat(FRAC_PI_2), t)
+}
+
+/// `(sin, cos)` of `r + q·π/2` for |r| ≤ π/4, `q` in the low bits of `t`.
+#[inline(always)]
+fn quadrant<V: Vector>(r: V, t: V) -> (V, V) {
     let z = r * r;
-    // |r| ≤ π/4: terms to r^17 (sin) and r^18 (cos) leave < 1e-19.
-    let ps = fma(z, inv_fact(17), -inv_fact(15));
-    let ps = ps.mul_add(z, V::splat(inv_fact(13)));
-    let ps = ps.mul_add(z, V::splat(-inv_fact(11)));
-    let ps = ps.mul_add(z, V::splat(inv_fact(9)));
-    let ps = ps.mul_add(z, V::splat(-inv_fact(7)));
-    let ps = ps.mul_add(z, V::splat(inv_fact(5)));
-    let ps = ps.mul_add(z, V::splat(-inv_fact(3)));
-    let sr = (r * z).mul_add(ps, r);
-    let pc = fma(z, -inv_fact(18), inv_fact(16));
-    let pc = pc.mul_add(z, V::splat(-inv_fact(14)));
-    let pc = pc.mul_add(z, V::splat(inv_fact(12)));
-    let pc = pc.mul_add(z, V::splat(-inv_fact(10)));
-    let pc = pc.mul_add(z, V::splat(inv_fact(8)));
-    let pc = pc.mul_add(z, V::splat(-inv_fact(6)));
-    let pc = pc.mul_add(z, V::splat(inv_fact(4)));
-    let cr = (z * z).mul_add(pc, fma(z, -0.5, 1.0));
-    // Quadrant q = k mod 4, kept in floating point so it vectorises everywhere.
-    let q = (-(k * V::splat(0.25)).floor()).mul_add(V::splat(4.0), k);
-    let (q1, q2, q3) = (
-        q.eq(V::splat(1.0)),
-        q.eq(V::splat(2.0)),
-        q.eq(V::splat(3.0)),
-    );
-    let swap = q1 | q3;
+    let sr = (r * z).mul_add(horner(z, &SIN), r);
+    let cr = (z * z).mul_add(horner(z, &COS), fma(z, -0.5, 1.0));
+    // Bit 0 of q swaps sin and cos; bit 1 flips the sign of sin; bit 0 xor
+    // bit 1 flips the sign of cos.
+    let q = t.to_bits();
+    let bit0 = q.shl::<63>();
+    let bits10 = q.shl::<62>();
+    let sign = <V::Bits as Bits>::splat(1 << 63);
+    let swap = V::sign_mask(V::from_bits(bit0));
     let s = V::select(swap, cr, sr);
     let c = V::select(swap, sr, cr);
-    let s = V::select(q2 | q3, -s, s);
-    let c = V::select(q1 | q2, -c, c);
+    let s = V::from_bits(s.to_bits() ^ (bits10 & sign));
+    let c = V::from_bits(c.to_bits() ^ ((bits10 ^ bit0) & sign));
     (s, c)
 }
 
@@ -82,6 +109,17 @@ pub fn sin_cos<V: Vector>(x: V) -> (V, V) {
 // including the part of ln 2 beyond the f64 constant.
 const LN2_HI: f64 = f64::from_bits(0x3fe6_2e42_fee0_0000);
 const LN2_LO: f64 = (LN_2 - LN2_HI) + 2.319_046_813_846_299_6e-17;
+
+/// `1/23, 1/21, …, 1/3`: the series of atanh(s)/s − 1 in s², highest first.
+const ATANH: [f64; 11] = {
+    let mut c = [0.0; 11];
+    let mut j = 0;
+    while j < 11 {
+        c[j] = 1.0 / (23 - 2 * j) as f64;
+        j += 1;
+    }
+    c
+};
 
 /// Natural logarithm of a positive, finite, normal `x`.
 ///
@@ -107,10 +145,7 @@ pub fn ln<V: Vector>(x: V) -> V {
     // ln m = 2 atanh s, s = (m − 1)/(m + 1), |s| ≤ 0.1716: odd series to s^23.
     let s = (m - V::splat(1.0)) / (m + V::splat(1.0));
     let z = s * s;
-    let mut p = fma(z, 1.0 / 23.0, 1.0 / 21.0);
-    for c in [19.0, 17.0, 15.0, 13.0, 11.0, 9.0, 7.0, 5.0, 3.0] {
-        p = p.mul_add(z, V::splat(1.0 / c));
-    }
+    let p = horner(z, &ATANH);
     let s2 = s + s;
     let lnm = (s2 * z).mul_add(p, s2);
     e.mul_add(V::splat(LN2_HI), e.mul_add(V::splat(LN2_LO), lnm))
