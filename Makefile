@@ -29,13 +29,13 @@ test-python: install
 	$(BIN)/pytest -q
 
 lint: install
-	$(BIN)/ruff format --check python tests benches
-	$(BIN)/ruff check python tests benches
+	$(BIN)/ruff format --check python tests benches tools
+	$(BIN)/ruff check python tests benches tools
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 fmt: install
-	$(BIN)/ruff format python tests benches
+	$(BIN)/ruff format python tests benches tools
 	$(BIN)/ruff check --fix python tests benches
 	cargo fmt --all
 

@@ -22,7 +22,7 @@ Z_MAX = (pi / 4) ** 2
 
 
 def target_sin(z):
-    # (sin r / r - 1) / z = sum_{k>=1} (-1)^k z^(k-1) / (2k+1)!
+    """(sin r / r - 1) / z = sum_{k>=1} (-1)^k z^(k-1) / (2k+1)!."""
     s = np.zeros_like(z)
     for k in range(12, 0, -1):
         s = s * z + (-1) ** k / factorial(2 * k + 1)
@@ -30,7 +30,7 @@ def target_sin(z):
 
 
 def target_cos(z):
-    # (cos r - 1 + z/2) / z^2 = sum_{k>=2} (-1)^k z^(k-2) / (2k)!
+    """(cos r - 1 + z/2) / z^2 = sum_{k>=2} (-1)^k z^(k-2) / (2k)!."""
     s = np.zeros_like(z)
     for k in range(12, 1, -1):
         s = s * z + (-1) ** k / factorial(2 * k)
@@ -38,6 +38,7 @@ def target_cos(z):
 
 
 def fit(target, weight, degree=5, nodes=2000, rounds=30):
+    """Coefficients (lowest degree first) and worst weighted error of the fit."""
     z = Z_MAX * (1 - np.cos(np.linspace(0, pi, nodes))) / 2
     lawson = np.ones(nodes)
     basis = np.vander(z, degree + 1, increasing=True)
@@ -50,6 +51,7 @@ def fit(target, weight, degree=5, nodes=2000, rounds=30):
 
 
 def main():
+    """Print the coefficient tables."""
     # The absolute error of sin is r^3 |S error|, that of cos z^2 |C error|.
     for name, target, weight in (
         ("SIN", target_sin, lambda z: z**1.5),
