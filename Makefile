@@ -36,7 +36,7 @@ lint: install
 
 fmt: install
 	$(BIN)/ruff format python tests benches tools
-	$(BIN)/ruff check --fix python tests benches
+	$(BIN)/ruff check --fix python tests benches tools
 	cargo fmt --all
 
 # The main job: the paper reproduced claim by claim, in report/ (index.html, report.md, report.json, figures/).
