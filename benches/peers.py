@@ -85,6 +85,34 @@ def numpy_history(y0: np.ndarray, n_steps: int, dt: float, last: int) -> np.ndar
 def _numba_kernels() -> tuple[Callable, Callable]:
     import numba
 
+    @numba.njit(inline="always")
+    def step(y, dt, amp, noisy, n, g, gamma, k, omega):
+        # One Euler-Maruyama step in place, scalar locals only (no allocation).
+        s0, s1, s2, s3 = np.sin(y[0]), np.sin(y[1]), np.sin(y[2]), np.sin(y[3])
+        c0, c1, c2, c3 = np.cos(y[0]), np.cos(y[1]), np.cos(y[2]), np.cos(y[3])
+        m0, m1, m2 = y[4], y[5], y[6]
+        v0, v1, v2 = y[7], y[8], y[9]
+        d0 = omega + (-g + n[0, 0] * m0 + n[0, 1] * m1 + n[0, 2] * m2) * c0
+        d1 = omega + (-g + n[1, 0] * m0 + n[1, 1] * m1 + n[1, 2] * m2) * c1
+        d2 = omega + (-g + n[2, 0] * m0 + n[2, 1] * m1 + n[2, 2] * m2) * c2
+        d3 = omega + (-g + n[3, 0] * m0 + n[3, 1] * m1 + n[3, 2] * m2) * c3
+        f0 = n[0, 0] * s0 + n[1, 0] * s1 + n[2, 0] * s2 + n[3, 0] * s3
+        f1 = n[0, 1] * s0 + n[1, 1] * s1 + n[2, 1] * s2 + n[3, 1] * s3
+        f2 = n[0, 2] * s0 + n[1, 2] * s1 + n[2, 2] * s2 + n[3, 2] * s3
+        y[0] += dt * d0
+        y[1] += dt * d1
+        y[2] += dt * d2
+        y[3] += dt * d3
+        y[4] = m0 + dt * v0
+        y[5] = m1 + dt * v1
+        y[6] = m2 + dt * v2
+        y[7] = v0 + dt * (-gamma[0] * v0 - k[0] * m0 + f0)
+        y[8] = v1 + dt * (-gamma[1] * v1 - k[1] * m1 + f1)
+        y[9] = v2 + dt * (-gamma[2] * v2 - k[2] * m2 + f2)
+        if noisy:
+            for i in range(4):
+                y[i] += amp * np.random.standard_normal()
+
     @numba.njit(parallel=True, fastmath=False, cache=False)
     def run(y0, n_steps, dt, sigma, seed, n, g, gamma, k, omega):
         np.random.seed(seed)
@@ -94,21 +122,7 @@ def _numba_kernels() -> tuple[Callable, Callable]:
         for j in numba.prange(b):
             y = y0[j].copy()
             for _ in range(n_steps):
-                sn = np.sin(y[:4])
-                cs = np.cos(y[:4])
-                dy = np.empty(10)
-                for i in range(4):
-                    normal = -g + n[i, 0] * y[4] + n[i, 1] * y[5] + n[i, 2] * y[6]
-                    dy[i] = omega + normal * cs[i]
-                for x in range(3):
-                    force = n[0, x] * sn[0] + n[1, x] * sn[1] + n[2, x] * sn[2] + n[3, x] * sn[3]
-                    dy[4 + x] = y[7 + x]
-                    dy[7 + x] = -gamma[x] * y[7 + x] - k[x] * y[4 + x] + force
-                for m in range(10):
-                    y[m] += dt * dy[m]
-                if sigma > 0.0:
-                    for i in range(4):
-                        y[i] += amp * np.random.standard_normal()
+                step(y, dt, amp, sigma > 0.0, n, g, gamma, k, omega)
             out[j] = y
         return out
 

@@ -4,7 +4,10 @@ import numpy as np
 
 import gaitmodes as gm
 
-KW = dict(n=12, t_end=300.0, window=100.0, seed=7, sigma=0.05, record="window", record_every=50)
+# 37 = two 16-lane blocks and five single lanes on AVX-512 (four 8-lane blocks
+# and five on AVX2): every kernel path, and trajectories that change path
+# between the splits below.
+KW = dict(n=37, t_end=300.0, window=100.0, seed=7, sigma=0.05, record="window", record_every=50)
 
 
 def fields(ens):
@@ -40,12 +43,12 @@ def test_batch_split_does_not_change_bits():
     whole = gm.ensemble("horse", 1.5, **KW)
     kw = {**KW, "n": 5}
     head = gm.ensemble("horse", 1.5, first_id=0, **kw)
-    tail = gm.ensemble("horse", 1.5, first_id=5, **{**KW, "n": 7})
+    tail = gm.ensemble("horse", 1.5, first_id=5, **{**KW, "n": 32})
     for k, v in fields(whole).items():
         np.testing.assert_array_equal(
             v, np.concatenate([fields(head)[k], fields(tail)[k]]), err_msg=k
         )
-    chunked = gm.ensemble("horse", 1.5, chunk=4, **KW)
+    chunked = gm.ensemble("horse", 1.5, chunk=20, **KW)
     assert_identical(fields(whole), fields(chunked))
 
 

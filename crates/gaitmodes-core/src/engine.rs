@@ -1,6 +1,8 @@
 //! The batch engine: many trajectories in parallel, recorded states and/or
 //! online gait events with memory independent of the number of steps.
 
+use std::mem::MaybeUninit;
+
 use ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewMut3, Axis};
 use rayon::prelude::*;
 
@@ -274,9 +276,11 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
     let b = batch.len();
     let n_rec = cfg.n_records();
     let cap = cfg.stats.map(|s| s.capacity).unwrap_or(0);
-    let mut records = Array3::from_elem((b, n_rec, DIM), f64::NAN);
-    let mut touchdown = Array3::from_elem((b, LEGS, cap), f64::NAN);
-    let mut liftoff = Array3::from_elem((b, LEGS, cap), f64::NAN);
+    // Allocated untouched: each worker fills its own chunk with NaN, so the
+    // first touch of these (possibly large) buffers is parallel and local.
+    let mut records = Array3::<f64>::uninit((b, n_rec, DIM));
+    let mut touchdown = Array3::<f64>::uninit((b, LEGS, cap));
+    let mut liftoff = Array3::<f64>::uninit((b, LEGS, cap));
     let pick = |v: usize, j: usize| if v == 1 { 0 } else { j };
     let simd = Simd::detect();
     let lanes = simd.lanes();
@@ -304,9 +308,9 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
                 Chunk {
                     j0,
                     traj: &traj,
-                    rec,
-                    td,
-                    lo,
+                    rec: nan_filled(rec),
+                    td: nan_filled(td),
+                    lo: nan_filled(lo),
                 },
                 cfg,
             )
@@ -315,6 +319,14 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
         .into_iter()
         .flatten()
         .collect();
+    // SAFETY: the chunks cover axis 0 and nan_filled initialised every element.
+    let (records, touchdown, liftoff) = unsafe {
+        (
+            records.assume_init(),
+            touchdown.assume_init(),
+            liftoff.assume_init(),
+        )
+    };
     let summaries = ndarray::Array1::from(summaries);
     let out = BatchOutput {
         status: summaries.mapv(|s| s.status),
@@ -332,6 +344,17 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
         mode_rms: stack(&summaries, |s| s.mode_rms),
     };
     Ok(out)
+}
+
+/// Fill a chunk of an uninitialised standard-layout array with NaN and view
+/// it as `f64`.
+fn nan_filled(mut v: ArrayViewMut3<'_, MaybeUninit<f64>>) -> ArrayViewMut3<'_, f64> {
+    v.fill(MaybeUninit::new(f64::NAN));
+    let shape = v.raw_dim();
+    assert!(v.is_standard_layout());
+    // SAFETY: every element was just initialised; the view keeps the chunk's
+    // shape, its standard (C) strides, its pointer and its borrow.
+    unsafe { ArrayViewMut3::from_shape_ptr(shape, v.as_mut_ptr().cast::<f64>()) }
 }
 
 /// One row per trajectory of a fixed-size field of its summary.
@@ -455,7 +478,7 @@ fn run_chunk<V: Vector, const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfi
             init: std::array::from_fn(|l| lanes[l].2),
             ids: std::array::from_fn(|l| lanes[l].3),
         };
-        return run_block::<V, L>(&input, cfg, rec, td, lo).to_vec();
+        return run_block::<V, V, L>(&input, cfg, rec, td, lo).to_vec();
     }
     // A plain loop, not a closure: the kernel must be inlined into the caller
     // that carries the target features.
@@ -470,7 +493,7 @@ fn run_chunk<V: Vector, const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfi
         };
         let r = ndarray::s![l..l + 1, .., ..];
         out.push(
-            run_block::<f64, 1>(
+            run_block::<f64, V, 1>(
                 &input,
                 cfg,
                 rec.slice_mut(r),

@@ -145,12 +145,71 @@ struct Flags {
     bad: bool,
 }
 
-/// The noise of a step: seed, the lanes' trajectory ids, the step index.
+/// Where a step's noise comes from.
 #[derive(Clone, Copy)]
-struct NoiseAt<'a, const L: usize> {
-    seed: u64,
-    ids: &'a [u64; L],
-    step: u64,
+enum Noise<'a, const L: usize> {
+    /// σ = 0 in every lane.
+    Off,
+    /// Computed in the step from the seed, the lanes' trajectory ids and the
+    /// step index.
+    At {
+        seed: u64,
+        ids: &'a [u64; L],
+        step: u64,
+    },
+    /// Standard normals computed ahead, per leg and lane.
+    Given(&'a [Lanes<L>; LEGS]),
+}
+
+/// Standard normals of one trajectory for `N::W` steps at a time, computed
+/// with the steps in the lanes of `N` (a single trajectory's step has too
+/// little work to fill a vector on its own).
+struct NoiseAhead<N: Vector> {
+    buf: [[f64; 64]; LEGS],
+    first: u64,
+    _v: std::marker::PhantomData<N>,
+}
+
+impl<N: Vector> NoiseAhead<N> {
+    fn new() -> Self {
+        assert!(N::W <= 64);
+        Self {
+            buf: [[0.0; 64]; LEGS],
+            first: u64::MAX,
+            _v: std::marker::PhantomData,
+        }
+    }
+
+    /// The normals of `step` for trajectory `id`, refilling every `N::W` steps.
+    #[inline(always)]
+    fn at(&mut self, seed: u64, id: u64, step: u64) -> [f64; LEGS] {
+        let w = N::W as u64;
+        if self.first == u64::MAX || step < self.first || step >= self.first + w {
+            self.first = step;
+            let (mut lo, mut hi) = ([0u64; 64], [0u64; 64]);
+            for k in 0..N::W {
+                let s = step.wrapping_add(k as u64);
+                (lo[k], hi[k]) = (s & 0xffff_ffff, s >> 32);
+            }
+            let load = <N::Bits as crate::simd::Bits>::load;
+            let z = crate::noise::normals_at::<N>(
+                seed,
+                <N::Bits as crate::simd::Bits>::splat(id),
+                load(&lo),
+                load(&hi),
+            );
+            for i in 0..LEGS {
+                z[i].store(&mut self.buf[i]);
+            }
+        }
+        let k = (step - self.first) as usize;
+        [
+            self.buf[0][k],
+            self.buf[1][k],
+            self.buf[2][k],
+            self.buf[3][k],
+        ]
+    }
 }
 
 /// One step of every lane, one vector of `V::W` lanes at a time with its
@@ -165,7 +224,7 @@ fn step<V: Vector, const L: usize, const M: u8>(
     p: &LaneParams<L>,
     w: &[Lanes<L>; 3],
     dt: f64,
-    noise: Option<NoiseAt<'_, L>>,
+    noise: Noise<'_, L>,
     y: &mut State<L>,
     thr: &[Lanes<L>; LEGS],
     old: &mut [Lanes<L>; LEGS],
@@ -186,15 +245,21 @@ fn step<V: Vector, const L: usize, const M: u8>(
             modes.add::<V>(at, &s[LEGS..LEGS + MODES]);
         }
         let dw: [V; LEGS] = match noise {
-            Some(nz) => {
-                let ids = <V::Bits as crate::simd::Bits>::load(&nz.ids[at..]);
-                let mut z = crate::noise::normals::<V>(nz.seed, ids, nz.step);
+            Noise::Off => [splat(0.0); LEGS],
+            Noise::At { seed, ids, step } => {
+                let ids = <V::Bits as crate::simd::Bits>::load(&ids[at..]);
+                let mut z = crate::noise::normals::<V>(seed, ids, step);
                 for v in &mut z {
                     *v = pv.noise * *v;
                 }
                 z
             }
-            None => [splat(0.0); LEGS],
+            Noise::Given(z) => [
+                pv.noise * V::load(&z[0][at..]),
+                pv.noise * V::load(&z[1][at..]),
+                pv.noise * V::load(&z[2][at..]),
+                pv.noise * V::load(&z[3][at..]),
+            ],
         };
         for i in 0..LEGS {
             s[i].store(&mut old[i][at..]);
@@ -337,7 +402,7 @@ pub(crate) struct BlockIn<'a, const L: usize> {
 
 /// Integrate one block; `rec` is `(L, R, DIM)`, `td`/`lo` are `(L, LEGS, K)`.
 #[inline(always)]
-pub(crate) fn run_block<V: Vector, const L: usize>(
+pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     input: &BlockIn<'_, L>,
     cfg: &RunConfig,
     mut rec: ArrayViewMut3<f64>,
@@ -396,6 +461,9 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
     };
 
     let ids: [u64; L] = input.ids.map(u64::from);
+    // A single trajectory takes its noise from `ahead`, `N::W` steps at a time.
+    let mut ahead = NoiseAhead::<N>::new();
+    let mut given = [[0.0; L]; LEGS];
     let mut old = [[0.0; L]; LEGS];
     let mut thr = [[0.0; L]; LEGS];
     for i in 0..LEGS {
@@ -418,11 +486,21 @@ pub(crate) fn run_block<V: Vector, const L: usize>(
         if sample {
             modes.samples += 1;
         }
-        let nz = noisy.then_some(NoiseAt {
-            seed: cfg.seed,
-            ids: &ids,
-            step: n,
-        });
+        let nz = if !noisy {
+            Noise::Off
+        } else if L == 1 {
+            let z = ahead.at(cfg.seed, ids[0], n);
+            for i in 0..LEGS {
+                given[i][0] = z[i];
+            }
+            Noise::Given(&given)
+        } else {
+            Noise::At {
+                seed: cfg.seed,
+                ids: &ids,
+                step: n,
+            }
+        };
         // Subnormals only appear after hundreds of steps of decay, so a flush
         // every few steps keeps them out.
         let flush = n.is_multiple_of(FLUSH_EVERY);
@@ -566,11 +644,16 @@ fn push(buf: &mut ArrayViewMut3<f64>, l: usize, i: usize, cap: u64, count: &mut 
 fn rotate(buf: &mut ArrayViewMut3<f64>, l: usize, i: usize, count: u64) {
     let cap = buf.shape()[2] as u64;
     if cap > 0 && count > cap {
-        let start = (count % cap) as usize;
         let mut row = buf.slice_mut(ndarray::s![l, i, ..]);
-        let v: Vec<f64> = row.iter().copied().collect();
-        for j in 0..cap as usize {
-            row[j] = v[(start + j) % cap as usize];
+        let start = (count % cap) as usize;
+        match row.as_slice_mut() {
+            Some(r) => r.rotate_left(start),
+            None => {
+                let v: Vec<f64> = row.iter().copied().collect();
+                for (j, x) in row.iter_mut().enumerate() {
+                    *x = v[(start + j) % v.len()];
+                }
+            }
         }
     }
 }

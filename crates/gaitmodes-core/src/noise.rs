@@ -87,9 +87,16 @@ fn unit32<V: Vector>(w: V::Bits) -> V {
 /// (the tail beyond has probability 3·10⁻¹¹).
 #[inline(always)]
 pub fn normals<V: Vector>(seed: u64, traj: V::Bits, step: u64) -> [V; 4] {
-    let key = [seed as u32, (seed >> 32) as u32];
     let splat = <V::Bits as Bits>::splat;
-    let w = philox::<V::Bits>([splat(step & LOW), splat(step >> 32), traj, splat(0)], key);
+    normals_at::<V>(seed, traj, splat(step & LOW), splat(step >> 32))
+}
+
+/// [`normals`] with a step counter per lane (low and high 32-bit words), so
+/// that one vector can hold the noise of several steps of one trajectory.
+#[inline(always)]
+pub fn normals_at<V: Vector>(seed: u64, traj: V::Bits, lo: V::Bits, hi: V::Bits) -> [V; 4] {
+    let key = [seed as u32, (seed >> 32) as u32];
+    let w = philox::<V::Bits>([lo, hi, traj, <V::Bits as Bits>::splat(0)], key);
     let (z0, z1) = box_muller::<V>(w[0], w[1]);
     let (z2, z3) = box_muller::<V>(w[2], w[3]);
     [z0, z1, z2, z3]
