@@ -317,6 +317,13 @@ fn step<V: Vector, const L: usize, const M: u8>(
     Flags { due, bad }
 }
 
+/// Whether a whole number (a half-cycle count) is odd: the phase is past π
+/// in its cycle, i.e. in stance.
+#[inline(always)]
+fn odd(h: f64) -> bool {
+    (h * 0.5).floor() * 2.0 != h
+}
+
 /// The rare path's threshold of a phase in its frame of whole cycles: the
 /// next half-cycle level above the highest reached, or 2π if that is lower.
 #[inline(always)]
@@ -478,7 +485,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
         if n == w0 {
             for i in 0..LEGS {
                 for l in 0..L {
-                    in_stance[i][l] = h_max[i][l].rem_euclid(2.0) != 0.0;
+                    in_stance[i][l] = odd(h_max[i][l]);
                     stance_since[i][l] = t;
                 }
             }
@@ -556,7 +563,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
                     let level = (h_max[i][l] - 2.0 * frame) * PI;
                     let frac = ((level - prev) / (raw - prev)).clamp(0.0, 1.0);
                     let te = t + frac * dt;
-                    if h_max[i][l].rem_euclid(2.0) != 0.0 {
+                    if odd(h_max[i][l]) {
                         push(&mut td, l, i, cap, &mut n_td[i][l], te);
                         in_stance[i][l] = true;
                         stance_since[i][l] = te;
