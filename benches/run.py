@@ -30,7 +30,11 @@ import numpy as np
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
-CASES = [(1, 100_000), (64, 10_000), (4096, 500)]
+# B = 4096 runs 2000 steps so that the fixed cost of a call (mostly the first
+# touch of its 16 MB of event buffers, about 10 ms on a VM with slow page
+# faults) does not dominate the rate being measured.
+CASES = [(1, 100_000), (64, 10_000), (4096, 2_000)]
+END_MARK = "<!-- end of the benches/run.py table; what follows is kept by --write -->"
 SMOKE_CASES = [(1, 300), (8, 300)]
 SIGMAS = [0.0, 0.05]
 DT = 0.01
@@ -214,8 +218,13 @@ def main() -> None:
             table,
             "",
             *[f"- left out {n}: {why}" for n, why in notes.items()],
+            "",
+            END_MARK,
         ]
-        args.write.write_text("\n".join(text) + "\n")
+        # Keep the sections other benchmarks (and people) wrote below the table.
+        old = args.write.read_text() if args.write.exists() else ""
+        tail = old.split(END_MARK, 1)[1] if END_MARK in old else ""
+        args.write.write_text("\n".join(text) + tail)
         print(f"wrote {args.write}")
 
 
