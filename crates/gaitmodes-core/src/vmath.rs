@@ -185,6 +185,30 @@ mod tests {
     }
 
     #[test]
+    fn sin_cos_turns_matches_libm() {
+        // The uniforms of the noise: multiples of 2^-32 in [0, 1).
+        let mut worst = 0.0f64;
+        let mut u = 0x1234_5678u64;
+        for j in 0..200_000u64 {
+            u = u
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let w = if j < 64 { j << 26 } else { u >> 32 };
+            let v = w as f64 / 4_294_967_296.0;
+            let (s, c) = sin_cos_turns(v);
+            // libm at the rounded argument x, corrected to first order by what
+            // 2πv − x is: the product's rounding error and the part of 2π
+            // beyond the f64 constant (2.449·10⁻¹⁶).
+            let x = std::f64::consts::TAU * v;
+            let delta = std::f64::consts::TAU.mul_add(v, -x) + 2.449_293_598_294_706_4e-16 * v;
+            let (sx, cx) = x.sin_cos();
+            let (s1, c1) = (delta.mul_add(cx, sx), (-delta).mul_add(sx, cx));
+            worst = worst.max((s - s1).abs()).max((c - c1).abs());
+        }
+        assert!(worst < 4e-16, "worst error {worst:e}");
+    }
+
+    #[test]
     fn ln_matches_libm() {
         let mut worst = 0.0f64;
         let mut x = 1e-300f64;
