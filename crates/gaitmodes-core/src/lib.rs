@@ -22,6 +22,18 @@
 //! let out = run_batch(&batch, &cfg).unwrap();
 //! assert_eq!(out.status[0], status::OK);
 //! ```
+//!
+//! ## Building
+//!
+//! The SIMD kernel is inlined into one function per instruction set. In an
+//! unoptimised build that function's stack frame is several MB, more than a
+//! thread's stack, so a crate that depends on this one should optimise it even
+//! in dev builds:
+//!
+//! ```toml
+//! [profile.dev.package.gaitmodes-core]
+//! opt-level = 3
+//! ```
 #![warn(missing_docs)]
 // Index loops over legs and modes read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
