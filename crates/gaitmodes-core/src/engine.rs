@@ -511,6 +511,7 @@ macro_rules! chunk_for {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
         unsafe fn $name(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+            crate::simd::align_frame_for::<$vector>();
             run_chunk::<$vector, $lanes>(chunk, cfg)
         }
     };

@@ -13,6 +13,24 @@
 
 use std::ops::{Add, BitAnd, BitOr, BitXor, Div, Mul, Neg, Sub};
 
+/// Make the calling function's stack frame aligned for `V`.
+///
+/// LLVM does not realign a frame for its spill slots alone: it spills 256- and
+/// 512-bit registers with unaligned moves at offsets that are aligned only
+/// relative to a frame that is itself 16-byte aligned. The block kernel keeps
+/// part of its state in spill slots, so, depending on where the caller's stack
+/// pointer happened to be, most of those loads and stores straddled two cache
+/// lines (split accesses). On AVX-512 that made the σ = 0 kernel 1.4× slower
+/// (and run-to-run rates bimodal, as the stack's alignment moved). A local of
+/// type `V` whose address escapes makes LLVM align the whole frame to
+/// `align_of::<V>()`, and with it every spill slot. Call this (it is
+/// `#[inline(always)]`) in the function the kernel is inlined into.
+#[inline(always)]
+pub fn align_frame_for<V>() {
+    let mut slot = std::mem::MaybeUninit::<V>::uninit();
+    std::hint::black_box(&mut slot);
+}
+
 /// `W` lanes of 64-bit unsigned integers (the bits of the lanes of a vector).
 pub trait Bits:
     Copy + BitAnd<Output = Self> + BitOr<Output = Self> + BitXor<Output = Self>
