@@ -150,15 +150,55 @@ struct Flags {
 enum Noise<'a, const L: usize> {
     /// σ = 0 in every lane.
     Off,
-    /// Computed in the step from the seed, the lanes' trajectory ids and the
-    /// step index.
-    At {
-        seed: u64,
-        ids: &'a [u64; L],
-        step: u64,
-    },
     /// Standard normals computed ahead, per leg and lane.
     Given(&'a [Lanes<L>; LEGS]),
+}
+
+/// Steps of a block's normals drawn at once by [`BlockNoise`].
+const NOISE_AHEAD: usize = 8;
+
+/// Standard normals of a block of trajectories, drawn [`NOISE_AHEAD`] steps
+/// at a time in a loop of their own.
+///
+/// A draw is a long chain of dependent operations (ten Philox rounds, then
+/// Box–Muller's logarithm with its division, and its square root) that does
+/// not depend on the state. Drawn inside the step, it competed with the drift
+/// for registers and for the out-of-order window; drawn apart, the noisy
+/// block kernel ran 7–15 % faster (`benches/RESULTS.md`). The numbers are the
+/// same.
+struct BlockNoise<const L: usize> {
+    /// Per step ahead, per leg, per lane.
+    buf: [[Lanes<L>; LEGS]; NOISE_AHEAD],
+    first: u64,
+}
+
+impl<const L: usize> BlockNoise<L> {
+    fn new() -> Self {
+        Self {
+            buf: [[[0.0; L]; LEGS]; NOISE_AHEAD],
+            first: u64::MAX,
+        }
+    }
+
+    /// The normals of `step` for every lane, refilling every [`NOISE_AHEAD`] steps.
+    #[inline(always)]
+    fn at<V: Vector>(&mut self, seed: u64, ids: &[u64; L], step: u64) -> &[Lanes<L>; LEGS] {
+        let ahead = NOISE_AHEAD as u64;
+        if self.first == u64::MAX || step < self.first || step >= self.first + ahead {
+            self.first = step;
+            for (k, out) in self.buf.iter_mut().enumerate() {
+                let s = step.wrapping_add(k as u64);
+                for at in (0..L).step_by(V::W) {
+                    let lanes = <V::Bits as crate::simd::Bits>::load(&ids[at..]);
+                    let z = crate::noise::normals::<V>(seed, lanes, s);
+                    for i in 0..LEGS {
+                        z[i].store(&mut out[i][at..]);
+                    }
+                }
+            }
+        }
+        &self.buf[(step - self.first) as usize]
+    }
 }
 
 /// Standard normals of one trajectory for `N::W` steps at a time, computed
@@ -246,14 +286,6 @@ fn step<V: Vector, const L: usize, const M: u8>(
         }
         let dw: [V; LEGS] = match noise {
             Noise::Off => [splat(0.0); LEGS],
-            Noise::At { seed, ids, step } => {
-                let ids = <V::Bits as crate::simd::Bits>::load(&ids[at..]);
-                let mut z = crate::noise::normals::<V>(seed, ids, step);
-                for v in &mut z {
-                    *v = pv.noise * *v;
-                }
-                z
-            }
             Noise::Given(z) => [
                 pv.noise * V::load(&z[0][at..]),
                 pv.noise * V::load(&z[1][at..]),
@@ -471,6 +503,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     // A single trajectory takes its noise from `ahead`, `N::W` steps at a time.
     let mut ahead = NoiseAhead::<N>::new();
     let mut given = [[0.0; L]; LEGS];
+    let mut block_noise = BlockNoise::<L>::new();
     let mut old = [[0.0; L]; LEGS];
     let mut thr = [[0.0; L]; LEGS];
     for i in 0..LEGS {
@@ -502,11 +535,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
             }
             Noise::Given(&given)
         } else {
-            Noise::At {
-                seed: cfg.seed,
-                ids: &ids,
-                step: n,
-            }
+            Noise::Given(block_noise.at::<V>(cfg.seed, &ids, n))
         };
         // Subnormals only appear after hundreds of steps of decay, so a flush
         // every few steps keeps them out.
