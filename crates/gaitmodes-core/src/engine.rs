@@ -278,9 +278,9 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
     let cap = cfg.stats.map(|s| s.capacity).unwrap_or(0);
     // Allocated untouched: each worker fills its own chunk with NaN, so the
     // first touch of these (possibly large) buffers is parallel and local.
-    let mut records = Array3::<f64>::uninit((b, n_rec, DIM));
-    let mut touchdown = Array3::<f64>::uninit((b, LEGS, cap));
-    let mut liftoff = Array3::<f64>::uninit((b, LEGS, cap));
+    let mut records = output_array((b, n_rec, DIM));
+    let mut touchdown = output_array((b, LEGS, cap));
+    let mut liftoff = output_array((b, LEGS, cap));
     let pick = |v: usize, j: usize| if v == 1 { 0 } else { j };
     let simd = Simd::detect();
     let lanes = simd.lanes();
@@ -345,6 +345,45 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
     };
     Ok(out)
 }
+
+/// An uninitialised output array, its pages not yet touched. A large one is
+/// offered to the kernel for transparent huge pages: first-touching 4 KiB
+/// pages one fault at a time costs about 0.7 ms per MiB here (2.7 µs a
+/// fault), a fifth of a 2000-step run of 4096 trajectories with their event
+/// buffers; in 2 MiB pages it is the time to zero them. Where the kernel does
+/// not honour the advice (or is not Linux), nothing changes.
+fn output_array(shape: (usize, usize, usize)) -> Array3<MaybeUninit<f64>> {
+    let len = shape.0 * shape.1 * shape.2;
+    let mut v: Vec<MaybeUninit<f64>> = Vec::with_capacity(len);
+    // SAFETY: MaybeUninit elements need no initialisation.
+    unsafe { v.set_len(len) };
+    advise_huge_pages(&mut v);
+    Array3::from_shape_vec(shape, v).expect("the length is the shape's product")
+}
+
+/// Ask the kernel to back `buf` with transparent huge pages (advice only).
+#[cfg(target_os = "linux")]
+fn advise_huge_pages(buf: &mut [MaybeUninit<f64>]) {
+    const HUGE: usize = 2 << 20;
+    const PAGE: usize = 4096;
+    let bytes = std::mem::size_of_val(buf);
+    if bytes < 2 * HUGE {
+        return;
+    }
+    // madvise wants a page-aligned start; the kernel uses huge pages for the
+    // 2 MiB-aligned parts of the range.
+    let start = buf.as_mut_ptr() as usize;
+    let aligned = start.next_multiple_of(PAGE);
+    let len = (bytes - (aligned - start)) / PAGE * PAGE;
+    // SAFETY: the range lies inside `buf`, which this function borrows; the
+    // advice changes how its pages are backed, never their contents.
+    unsafe {
+        libc::madvise(aligned as *mut libc::c_void, len, libc::MADV_HUGEPAGE);
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn advise_huge_pages(_: &mut [MaybeUninit<f64>]) {}
 
 /// Fill a chunk of an uninitialised standard-layout array with NaN and view
 /// it as `f64`.
