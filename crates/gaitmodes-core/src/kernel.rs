@@ -138,9 +138,10 @@ const RK4: u8 = 2;
 
 /// Which lanes need attention after a step.
 struct Flags {
-    /// Per leg: some lane reached its threshold (a half-cycle level or 2π) or
-    /// went below 0, so it has an event and/or a wrap due.
-    due: [bool; LEGS],
+    /// Per leg, the lanes (bit `l` for lane `l`) that reached their threshold
+    /// (a half-cycle level or 2π) or went below 0: each has an event and/or a
+    /// wrap due.
+    due: [u64; LEGS],
     /// Some lane is not finite.
     bad: bool,
 }
@@ -272,7 +273,7 @@ fn step<V: Vector, const L: usize, const M: u8>(
     sample: bool,
     flush: bool,
 ) -> Flags {
-    let mut due = [false; LEGS];
+    let mut due = [0u64; LEGS];
     let mut bad = false;
     let splat = V::splat;
     for at in (0..L).step_by(V::W) {
@@ -340,7 +341,7 @@ fn step<V: Vector, const L: usize, const M: u8>(
         bad |= !V::all(acc.abs().lt(splat(f64::INFINITY)));
         for i in 0..LEGS {
             let t = V::load(&thr[i][at..]);
-            due[i] |= V::any(s[i].ge(t) | s[i].lt(splat(0.0)));
+            due[i] |= V::lanes(s[i].ge(t) | s[i].lt(splat(0.0))) << at;
         }
         for j in 0..DIM {
             s[j].store(&mut y[j][at..]);
@@ -448,6 +449,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     mut td: ArrayViewMut3<f64>,
     mut lo: ArrayViewMut3<f64>,
 ) -> [Summary; L] {
+    const { assert!(L <= 64, "the rare path keeps a block's due lanes in a u64") };
     let dt = cfg.dt;
     let p = LaneParams::<L>::gather(&input.params, dt);
     let noisy = p.noise.iter().any(|&v| v != 0.0);
@@ -567,14 +569,15 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
             }
         }
         for i in 0..LEGS {
-            if !flags.due[i] {
-                continue;
-            }
-            for l in 0..L {
-                let raw = y[i][l];
-                if failed[l] || !(raw >= thr[i][l] || raw < 0.0) {
+            // Only the due lanes, lowest first (the same order as a scan).
+            let mut due = flags.due[i];
+            while due != 0 {
+                let l = due.trailing_zeros() as usize;
+                due &= due - 1;
+                if failed[l] {
                     continue;
                 }
+                let raw = y[i][l];
                 let (prev, frame) = (old[i][l], cycles[i][l]);
                 let h_new = 2.0 * frame + (raw / PI).floor();
                 if h_new - h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {

@@ -97,6 +97,8 @@ pub trait Vector:
     fn any(m: Self::Mask) -> bool;
     /// Whether every lane of `m` is set.
     fn all(m: Self::Mask) -> bool;
+    /// The set lanes of `m` as bits: lane `l` is bit `l`.
+    fn lanes(m: Self::Mask) -> u64;
     /// The lanes' bit patterns.
     fn to_bits(self) -> Self::Bits;
     /// Lanes from bit patterns.
@@ -207,6 +209,10 @@ impl Vector for f64 {
     #[inline(always)]
     fn all(m: bool) -> bool {
         m
+    }
+    #[inline(always)]
+    fn lanes(m: bool) -> u64 {
+        u64::from(m)
     }
     #[inline(always)]
     fn to_bits(self) -> u64 {
@@ -388,6 +394,11 @@ mod x86 {
             unsafe { _mm256_movemask_pd(m.0) == 0xf }
         }
         #[inline(always)]
+        fn lanes(m: M4) -> u64 {
+            // SAFETY: module docs.
+            unsafe { _mm256_movemask_pd(m.0) as u64 }
+        }
+        #[inline(always)]
         fn to_bits(self) -> U4 {
             // SAFETY: module docs.
             unsafe { U4(_mm256_castpd_si256(self.0)) }
@@ -545,6 +556,10 @@ mod x86 {
             m.0 == 0xff
         }
         #[inline(always)]
+        fn lanes(m: M8) -> u64 {
+            u64::from(m.0)
+        }
+        #[inline(always)]
         fn to_bits(self) -> U8 {
             // SAFETY: module docs.
             unsafe { U8(_mm512_castpd_si512(self.0)) }
@@ -680,6 +695,10 @@ impl<V: Vector> Vector for Pair<V> {
         V::all(m.0) & V::all(m.1)
     }
     #[inline(always)]
+    fn lanes(m: Self::Mask) -> u64 {
+        V::lanes(m.0) | V::lanes(m.1) << V::W
+    }
+    #[inline(always)]
     fn to_bits(self) -> Self::Bits {
         Pair(self.0.to_bits(), self.1.to_bits())
     }
@@ -767,6 +786,11 @@ mod tests {
                 assert_eq!(any, (0..V::W).any(|j| cx[j] < cy[j]), "any, lane {j}");
                 assert_eq!(all, (0..V::W).all(|j| cx[j] < cy[j]), "all, lane {j}");
             }
+            let set = V::lanes(V::load(cx).lt(V::load(cy)) | V::load(cy).sign_mask());
+            let want: u64 = (0..V::W)
+                .map(|j| u64::from(cx[j] < cy[j] || cy[j].is_sign_negative()) << j)
+                .sum();
+            assert_eq!(set, want, "lanes of a mask");
         }
         let ids: Vec<u64> = (0..V::W as u64).map(|j| j * 7919 + 3).collect();
         for step in [0u64, 1, 1 << 33, u64::MAX - 1] {
