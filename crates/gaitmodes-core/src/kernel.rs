@@ -285,14 +285,16 @@ fn step<V: Vector, const L: usize, const M: u8>(
         if sample {
             modes.add::<V>(at, &s[LEGS..LEGS + MODES]);
         }
-        let dw: [V; LEGS] = match noise {
-            Noise::Off => [splat(0.0); LEGS],
-            Noise::Given(z) => [
+        // σ = 0 skips the additions (x + 0 is not x for x = −0, so the
+        // compiler could not drop them).
+        let dw: Option<[V; LEGS]> = match noise {
+            Noise::Off => None,
+            Noise::Given(z) => Some([
                 pv.noise * V::load(&z[0][at..]),
                 pv.noise * V::load(&z[1][at..]),
                 pv.noise * V::load(&z[2][at..]),
                 pv.noise * V::load(&z[3][at..]),
-            ],
+            ]),
         };
         for i in 0..LEGS {
             s[i].store(&mut old[i][at..]);
@@ -306,8 +308,10 @@ fn step<V: Vector, const L: usize, const M: u8>(
             HEUN => {
                 let k1 = drift(&pv, w0, &s);
                 let mut pred = axpy(&s, dt, &k1);
-                for i in 0..LEGS {
-                    pred[i] = pred[i] + dw[i];
+                if let Some(dw) = dw {
+                    for i in 0..LEGS {
+                        pred[i] = pred[i] + dw[i];
+                    }
                 }
                 let k2 = drift(&pv, V::load(&w[2][at..]), &pred);
                 for j in 0..DIM {
@@ -326,8 +330,10 @@ fn step<V: Vector, const L: usize, const M: u8>(
                 }
             }
         }
-        for i in 0..LEGS {
-            s[i] = s[i] + dw[i];
+        if let Some(dw) = dw {
+            for i in 0..LEGS {
+                s[i] = s[i] + dw[i];
+            }
         }
         if flush {
             for v in &mut s[LEGS..] {
