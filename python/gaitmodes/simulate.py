@@ -110,6 +110,7 @@ def run_spec(
         record = f"last {span:g}"
     if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < 2**64):
         raise ConfigError(f"seed = {seed!r}: allowed an integer in [0, 2**64)")
+    checked = set()  # an ensemble often shares its modes' (gamma, k)
     for p in params:
         if method == "rk4" and p.sigma != 0:
             raise ConfigError(
@@ -117,6 +118,9 @@ def run_spec(
                 "use 'euler' or 'heun' with noise"
             )
         for mode, g, k in zip("PTB", p.gamma, p.k, strict=True):
+            if (mode, g, k) in checked:
+                continue
+            checked.add((mode, g, k))
             limit = _engine.step_limit(method, float(g), float(k))
             if limit == 0.0:
                 raise ConfigError(
