@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import xarray as xr
+import zarr
 from click.testing import CliRunner
 
 from gaitmodes import ConfigError
@@ -91,12 +92,36 @@ def test_chunking_does_not_change_bits(tmp_path):
         "omega = [0.7, 1.5, 3.0]", "omega = [0.7, 1.5, 3.0]\ngamma_P = [1.8, 2.0, 2.2]"
     )
     a = sweep(text, tmp_path / "a")
-    for chunk in (1, 5):  # 5 points: chunks that cross rows of the grid
+    # 1 point a chunk; 5: blocks of one row (3 points); 7: two whole rows.
+    for chunk, block, n in ((1, (1, 1), 9), (5, (1, 3), 3), (7, (2, 3), 2)):
         spec = load_spec(text).model_dump()
         spec["run"]["chunk"] = chunk
+        assert load_spec(spec).block() == block
+        assert len(load_spec(spec).chunks()) == n
         b = sweep(spec, tmp_path / f"b{chunk}")
         assert_same(a, b)
+        # The store has one Zarr chunk per work chunk.
+        root = zarr.open_group(str(tmp_path / f"b{chunk}" / "sweep.zarr"), mode="r")
+        assert root["status"].chunks == (*block, 2)
+        assert root["duty_factor"].chunks == (*block, 2, 4)
     assert (a["status"].values == 0).all()
+
+
+def test_work_chunks_tile_the_grid():
+    for grid, chunk, block in (
+        ({"omega": {"start": 0.4, "stop": 3.2, "num": 1000}}, 50, (50,)),
+        ({"omega": [1.0, 2.0], "gamma_P": [1.0, 2.0, 3.0], "k_P": [1, 2, 3, 4, 5]}, 12, (1, 2, 5)),
+        ({"omega": [1.0, 2.0], "gamma_P": [1.0, 2.0, 3.0], "k_P": [1, 2, 3, 4, 5]}, 40, (2, 3, 5)),
+        ({"omega": [1.0, 2.0], "gamma_P": [1.0, 2.0, 3.0], "k_P": [1, 2, 3, 4, 5]}, 4, (1, 1, 4)),
+    ):
+        run = {"seeds": 2, "t_end": 10.0, "window": 5.0, "chunk": chunk}
+        spec = load_spec({"preset": "horse", "grid": grid, "run": run})
+        assert spec.block() == block
+        ranges = spec.chunks()
+        # Contiguous, in order, covering every point once, none larger than asked.
+        assert [a for a, _ in ranges[1:]] == [b for _, b in ranges[:-1]]
+        assert ranges[0][0] == 0 and ranges[-1][1] == spec.n_points
+        assert all(0 < b - a <= chunk for a, b in ranges)
 
 
 @pytest.mark.parametrize(

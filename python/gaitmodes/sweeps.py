@@ -75,7 +75,7 @@ class RunSpec(_Strict):
     method: Literal["euler", "heun", "rk4"] = "euler"
     seed: int = Field(0, ge=0, lt=2**64, description="seed of the noise and initial phases")
     init: Literal["random"] | float = "random"
-    chunk: int | None = Field(None, ge=1, description="grid points per engine call")
+    chunk: int | None = Field(None, ge=1, description="most grid points per engine call")
 
 
 class SweepSpec(_Strict):
@@ -168,10 +168,33 @@ class SweepSpec(_Strict):
             return self.run.chunk
         return max(1, 512 // self.run.seeds)
 
+    def block(self) -> tuple[int, ...]:
+        """Shape of a work chunk in the grid (also the store's Zarr chunk).
+
+        At most ``chunk_points()`` points: whole rows of the inner axes as
+        far as they fit, then a run along the next axis, so that every block
+        is one contiguous range of grid points in C order.
+        """
+        shape, cap = self.shape, self.chunk_points()
+        out = [1] * len(shape)
+        for ax in reversed(range(len(shape))):
+            out[ax] = max(1, min(shape[ax], cap))
+            if out[ax] < shape[ax]:
+                break
+            cap //= shape[ax]
+        return tuple(out)
+
     def chunks(self) -> list[tuple[int, int]]:
-        """Work chunks as ranges of grid points."""
-        c = self.chunk_points()
-        return [(a, min(self.n_points, a + c)) for a in range(0, self.n_points, c)]
+        """Work chunks as ranges of grid points: the blocks of ``block()``."""
+        shape, blk = self.shape, self.block()
+        counts = [-(-n // b) for n, b in zip(shape, blk, strict=True)]
+        out = []
+        for bi in np.ndindex(*counts):
+            lo = [i * b for i, b in zip(bi, blk, strict=True)]
+            hi = [min(n, x + b) for n, x, b in zip(shape, lo, blk, strict=True)]
+            a = int(np.ravel_multi_index(lo, shape))
+            out.append((a, a + math.prod(h - x for h, x in zip(hi, lo, strict=True))))
+        return out
 
     def digest(self) -> str:
         """Hash of everything that determines the results."""
@@ -316,11 +339,13 @@ def _template(spec: SweepSpec) -> Any:
 
 
 def _encoding(ds: Any, spec: SweepSpec) -> dict[str, Any]:
-    # One Zarr chunk per grid point: a chunk's writes touch only its own points.
+    # One Zarr chunk per work chunk: a chunk's write replaces whole Zarr
+    # chunks of its own and touches nothing else.
+    blk = dict(zip(spec.axes(), spec.block(), strict=True))
     enc = {}
     for name in FIELDS:
         v = ds[name]
-        enc[name] = {"chunks": tuple(1 if d in spec.axes() else v.sizes[d] for d in v.dims)}
+        enc[name] = {"chunks": tuple(blk.get(d, v.sizes[d]) for d in v.dims)}
     return enc
 
 
@@ -328,17 +353,14 @@ def _write_chunk(store: Path, spec: SweepSpec, a: int, res: dict[str, np.ndarray
     import zarr
 
     root = zarr.open_group(str(store), mode="r+")
-    # Points a.. are consecutive in C order: write each run of them that shares
-    # the leading grid indices as one slice along the last grid axis.
     n = next(iter(res.values())).shape[0]
-    k = 0
-    while k < n:
-        idx = [int(i) for i in np.unravel_index(a + k, spec.shape)]
-        length = min(n - k, spec.shape[-1] - idx[-1])
-        sel = (*idx[:-1], slice(idx[-1], idx[-1] + length))
-        for name, arr in res.items():
-            root[name][sel] = arr[k : k + length]
-        k += length
+    lo = [int(i) for i in np.unravel_index(a, spec.shape)]
+    size = [min(b, s - x) for b, s, x in zip(spec.block(), spec.shape, lo, strict=True)]
+    if math.prod(size) != n:
+        raise RuntimeError(f"chunk at {a} has {n} points, its block {size}")
+    sel = tuple(slice(x, x + k) for x, k in zip(lo, size, strict=True))
+    for name, arr in res.items():
+        root[name][sel] = arr.reshape(*size, *arr.shape[1:])
 
 
 def _read_progress(out: Path) -> dict[str, Any]:
@@ -439,7 +461,8 @@ def sweep(
                 record(a, b, run_chunk(spec_json, a, b, threads))
     finally:
         tick(None)
-    ds = xr.open_zarr(store).load()
+    # Read back without dask: its task graph cost 4× the reading itself.
+    ds = xr.open_zarr(store, chunks=None).load()
     if format == "netcdf":
         ds.to_netcdf(out / "sweep.nc", engine="scipy")
     return ds
