@@ -175,6 +175,39 @@ fn step_limit(method: &str, gamma: f64, k: f64) -> PyResult<f64> {
     ))
 }
 
+/// Gait measures of each trajectory's analysis window from its events
+/// (`touchdown`, `liftoff`: `(B, 4, K)`, NaN where none; `t0`, `t1`: `(B,)`).
+#[pyfunction]
+fn measure_windows<'py>(
+    py: Python<'py>,
+    touchdown: PyReadonlyArray3<'py, f64>,
+    liftoff: PyReadonlyArray3<'py, f64>,
+    t0: PyReadonlyArray1<'py, f64>,
+    t1: PyReadonlyArray1<'py, f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let (td, lo) = (touchdown.as_array(), liftoff.as_array());
+    let (a, z) = (t0.as_array(), t1.as_array());
+    let b = td.shape()[0];
+    if td.shape()[1] != LEGS || lo.shape()[..2] != td.shape()[..2] || a.len() != b || z.len() != b {
+        return Err(PyValueError::new_err(format!(
+            "events: expected touchdown and liftoff of shape (B, {LEGS}, K) and windows of \
+             length B, got {:?}, {:?}, {}, {}",
+            td.shape(),
+            lo.shape(),
+            a.len(),
+            z.len()
+        )));
+    }
+    let m = py.detach(|| gaitmodes_core::window::measure_batch(td, lo, a, z));
+    let d = PyDict::new(py);
+    d.set_item("stride_period", m.stride_period.into_pyarray(py))?;
+    d.set_item("duty_factor", m.duty_factor.into_pyarray(py))?;
+    d.set_item("phase_lag", m.phase_lag.into_pyarray(py))?;
+    d.set_item("lock", m.lock.into_pyarray(py))?;
+    d.set_item("n_touchdowns", m.n_touchdowns.into_pyarray(py))?;
+    Ok(d)
+}
+
 /// One Philox4x32-10 block (exposed for tests of the noise).
 #[pyfunction]
 fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
@@ -192,6 +225,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(initial_phases, m)?)?;
     m.add_function(wrap_pyfunction!(step_limit, m)?)?;
+    m.add_function(wrap_pyfunction!(measure_windows, m)?)?;
     m.add_function(wrap_pyfunction!(philox4x32_10, m)?)?;
     m.add_function(wrap_pyfunction!(normals4, m)?)?;
     m.add("PARAM_COLS", PARAM_COLS)?;

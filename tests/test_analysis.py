@@ -134,3 +134,62 @@ def test_gait_along_a_sweep():
     labels = [g.gait for g in gait_along(sim.touchdowns, sim.liftoffs, 1000, 6000, 500)]
     assert labels[:3] == ["walk"] * 3
     assert labels[-2:] == ["bound"] * 2
+
+
+def _reference_window(ens, j):
+    """The analysis window of run j, written out: the spec's window, ended at
+    the failure time, started no earlier than the oldest event kept by a full
+    event buffer."""
+    t0, t1 = ens.spec.window_span
+    if ens.failed[j]:
+        t1 = ens.raw["fail_time"][j]
+    cap = ens.spec.capacity
+    for kind in ("touchdown", "liftoff"):
+        for i in range(4):
+            if ens.raw[f"n_{kind}"][j, i] > cap:
+                t0 = max(t0, ens.raw[kind][j, i, 0])
+    return t0, t1
+
+
+@pytest.mark.parametrize(
+    ("preset", "omega", "kw", "label"),
+    [
+        ("horse", 0.7, {"sigma": 0.0}, "walk"),
+        ("horse", 1.5, {"sigma": 0.05}, "trot"),
+        ("camel", 1.5, {"sigma": 0.02}, "pace"),
+        ("horse", 3.0, {"sigma": 0.05}, "bound"),
+        ("horse", 0.05, {"sigma": 0.0}, "stand"),  # the legs stop
+        ("horse", 6.0, {"sigma": 0.2}, "irregular"),
+        # Full event buffers: the window starts at the oldest event kept.
+        ("horse", 1.5, {"sigma": 0.05, "capacity": 8}, "trot"),
+    ],
+)
+def test_engine_window_measures_match_analyse_events(preset, omega, kw, label):
+    # Ensemble gaits are measured in Rust (measure_windows); analyse_events is
+    # the Python reference with the same definitions.
+    ens = gm.ensemble(preset, omega, n=40, t_end=400.0, window=120.0, seed=11, **kw)
+    for j, got in enumerate(ens.gaits):
+        window = _reference_window(ens, j)
+        assert got.window == window
+        want = analyse_events(*ens.events(j), window)
+        assert (got.gait, got.sequence) == (want.gait, want.sequence), j
+        assert got.n_touchdowns == want.n_touchdowns
+        for name in ("duty_factor", "phase_lag", "lock", "stride_periods"):
+            np.testing.assert_allclose(
+                getattr(got, name), getattr(want, name), rtol=1e-12, atol=1e-12, err_msg=name
+            )
+        for name in ("stride_period", "limb_phase"):
+            np.testing.assert_allclose(getattr(got, name), getattr(want, name), rtol=1e-12)
+    assert label in {g.gait for g in ens.gaits}
+    if "capacity" in kw:
+        assert min(g.window[0] for g in ens.gaits) > ens.spec.window_span[0]
+
+
+def test_engine_window_measures_of_a_failed_run():
+    huge = gm.Params.preset("horse", n=[[1e200] * 3] * 4)
+    ok = gm.Params.preset("horse")
+    ens = gm.ensemble([ok, huge, ok], 1.5, n=3, t_end=20.0, window=10.0)
+    g = ens.gaits[1]
+    assert g.window[1] == ens.raw["fail_time"][1]
+    want = analyse_events(*ens.events(1), g.window)
+    assert (g.gait, g.n_touchdowns) == (want.gait, want.n_touchdowns)

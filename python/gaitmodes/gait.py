@@ -43,6 +43,7 @@ vocabulary has no "running walk").
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any
@@ -58,6 +59,7 @@ __all__ = [
     "classify",
     "events_from_phases",
     "gait_along",
+    "summarise",
 ]
 
 GAITS: tuple[str, ...] = (
@@ -213,15 +215,16 @@ def classify(
     """
     lag = [float(x) for x in phase_lag]
     if stride_periods is not None:
-        sp = np.asarray(stride_periods, dtype=float)
-        moving = np.isfinite(sp)
-        if not moving.any():
+        # Plain floats: this runs once per trajectory of an ensemble.
+        sp = [float(x) for x in stride_periods]
+        moving = [math.isfinite(x) for x in sp]
+        if not any(moving):
             return "stand", None
-        if not moving.all():
+        if not all(moving):
             return "irregular", None
-        if (sp.max() - sp.min()) > period_tol * sp.mean():
+        if (max(sp) - min(sp)) > period_tol * (sum(sp) / len(sp)):
             return "irregular", None
-    if any(not np.isfinite(x) for x in lag):
+    if any(not math.isfinite(x) for x in lag):
         return "irregular", None
     if lock is not None and min(lock) < lock_min:
         return "irregular", None
@@ -309,22 +312,57 @@ def analyse_events(
             k = k[ok]
             frac = (x[ok] - ref[k]) / (ref[k + 1] - ref[k])
             lags[i], locks[i] = _circ_mean(frac)
+    return summarise(
+        periods,
+        duty,
+        lags,
+        locks,
+        [len(x) for x in td],
+        (t0, t1),
+        tol=tol,
+        lock_min=lock_min,
+        period_tol=period_tol,
+    )
+
+
+def summarise(
+    periods: np.ndarray,
+    duty: np.ndarray,
+    lags: np.ndarray,
+    locks: np.ndarray,
+    n_touchdowns: Sequence[int],
+    window: tuple[float, float],
+    *,
+    tol: float = PHASE_TOL,
+    lock_min: float = LOCK_MIN,
+    period_tol: float = PERIOD_TOL,
+) -> GaitSummary:
+    """The :class:`GaitSummary` of a window's per-leg measures (label included).
+
+    :func:`analyse_events` measures one window in Python; the engine's
+    ``measure_windows`` measures a whole ensemble's in Rust (the same
+    definitions, compared in the tests), and both end here.
+    """
+    # Plain floats (the same arithmetic as NumPy's on four numbers, faster).
+    periods = tuple(float(x) for x in periods)
+    lags = tuple(float(x) for x in lags)
+    locks = tuple(float(x) for x in locks)
     gait, seq = classify(
         lags, lock=locks, stride_periods=periods, tol=tol, lock_min=lock_min, period_tol=period_tol
     )
-    moving = np.isfinite(periods)
-    limb = float((lags[0] - lags[2]) % 1.0) if np.isfinite(lags[[0, 2]]).all() else float("nan")
+    moving = [x for x in periods if math.isfinite(x)]
+    ends_known = math.isfinite(lags[0]) and math.isfinite(lags[2])
     return GaitSummary(
         gait=gait,
         sequence=seq,
-        stride_period=float(periods[moving].mean()) if moving.any() else float("nan"),
+        stride_period=sum(moving) / len(moving) if moving else float("nan"),
         duty_factor=tuple(float(x) for x in duty),
-        phase_lag=tuple(float(x) for x in lags),
-        lock=tuple(float(x) for x in locks),
-        limb_phase=limb,
-        stride_periods=tuple(float(x) for x in periods),
-        n_touchdowns=tuple(len(x) for x in td),
-        window=(t0, t1),
+        phase_lag=lags,
+        lock=locks,
+        limb_phase=(lags[0] - lags[2]) % 1.0 if ends_known else float("nan"),
+        stride_periods=periods,
+        n_touchdowns=tuple(int(x) for x in n_touchdowns),
+        window=(float(window[0]), float(window[1])),
     )
 
 

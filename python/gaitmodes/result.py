@@ -9,7 +9,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .gait import GAITS, GaitSummary, analyse_events, events_from_phases
+from . import _engine
+from .gait import GAITS, GaitSummary, analyse_events, events_from_phases, summarise
 from .model import LEGS, MODES, Params
 
 if TYPE_CHECKING:
@@ -102,22 +103,43 @@ class Ensemble:
         lo = self.raw["liftoff"][j]
         return [r[np.isfinite(r)] for r in td], [r[np.isfinite(r)] for r in lo]
 
+    def analysis_windows(self, idx: Any = slice(None)) -> tuple[np.ndarray, np.ndarray]:
+        """:meth:`analysis_window` of trajectories ``idx`` (all), as arrays ``t0``, ``t1``."""
+        failed = self.failed[idx]
+        t0, t1 = (np.full(failed.shape, float(x)) for x in self.spec.window_span)
+        t1[failed] = self.raw["fail_time"][idx][failed]
+        cap = self.spec.capacity
+        if cap:
+            r = {k: self.raw[k][idx] for k in ("n_touchdown", "n_liftoff", "touchdown", "liftoff")}
+            over = np.concatenate([r["n_touchdown"], r["n_liftoff"]], axis=-1) > cap
+            oldest = np.concatenate([r["touchdown"][..., 0], r["liftoff"][..., 0]], axis=-1)
+            # The oldest event kept of every full buffer: earlier ones are lost.
+            late = np.where(over, oldest, -np.inf).max(axis=-1)
+            t0 = np.where(over.any(axis=-1), np.maximum(t0, late), t0)
+        return t0, t1
+
     def analysis_window(self, j: int) -> tuple[float, float]:
         """The window analysed for ``j``: shortened if old events fell out of the buffer."""
-        t0, t1 = self.spec.window_span
-        if self.failed[j]:
-            t1 = float(self.raw["fail_time"][j])
-        cap = self.spec.capacity
-        counts = np.concatenate([self.raw["n_touchdown"][j], self.raw["n_liftoff"][j]])
-        if cap and (counts > cap).any():
-            oldest = np.concatenate([self.raw["touchdown"][j, :, 0], self.raw["liftoff"][j, :, 0]])
-            t0 = max(t0, float(np.nanmax(oldest[counts > cap])))
-        return (t0, t1)
+        t0, t1 = self.analysis_windows(j)
+        return (float(t0), float(t1))
 
     @cached_property
     def gaits(self) -> list[GaitSummary]:
-        """Gait summary of every trajectory, from the engine's online events."""
-        return [analyse_events(*self.events(j), self.analysis_window(j)) for j in range(len(self))]
+        """Gait summary of every trajectory, from the engine's online events.
+
+        The windows are measured in the engine (Rust, all cores), with the
+        definitions of :func:`gaitmodes.gait.analyse_events`, which the tests
+        compare it with.
+        """
+        t0, t1 = self.analysis_windows()
+        m = _engine.measure_windows(self.raw["touchdown"], self.raw["liftoff"], t0, t1)
+        rows = zip(
+            *(m[k].tolist() for k in ("stride_period", "duty_factor", "phase_lag", "lock")),
+            m["n_touchdowns"].tolist(),
+            zip(t0.tolist(), t1.tolist(), strict=True),
+            strict=True,
+        )
+        return [summarise(*r) for r in rows]
 
     @property
     def labels(self) -> np.ndarray:

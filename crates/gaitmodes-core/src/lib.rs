@@ -46,6 +46,7 @@ pub mod noise;
 pub mod schedule;
 pub mod simd;
 pub mod vmath;
+pub mod window;
 
 pub use engine::{run_batch, run_batch_threads, Batch, BatchOutput, Record, RunConfig, Stats};
 pub use integrate::Method;

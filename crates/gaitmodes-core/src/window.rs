@@ -1,0 +1,207 @@
+//! Gait measures of one analysis window from a trajectory's events.
+//!
+//! The batch counterpart of `gaitmodes.gait.analyse_events` (Python), which
+//! stays the reference and the place where the definitions are documented;
+//! the Python tests compare the two on ensembles of every gait. Per leg: the
+//! stride period (touchdown to touchdown), the duty factor (stance of each
+//! whole stride over the strides' span) and the touchdown lag behind the left
+//! fore leg as the circular mean of each touchdown's fraction of the enclosing
+//! LF stride, with its resultant length ("lock"). The gait label is then one
+//! scalar decision on these numbers (`gaitmodes.gait.classify`).
+
+use std::f64::consts::TAU;
+
+use ndarray::{Array2, ArrayView1, ArrayView2, ArrayView3, Axis};
+use rayon::prelude::*;
+
+use crate::model::LEGS;
+
+/// What [`measure`] finds in one window, per leg (LF, RF, LH, RH).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct WindowMeasures {
+    /// Mean touchdown-to-touchdown time; NaN with fewer than 2 touchdowns.
+    pub stride_period: [f64; LEGS],
+    /// Stance time of the whole strides over their span; NaN likewise.
+    pub duty_factor: [f64; LEGS],
+    /// Touchdown lag behind LF, fraction of a stride in [0, 1); NaN when
+    /// LF has fewer than 2 touchdowns or no touchdown of the leg falls
+    /// inside an LF stride.
+    pub phase_lag: [f64; LEGS],
+    /// Resultant length of the lag's fractions (1 = locked); 0 when undefined.
+    pub lock: [f64; LEGS],
+    /// Touchdowns in the window.
+    pub n_touchdowns: [u64; LEGS],
+}
+
+/// The finite events of `x` inside `[t0, t1]`, sorted.
+fn in_window(x: ArrayView1<'_, f64>, t0: f64, t1: f64) -> Vec<f64> {
+    let mut v: Vec<f64> = x
+        .iter()
+        .copied()
+        .filter(|&t| t.is_finite() && t >= t0 && t <= t1)
+        .collect();
+    v.sort_by(f64::total_cmp);
+    v
+}
+
+/// Gait measures of the window `[t0, t1]` from touchdown and lift-off times
+/// per leg (`td`, `lo`: shape `(LEGS, K)`, any order, NaN where none).
+pub fn measure(
+    td: ArrayView2<'_, f64>,
+    lo: ArrayView2<'_, f64>,
+    t0: f64,
+    t1: f64,
+) -> WindowMeasures {
+    let td: Vec<Vec<f64>> = td.outer_iter().map(|r| in_window(r, t0, t1)).collect();
+    let lo: Vec<Vec<f64>> = lo.outer_iter().map(|r| in_window(r, t0, t1)).collect();
+    let mut m = WindowMeasures {
+        stride_period: [f64::NAN; LEGS],
+        duty_factor: [f64::NAN; LEGS],
+        phase_lag: [f64::NAN; LEGS],
+        lock: [0.0; LEGS],
+        n_touchdowns: [0; LEGS],
+    };
+    for i in 0..LEGS {
+        let (t, l) = (&td[i], &lo[i]);
+        m.n_touchdowns[i] = t.len() as u64;
+        if t.len() < 2 {
+            continue;
+        }
+        let span = t[t.len() - 1] - t[0];
+        m.stride_period[i] = span / (t.len() - 1) as f64;
+        // Stance of each whole stride: touchdown to the next lift-off, or to
+        // the next touchdown if the leg never lifted off in between.
+        let mut stance = 0.0;
+        for k in 0..t.len() - 1 {
+            let next = l.partition_point(|&x| x <= t[k]);
+            let lift = l.get(next).copied().unwrap_or(f64::INFINITY);
+            stance += lift.min(t[k + 1]) - t[k];
+        }
+        m.duty_factor[i] = stance / span;
+    }
+    let reference = &td[0];
+    if reference.len() >= 2 {
+        m.phase_lag[0] = 0.0;
+        m.lock[0] = 1.0;
+        for i in 1..LEGS {
+            let (mut re, mut im, mut count) = (0.0, 0.0, 0usize);
+            for &x in &td[i] {
+                let k = reference.partition_point(|&r| r <= x);
+                if k == 0 || k >= reference.len() {
+                    continue;
+                }
+                let (a, b) = (reference[k - 1], reference[k]);
+                let (s, c) = (TAU * ((x - a) / (b - a))).sin_cos();
+                re += c;
+                im += s;
+                count += 1;
+            }
+            if count > 0 {
+                let (re, im) = (re / count as f64, im / count as f64);
+                m.phase_lag[i] = (im.atan2(re) / TAU).rem_euclid(1.0);
+                m.lock[i] = re.hypot(im);
+            }
+        }
+    }
+    m
+}
+
+/// [`measure`] for every trajectory of a batch, in parallel: `td`, `lo` of
+/// shape `(B, LEGS, K)`, windows `t0`, `t1` of length `B`.
+pub struct BatchMeasures {
+    /// `(B, LEGS)` each.
+    pub stride_period: Array2<f64>,
+    /// See [`WindowMeasures::duty_factor`].
+    pub duty_factor: Array2<f64>,
+    /// See [`WindowMeasures::phase_lag`].
+    pub phase_lag: Array2<f64>,
+    /// See [`WindowMeasures::lock`].
+    pub lock: Array2<f64>,
+    /// See [`WindowMeasures::n_touchdowns`].
+    pub n_touchdowns: Array2<u64>,
+}
+
+/// [`measure`] over a batch (rayon over trajectories).
+pub fn measure_batch(
+    td: ArrayView3<'_, f64>,
+    lo: ArrayView3<'_, f64>,
+    t0: ArrayView1<'_, f64>,
+    t1: ArrayView1<'_, f64>,
+) -> BatchMeasures {
+    let b = td.shape()[0];
+    let rows: Vec<WindowMeasures> = (0..b)
+        .into_par_iter()
+        .map(|j| {
+            measure(
+                td.index_axis(Axis(0), j),
+                lo.index_axis(Axis(0), j),
+                t0[j],
+                t1[j],
+            )
+        })
+        .collect();
+    let field = |f: &dyn Fn(&WindowMeasures) -> [f64; LEGS]| {
+        Array2::from_shape_fn((b, LEGS), |(j, i)| f(&rows[j])[i])
+    };
+    BatchMeasures {
+        stride_period: field(&|m| m.stride_period),
+        duty_factor: field(&|m| m.duty_factor),
+        phase_lag: field(&|m| m.phase_lag),
+        lock: field(&|m| m.lock),
+        n_touchdowns: Array2::from_shape_fn((b, LEGS), |(j, i)| rows[j].n_touchdowns[i]),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use ndarray::Array2;
+
+    fn legs(rows: [&[f64]; LEGS]) -> Array2<f64> {
+        let k = rows.iter().map(|r| r.len()).max().unwrap_or(0);
+        Array2::from_shape_fn((LEGS, k), |(i, j)| {
+            rows[i].get(j).copied().unwrap_or(f64::NAN)
+        })
+    }
+
+    #[test]
+    fn a_regular_trot() {
+        // Period 4, stance 2.4 of it (duty 0.6); RF and LH half a stride behind LF.
+        let td0: Vec<f64> = (0..6).map(|k| 4.0 * k as f64).collect();
+        let td1: Vec<f64> = td0.iter().map(|t| t + 2.0).collect();
+        let lo0: Vec<f64> = td0.iter().map(|t| t + 2.4).collect();
+        let lo1: Vec<f64> = td1.iter().map(|t| t + 2.4).collect();
+        let td = legs([&td0, &td1, &td1, &td0]);
+        let lo = legs([&lo0, &lo1, &lo1, &lo0]);
+        let m = measure(td.view(), lo.view(), 0.0, 100.0);
+        for i in 0..LEGS {
+            assert!((m.stride_period[i] - 4.0).abs() < 1e-12);
+            assert!(
+                (m.duty_factor[i] - 0.6).abs() < 1e-12,
+                "{:?}",
+                m.duty_factor
+            );
+            assert!((m.lock[i] - 1.0).abs() < 1e-12);
+        }
+        assert_eq!(m.phase_lag[0], 0.0);
+        assert!((m.phase_lag[1] - 0.5).abs() < 1e-12 && (m.phase_lag[2] - 0.5).abs() < 1e-12);
+        assert!(m.phase_lag[3] < 1e-12 || m.phase_lag[3] > 1.0 - 1e-12);
+        assert_eq!(m.n_touchdowns, [6; LEGS]);
+    }
+
+    #[test]
+    fn window_and_missing_events() {
+        let td = legs([&[1.0, 5.0, 9.0, f64::NAN], &[3.0], &[], &[2.0, 6.0]]);
+        let lo = legs([&[3.0, 7.0], &[], &[], &[]]);
+        let m = measure(td.view(), lo.view(), 0.0, 8.0);
+        assert_eq!(m.n_touchdowns, [2, 1, 0, 2]);
+        assert_eq!(m.stride_period[0], 4.0);
+        assert!(m.stride_period[1].is_nan() && m.duty_factor[2].is_nan());
+        // RH never lifts off: stance to the next touchdown, duty 1.
+        assert_eq!(m.duty_factor[3], 1.0);
+        // LH has no touchdown: no lag, no lock.
+        assert!(m.phase_lag[2].is_nan() && m.lock[2] == 0.0);
+        // RF at 3 in the LF stride 1..5: half a stride.
+        assert!((m.phase_lag[1] - 0.5).abs() < 1e-12);
+    }
+}
