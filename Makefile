@@ -53,6 +53,7 @@ bench: install
 	$(BIN)/python benches/run.py --write benches/RESULTS.md
 	$(BIN)/python benches/memory.py
 	$(BIN)/python benches/sweep.py
+	$(BIN)/python benches/analysis.py
 
 clean:
 	rm -rf target $(VENV) demo report python/gaitmodes/*.so

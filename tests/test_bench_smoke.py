@@ -23,3 +23,14 @@ def test_bench_harness_smoke(tmp_path):
         line for line in text.splitlines() if line.startswith("| 1 |") or line.startswith("| 8 |")
     ]
     assert len(rows) == 4 and all(line.rstrip().endswith("× |") for line in rows)
+
+
+def test_analysis_bench_smoke():
+    script = BENCH.parent / "analysis.py"
+    r = subprocess.run(
+        [sys.executable, str(script), "--n", "64", "--rounds", "1"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert r.stdout.startswith("n = 64: engine ") and "x (median of 1;" in r.stdout
