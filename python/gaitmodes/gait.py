@@ -326,10 +326,10 @@ def analyse_events(
 
 
 def summarise(
-    periods: np.ndarray,
-    duty: np.ndarray,
-    lags: np.ndarray,
-    locks: np.ndarray,
+    periods: Sequence[float],
+    duty: Sequence[float],
+    lags: Sequence[float],
+    locks: Sequence[float],
     n_touchdowns: Sequence[int],
     window: tuple[float, float],
     *,
