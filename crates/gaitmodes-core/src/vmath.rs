@@ -9,12 +9,12 @@ use std::f64::consts::{FRAC_2_PI, FRAC_PI_2, LN_2};
 
 use crate::simd::{Bits, Vector};
 
-// π/2 in three parts for Cody–Waite reduction (the products k·P are exact
-// inside the fused multiply-adds): P1 keeps 32 significant bits, P2 is the
-// rest of the f64 π/2, P3 the part beyond it.
-const P1: f64 = f64::from_bits(FRAC_PI_2.to_bits() & !((1u64 << 21) - 1));
-const P2: f64 = FRAC_PI_2 - P1;
-const P3: f64 = 6.123_233_995_736_766e-17;
+// π/2 in two parts for Cody–Waite reduction: the f64 π/2 and the part
+// beyond it. Inside a fused multiply-add `x − k·FRAC_PI_2` is exact (it is a
+// multiple of 2⁻⁵³ below 1 in magnitude, so representable), and the one
+// rounding is in `− k·PI_2_LO`: the same bits as the classic three-part split
+// with a 32-bit first part (checked in the tests), one operation fewer.
+const PI_2_LO: f64 = 6.123_233_995_736_766e-17;
 
 // Near-minimax coefficients of S and C (highest degree first), from
 // `tools/fit_sincos.py`: sin r = r + r·z·S(z), cos r = 1 − z/2 + z²·C(z),
@@ -69,9 +69,8 @@ pub fn sin_cos<V: Vector>(x: V) -> (V, V) {
     // q = x·2/π rounded to an integer, in the low bits of `t`.
     let t = fma(x, FRAC_2_PI, ROUND);
     let k = t - V::splat(ROUND);
-    let r = (-k).mul_add(V::splat(P1), x);
-    let r = (-k).mul_add(V::splat(P2), r);
-    let r = (-k).mul_add(V::splat(P3), r);
+    let r = (-k).mul_add(V::splat(FRAC_PI_2), x);
+    let r = (-k).mul_add(V::splat(PI_2_LO), r);
     quadrant(r, t)
 }
 
@@ -155,10 +154,56 @@ pub fn ln<V: Vector>(x: V) -> V {
 mod tests {
     use super::*;
 
+    /// The reduction of [`sin_cos`] against the classic three-part one.
+    fn reduce3(x: f64) -> (f64, f64) {
+        let p1 = f64::from_bits(FRAC_PI_2.to_bits() & !((1u64 << 21) - 1));
+        let p2 = FRAC_PI_2 - p1;
+        let t = x.mul_add(FRAC_2_PI, ROUND);
+        let k = t - ROUND;
+        let r = (-k).mul_add(p1, x);
+        let r = (-k).mul_add(p2, r);
+        ((-k).mul_add(PI_2_LO, r), t)
+    }
+
+    #[test]
+    fn two_part_reduction_gives_the_three_part_bits() {
+        let check = |x: f64| {
+            let (r, t) = reduce3(x);
+            let (s, c) = quadrant(r, t);
+            let (s2, c2) = sin_cos(x);
+            assert!(
+                s.to_bits() == s2.to_bits() && c.to_bits() == c2.to_bits(),
+                "x = {x:e}"
+            );
+        };
+        let mut u = 0x1234_5678u64;
+        for j in 0..400_000u64 {
+            u = u
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let f = (u >> 11) as f64 / (1u64 << 53) as f64;
+            check(match j % 4 {
+                0 => f * std::f64::consts::TAU,
+                1 => (f - 0.5) * 40.0,
+                2 => (f - 0.5) * 2e5,
+                // Any magnitude up to 10⁵, subnormals included.
+                _ => f64::from_bits((u >> 2) & 0x7fff_ffff_ffff_ffff).min(1e5),
+            });
+        }
+        // A few ulp either side of the multiples of π/4 (quadrant edges).
+        for k in 1..=2000u64 {
+            let x = (k as f64 * std::f64::consts::FRAC_PI_4).to_bits();
+            for d in 0..4u64 {
+                for y in [f64::from_bits(x + d), f64::from_bits(x - d)] {
+                    check(y);
+                    check(-y);
+                }
+            }
+        }
+    }
+
     #[test]
     fn split_constants() {
-        assert!((P1 + P2 - FRAC_PI_2).abs() == 0.0);
-        assert!(P1.to_bits() & ((1 << 21) - 1) == 0);
         assert!(LN2_HI.to_bits() & ((1 << 21) - 1) == 0);
         assert_eq!(LN2_HI + LN2_LO, LN_2);
     }
