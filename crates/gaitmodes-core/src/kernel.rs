@@ -139,10 +139,10 @@ const RK4: u8 = 2;
 /// Which lanes need attention after a step.
 struct Flags {
     /// Per leg, the lanes (bit `l` for lane `l`) that reached their threshold
-    /// (a half-cycle level or 2π) or went below 0: each has an event and/or a
-    /// wrap due.
+    /// (a half-cycle level or 2π), went below 0 or are not finite: each has
+    /// an event, a wrap or a failure due.
     due: [u64; LEGS],
-    /// Some lane is not finite.
+    /// Some lane's body modes are not finite.
     bad: bool,
 }
 
@@ -340,14 +340,17 @@ fn step<V: Vector, const L: usize, const M: u8>(
                 *v = V::select(v.abs().lt(splat(FLUSH_BELOW)), splat(0.0), *v);
             }
         }
-        let mut acc = s[0];
-        for v in &s[1..] {
+        // A phase that is not finite is due (±∞ by the threshold tests, NaN
+        // by `!(θ ≥ 0)`), so only the body modes need this test (6 values,
+        // not 10: 4 operations a vector fewer); the rare path catches the rest.
+        let mut acc = s[LEGS];
+        for v in &s[LEGS + 1..] {
             acc = acc + *v;
         }
         bad |= !V::all(acc.abs().lt(splat(f64::INFINITY)));
         for i in 0..LEGS {
             let t = V::load(&thr[i][at..]);
-            due[i] |= V::lanes(s[i].ge(t) | s[i].lt(splat(0.0))) << at;
+            due[i] |= V::lanes(s[i].ge(t) | s[i].nge(splat(0.0))) << at;
         }
         for j in 0..DIM {
             s[j].store(&mut y[j][at..]);
@@ -584,6 +587,11 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
                     continue;
                 }
                 let raw = y[i][l];
+                if !raw.is_finite() {
+                    failed[l] = true;
+                    fail_time[l] = t + dt;
+                    continue;
+                }
                 let (prev, frame) = (old[i][l], cycles[i][l]);
                 let h_new = 2.0 * frame + (raw / PI).floor();
                 if h_new - h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {

@@ -87,6 +87,8 @@ pub trait Vector:
     fn lt(self, o: Self) -> Self::Mask;
     /// `self >= o` (false where either is NaN).
     fn ge(self, o: Self) -> Self::Mask;
+    /// `!(self >= o)`: `self < o`, or either is NaN.
+    fn nge(self, o: Self) -> Self::Mask;
     /// `self == o`.
     fn eq(self, o: Self) -> Self::Mask;
     /// `if m { a } else { b }` lane by lane.
@@ -185,6 +187,11 @@ impl Vector for f64 {
     #[inline(always)]
     fn ge(self, o: Self) -> bool {
         self >= o
+    }
+    #[inline(always)]
+    #[allow(clippy::neg_cmp_op_on_partial_ord)] // the IEEE predicate itself: true for NaN
+    fn nge(self, o: Self) -> bool {
+        !(self >= o)
     }
     #[inline(always)]
     fn eq(self, o: Self) -> bool {
@@ -369,6 +376,11 @@ mod x86 {
             unsafe { M4(_mm256_cmp_pd::<_CMP_GE_OQ>(self.0, o.0)) }
         }
         #[inline(always)]
+        fn nge(self, o: Self) -> M4 {
+            // SAFETY: module docs.
+            unsafe { M4(_mm256_cmp_pd::<_CMP_NGE_UQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
         fn eq(self, o: Self) -> M4 {
             // SAFETY: module docs.
             unsafe { M4(_mm256_cmp_pd::<_CMP_EQ_OQ>(self.0, o.0)) }
@@ -533,6 +545,11 @@ mod x86 {
             unsafe { M8(_mm512_cmp_pd_mask::<_CMP_GE_OQ>(self.0, o.0)) }
         }
         #[inline(always)]
+        fn nge(self, o: Self) -> M8 {
+            // SAFETY: module docs.
+            unsafe { M8(_mm512_cmp_pd_mask::<_CMP_NGE_UQ>(self.0, o.0)) }
+        }
+        #[inline(always)]
         fn eq(self, o: Self) -> M8 {
             // SAFETY: module docs.
             unsafe { M8(_mm512_cmp_pd_mask::<_CMP_EQ_OQ>(self.0, o.0)) }
@@ -675,6 +692,10 @@ impl<V: Vector> Vector for Pair<V> {
         Pair(self.0.ge(o.0), self.1.ge(o.1))
     }
     #[inline(always)]
+    fn nge(self, o: Self) -> Self::Mask {
+        Pair(self.0.nge(o.0), self.1.nge(o.1))
+    }
+    #[inline(always)]
     fn eq(self, o: Self) -> Self::Mask {
         Pair(self.0.eq(o.0), self.1.eq(o.1))
     }
@@ -791,6 +812,31 @@ mod tests {
                 .map(|j| u64::from(cx[j] < cy[j] || cy[j].is_sign_negative()) << j)
                 .sum();
             assert_eq!(set, want, "lanes of a mask");
+        }
+        // Comparisons with NaN and infinities.
+        let special = [
+            f64::NAN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            3.0,
+        ];
+        for shift in 0..special.len() {
+            let (x, y): (Vec<f64>, Vec<f64>) = (0..16)
+                .map(|j| (special[j % 8], special[(j + shift) % 8]))
+                .unzip();
+            for (cx, cy) in x.chunks(V::W).zip(y.chunks(V::W)) {
+                let set = V::lanes(V::load(cx).nge(V::load(cy)) | V::load(cx).ge(V::load(cy)));
+                assert_eq!(set, (1u64 << V::W) - 1, "nge is not ge");
+                let set = V::lanes(V::load(cx).nge(V::load(cy)));
+                let want: u64 = (0..V::W)
+                    .map(|j| u64::from(cx[j].partial_cmp(&cy[j]).is_none_or(|c| c.is_lt())) << j)
+                    .sum();
+                assert_eq!(set, want, "lanes of not-greater-or-equal");
+            }
         }
         let ids: Vec<u64> = (0..V::W as u64).map(|j| j * 7919 + 3).collect();
         for step in [0u64, 1, 1 << 33, u64::MAX - 1] {

@@ -121,6 +121,78 @@ fn non_finite_is_reported() {
     assert!(out.fail_time[0] > 0.0 && out.fail_time[0] <= 10.0);
 }
 
+/// Steps of plain Euler (`Params::drift`, libm) until the state is not finite.
+fn first_non_finite_step(p: &Params, omega: f64, y0: &[f64], dt: f64, n: u64) -> Option<u64> {
+    let mut y: [f64; DIM] = y0.try_into().unwrap();
+    let mut dy = [0.0; DIM];
+    for step in 1..=n {
+        p.drift(omega, &y, &mut dy);
+        for j in 0..DIM {
+            y[j] += dt * dy[j];
+        }
+        if y.iter().any(|v| !v.is_finite()) {
+            return Some(step);
+        }
+    }
+    None
+}
+
+#[test]
+fn failure_time_is_the_first_non_finite_step() {
+    // Lanes whose phases go non-finite while the body modes are still finite,
+    // between healthy lanes of the same block: at step 3 (`inf`: couplings of
+    // 10²⁰⁰), or at step 1 (`nan`: the two terms of N_LF overflow with
+    // opposite signs from body modes that start at ±10¹⁵⁰; NaN in the
+    // reference, −∞ through the engine's fused multiply-add).
+    let b = 20;
+    let mut init = random_init(4, b);
+    let a = 1e200;
+    let inf = Params {
+        n: [[a; 3]; 4],
+        ..Params::horse()
+    };
+    let nan = Params {
+        n: [[a, a, 0.0], [0.0; 3], [0.0; 3], [0.0; 3]],
+        ..Params::horse()
+    };
+    let (params, expect): (Vec<Params>, Vec<Option<u64>>) = (0..b)
+        .map(|j| match j % 4 {
+            1 => (inf, Some(3)),
+            3 => (nan, Some(1)),
+            _ => (Params::horse(), None),
+        })
+        .unzip();
+    for j in (3..b).step_by(4) {
+        init[[j, 4]] = 1e150;
+        init[[j, 5]] = -1e150;
+    }
+    let scheds = vec![Schedule::constant(1.5); b];
+    let ids: Vec<u64> = (0..b as u64).collect();
+    let cfg = config(Method::Euler, 200);
+    let out = run_batch(
+        &Batch {
+            params: &params,
+            schedules: &scheds,
+            init: init.view(),
+            ids: &ids,
+        },
+        &cfg,
+    )
+    .unwrap();
+    for j in 0..b {
+        let y0 = init.row(j).to_vec();
+        let want = first_non_finite_step(&params[j], 1.5, &y0, cfg.dt, 200);
+        assert_eq!(want, expect[j], "lane {j}: the reference");
+        if let Some(step) = want {
+            assert_eq!(out.status[j], status::NON_FINITE, "lane {j}");
+            assert_eq!(out.fail_time[j], step as f64 * cfg.dt, "lane {j}");
+        } else {
+            assert_eq!(out.status[j], status::OK, "lane {j}");
+            assert!(out.fail_time[j].is_nan());
+        }
+    }
+}
+
 #[test]
 fn invalid_input_is_an_error_not_a_panic() {
     let init = random_init(1, 2);
