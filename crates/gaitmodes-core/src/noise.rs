@@ -72,10 +72,23 @@ pub fn unit_f64(hi: u32, lo: u32) -> f64 {
     f64::from_bits(0x3ff0_0000_0000_0000 | bits) - 1.0
 }
 
+/// `1 + j / 2³²` for the 32-bit word `j` of each lane: a double in [1, 2).
+#[inline(always)]
+fn one_plus<V: Vector>(w: V::Bits) -> V {
+    V::from_bits(w.shl::<20>() | <V::Bits as Bits>::splat(0x3ff0_0000_0000_0000))
+}
+
 /// A uniform in `[0, 1)` on the grid `j / 2³²` from one 32-bit word per lane.
 #[inline(always)]
 fn unit32<V: Vector>(w: V::Bits) -> V {
-    V::from_bits(w.shl::<20>() | <V::Bits as Bits>::splat(0x3ff0_0000_0000_0000)) - V::splat(1.0)
+    one_plus::<V>(w) - V::splat(1.0)
+}
+
+/// `1 − unit32(w)`, a uniform in `(0, 1]`: `2 − (1 + j/2³²)` is exact, as is
+/// `1 − j/2³²`, so this is the same number in one operation fewer.
+#[inline(always)]
+fn one_minus_unit32<V: Vector>(w: V::Bits) -> V {
+    V::splat(2.0) - one_plus::<V>(w)
 }
 
 /// Four standard normals per lane for `(seed, trajectory, step)`, one per leg.
@@ -105,7 +118,7 @@ pub fn normals_at<V: Vector>(seed: u64, traj: V::Bits, lo: V::Bits, hi: V::Bits)
 /// Two standard normals from two 32-bit words per lane.
 #[inline(always)]
 fn box_muller<V: Vector>(a: V::Bits, b: V::Bits) -> (V, V) {
-    let u = V::splat(1.0) - unit32::<V>(a);
+    let u = one_minus_unit32::<V>(a);
     let v = unit32::<V>(b);
     let r = (crate::vmath::ln(u) * V::splat(-2.0)).sqrt();
     let (s, c) = crate::vmath::sin_cos_turns(v);
@@ -135,6 +148,22 @@ pub fn initial_phases(seed: u64, traj: u32) -> [f64; 4] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn one_minus_unit_is_exact() {
+        let mut w = 0x2545_f491u64;
+        for j in 0..100_000u64 {
+            w = w.wrapping_mul(6_364_136_223_846_793_005).wrapping_add(1);
+            let x = if j < 64 {
+                (1u64 << 32) - 1 - j
+            } else {
+                w >> 32
+            };
+            let want = 1.0 - unit32::<f64>(x);
+            assert_eq!(one_minus_unit32::<f64>(x).to_bits(), want.to_bits(), "{x}");
+            assert_eq!(want, 1.0 - x as f64 / 4_294_967_296.0);
+        }
+    }
 
     #[test]
     fn random123_known_answers() {
