@@ -227,9 +227,21 @@ impl Batch<'_> {
             },
             other => other,
         };
+        // The step limit (a scan of each mode's stability polynomial, tens of
+        // µs) depends only on the damping, the stiffness and whether there is
+        // noise: a sweep's rows share a few of these, so each is checked once,
+        // at its first row (the row an error names, as before).
+        let mut checked = std::collections::HashSet::new();
         for (j, p) in self.params.iter().enumerate() {
             p.validate().map_err(|e| ctx(j, e))?;
-            check_step(cfg.method, p, cfg.dt).map_err(|e| ctx(j, e))?;
+            let key = (
+                p.gamma.map(f64::to_bits),
+                p.k.map(f64::to_bits),
+                p.sigma != 0.0,
+            );
+            if checked.insert(key) {
+                check_step(cfg.method, p, cfg.dt).map_err(|e| ctx(j, e))?;
+            }
         }
         for (j, row) in self.init.outer_iter().enumerate() {
             if let Some(c) = row.iter().position(|v| !v.is_finite()) {

@@ -289,3 +289,51 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn a_step_error_names_the_first_offending_trajectory() {
+    // The step limit is checked once per distinct (damping, stiffness, noise):
+    // the error must still name the first trajectory that breaks it.
+    use gaitmodes_core::model::ModelError;
+    let b = 6;
+    let init = random_init(2, b);
+    let stiff = Params {
+        k: [3.9, 4.0, 800.0],
+        ..Params::horse()
+    };
+    let noisy = Params {
+        sigma: 0.1,
+        ..Params::horse()
+    };
+    let name = |params: &[Params], method: Method| {
+        let scheds = vec![Schedule::constant(1.5); b];
+        let ids: Vec<u64> = (0..b as u64).collect();
+        let batch = Batch {
+            params,
+            schedules: &scheds,
+            init: init.view(),
+            ids: &ids,
+        };
+        match run_batch(
+            &batch,
+            &RunConfig {
+                method,
+                ..config(method, 10)
+            },
+        ) {
+            Err(ModelError::Param { name, .. }) => name,
+            other => panic!("expected a parameter error, got {other:?}"),
+        }
+    };
+    let h = Params::horse();
+    // Euler at dt = 0.01 is unstable for k_B = 800 with γ_B = 4 (limit γ/k = 0.005).
+    assert_eq!(
+        name(&[h, h, stiff, h, stiff, h], Method::Euler),
+        "dt (trajectory 2)"
+    );
+    // RK4 refuses noise: the first noisy row, after rows sharing its modes.
+    assert_eq!(
+        name(&[h, h, h, noisy, noisy, h], Method::Rk4),
+        "sigma (trajectory 3)"
+    );
+}
