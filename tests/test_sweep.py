@@ -124,6 +124,37 @@ def test_work_chunks_tile_the_grid():
         assert all(0 < b - a <= chunk for a, b in ranges)
 
 
+def test_grid_points_and_axes(monkeypatch):
+    from gaitmodes import sweeps
+
+    grid = {"omega": {"start": 0.5, "stop": 3.0, "num": 6}, "gamma_P": [1.0, 2.0]}
+    spec = load_spec({"grid": grid, "run": {"seeds": 1, "t_end": 10.0, "window": 5.0}})
+    omega = list(np.linspace(0.5, 3.0, 6))
+    assert spec.shape == (6, 2)
+    # C order: the last axis varies fastest.
+    assert spec.point(0) == {"omega": 0.5, "gamma_P": 1.0}
+    assert spec.point(7) == {"omega": omega[3], "gamma_P": 2.0}
+    p, w = spec.params_at(11)
+    assert (w, p.gamma[0]) == (3.0, 2.0)
+    # axes() is the caller's copy.
+    spec.axes()["omega"].clear()
+    assert spec.point(11)["omega"] == 3.0
+    # The grid is built once, not once per point (that made a sweep quadratic
+    # in its number of points).
+    calls = []
+    values = sweeps.Linspace.values
+    monkeypatch.setattr(sweeps.Linspace, "values", lambda self: calls.append(1) or values(self))
+    big = load_spec(
+        {
+            "grid": {"omega": {"start": 0.4, "stop": 3.2, "num": 5000}},
+            "run": {"seeds": 1, "t_end": 10.0, "window": 5.0},
+        }
+    )
+    got = [big.params_at(i)[1] for i in range(big.n_points)]
+    assert got == list(np.linspace(0.4, 3.2, 5000))
+    assert len(calls) == 1
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [

@@ -32,6 +32,7 @@ import math
 import os
 import re
 from collections.abc import Callable
+from functools import cached_property
 from pathlib import Path
 from typing import Any, Literal
 
@@ -121,8 +122,10 @@ class SweepSpec(_Strict):
                 raise ValueError(f"{k}: values must be numbers")
         return v
 
-    def axes(self) -> dict[str, list[float]]:
-        """Grid values per swept parameter, in spec order."""
+    @cached_property
+    def _axes(self) -> dict[str, list]:
+        # Computed once: point() runs for every grid point, and rebuilding a
+        # long axis there made a sweep quadratic in its number of points.
         return {
             k: (
                 v.values()
@@ -132,10 +135,14 @@ class SweepSpec(_Strict):
             for k, v in self.grid.items()
         }
 
+    def axes(self) -> dict[str, list[float]]:
+        """Grid values per swept parameter, in spec order."""
+        return {k: list(v) for k, v in self._axes.items()}
+
     @property
     def shape(self) -> tuple[int, ...]:
         """Grid shape (without seeds)."""
-        return tuple(len(v) for v in self.axes().values())
+        return tuple(len(v) for v in self._axes.values())
 
     @property
     def n_points(self) -> int:
@@ -150,7 +157,7 @@ class SweepSpec(_Strict):
     def point(self, flat: int) -> dict[str, Any]:
         """The parameter values of grid point ``flat`` (C order)."""
         idx = np.unravel_index(flat, self.shape)
-        return {k: v[i] for (k, v), i in zip(self.axes().items(), idx, strict=True)}
+        return {k: v[i] for (k, v), i in zip(self._axes.items(), idx, strict=True)}
 
     def params_at(self, flat: int) -> tuple[Params, float]:
         """Model parameters and ω of grid point ``flat``."""
