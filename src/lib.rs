@@ -1,7 +1,7 @@
 //! PyO3 binding of `gaitmodes-core`: array conversion, GIL release, errors.
 //! No numerics live here.
 
-use gaitmodes_core::engine::{run_batch_threads, Batch, Record, RunConfig, Stats};
+use gaitmodes_core::engine::{run_batch_threads, Batch, Record, RunConfig, Simd, Stats};
 use gaitmodes_core::integrate::{mode_step_limit, Method};
 use gaitmodes_core::model::{ModelError, Params, LEGS, MODES};
 use gaitmodes_core::noise;
@@ -220,6 +220,20 @@ fn normals4(seed: u64, traj: u32, step: u64) -> [f64; 4] {
     noise::normals4(seed, traj, step)
 }
 
+/// The instruction set the kernel runs on in this process (`generic`, `avx2`
+/// or `avx512`): the best the CPU has, or a lower one asked for by
+/// `GAITMODES_SIMD`.
+#[pyfunction]
+fn simd_level() -> &'static str {
+    Simd::detect().name()
+}
+
+/// The instruction sets this CPU can run, lowest first.
+#[pyfunction]
+fn simd_levels() -> Vec<&'static str> {
+    Simd::available().into_iter().map(Simd::name).collect()
+}
+
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
@@ -228,6 +242,8 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(measure_windows, m)?)?;
     m.add_function(wrap_pyfunction!(philox4x32_10, m)?)?;
     m.add_function(wrap_pyfunction!(normals4, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_level, m)?)?;
+    m.add_function(wrap_pyfunction!(simd_levels, m)?)?;
     m.add("PARAM_COLS", PARAM_COLS)?;
     Ok(())
 }

@@ -52,3 +52,27 @@ def philox4x32_10(ctr: tuple[int, int, int, int], key: tuple[int, int]) -> list[
 
 def normals4(seed: int, traj: int, step: int) -> list[float]:
     """The four standard normals used at ``step`` of trajectory ``traj``."""
+
+def simd_level() -> str:
+    """The instruction set the kernel runs on here: ``generic``, ``avx2`` or ``avx512``.
+
+    The best the CPU has, or a lower one asked for by ``GAITMODES_SIMD``; a
+    request for a level the CPU lacks runs the best it has.
+    """
+
+def simd_levels() -> list[str]:
+    """The instruction sets this CPU can run, lowest first."""
+
+def measure_windows(
+    touchdown: npt.NDArray[np.float64],
+    liftoff: npt.NDArray[np.float64],
+    t0: npt.NDArray[np.float64],
+    t1: npt.NDArray[np.float64],
+) -> dict[str, np.ndarray]:
+    """Gait measures of each trajectory's window ``[t0, t1]`` from its events.
+
+    ``touchdown``/``liftoff`` are ``(B, 4, K)`` (NaN where none), ``t0``/``t1``
+    ``(B,)``. Returns ``stride_period``, ``duty_factor``, ``phase_lag``,
+    ``lock`` ``(B, 4)`` and ``n_touchdowns`` ``(B, 4) uint64``, with the
+    definitions of :func:`gaitmodes.gait.analyse_events`.
+    """

@@ -283,6 +283,23 @@ impl Batch<'_> {
 /// assert!(out.n_touchdown.iter().all(|&n| n >= 1));
 /// ```
 pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelError> {
+    run_batch_on(batch, cfg, Simd::detect())
+}
+
+/// [`run_batch`] on the instruction set `simd`, which must be one this CPU
+/// has ([`Simd::available`]); the results are the same bits on every level.
+pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchOutput, ModelError> {
+    if !Simd::available().contains(&simd) {
+        return Err(ModelError::Shape(format!(
+            "instruction set {}: not available on this CPU (available: {})",
+            simd.name(),
+            Simd::available()
+                .iter()
+                .map(|s| s.name())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     cfg.validate()?;
     batch.validate(cfg)?;
     let b = batch.len();
@@ -294,7 +311,6 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
     let mut touchdown = output_array((b, LEGS, cap));
     let mut liftoff = output_array((b, LEGS, cap));
     let pick = |v: usize, j: usize| if v == 1 { 0 } else { j };
-    let simd = Simd::detect();
     let lanes = simd.lanes();
     let summaries: Vec<Summary> = records
         .axis_chunks_iter_mut(Axis(0), lanes)
@@ -437,7 +453,8 @@ pub fn run_batch_threads(
 }
 
 /// The instruction set the kernel runs on; every choice gives the same bits.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// Ordered from the lowest level to the highest.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Simd {
     /// Baseline x86-64 / any architecture, blocks of 4 lanes.
     Generic,
@@ -450,14 +467,33 @@ pub enum Simd {
 type TrajFn<'f, 'a> = dyn Fn(usize) -> (&'a Params, &'a Schedule, [f64; DIM], u32) + Sync + 'f;
 
 impl Simd {
+    /// Every level, lowest first.
+    pub const ALL: [Simd; 3] = [Simd::Generic, Simd::Avx2, Simd::Avx512];
+
     /// The best level this CPU has, unless `GAITMODES_SIMD` (`generic`, `avx2`,
-    /// `avx512`) asks for a lower one.
+    /// `avx512`) asks for a lower one. A request for a level the CPU lacks
+    /// gives the best it has: [`Simd::detect`]'s result says which one runs.
     pub fn detect() -> Self {
         let best = Self::best();
         match std::env::var("GAITMODES_SIMD").as_deref() {
             Ok("generic") => Simd::Generic,
             Ok("avx2") if best != Simd::Generic => Simd::Avx2,
             _ => best,
+        }
+    }
+
+    /// The levels this CPU can run, lowest first.
+    pub fn available() -> Vec<Simd> {
+        let best = Self::best();
+        Self::ALL.into_iter().filter(|&s| s <= best).collect()
+    }
+
+    /// The level's name, as `GAITMODES_SIMD` takes it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Simd::Generic => "generic",
+            Simd::Avx2 => "avx2",
+            Simd::Avx512 => "avx512",
         }
     }
 

@@ -39,7 +39,10 @@ fn config(method: Method, n_steps: u64) -> RunConfig {
 
 #[test]
 fn thread_count_and_split_do_not_change_bits() {
-    let b = 10;
+    // 37 trajectories: full blocks and single lanes on every instruction set
+    // (blocks of 16, 8 or 4); the tail from trajectory 4 on puts every
+    // trajectory in a different block, or a block instead of a single lane.
+    let b = 37;
     let init = random_init(3, b);
     let ids: Vec<u64> = (0..b as u64).collect();
     let params = [Params {
@@ -55,10 +58,13 @@ fn thread_count_and_split_do_not_change_bits() {
         ids: &ids,
     };
     let one = run_batch_threads(&batch, &cfg, 1).unwrap();
-    let two = run_batch_threads(&batch, &cfg, 2).unwrap();
-    assert_eq!(bits(&one.state), bits(&two.state));
-    assert_eq!(bits(&one.touchdown), bits(&two.touchdown));
-    assert_eq!(bits(&one.liftoff), bits(&two.liftoff));
+    for threads in [2, 3] {
+        let other = run_batch_threads(&batch, &cfg, threads).unwrap();
+        assert_eq!(bits(&one.state), bits(&other.state));
+        assert_eq!(bits(&one.touchdown), bits(&other.touchdown));
+        assert_eq!(bits(&one.liftoff), bits(&other.liftoff));
+        assert_eq!(bits(&one.mode_rms), bits(&other.mode_rms));
+    }
     let tail = Batch {
         init: init.slice(s![4.., ..]),
         ids: &ids[4..],
@@ -78,8 +84,13 @@ fn thread_count_and_split_do_not_change_bits() {
 
 #[test]
 fn paper_gaits_from_random_starts() {
-    // Duty factor from the online stance time: walk ≈ 0.69, trot ≈ 0.60 (Fig. 1c-d).
-    for (omega, duty) in [(0.7, 0.69), (1.5, 0.60)] {
+    // Stance fraction from the online stance time against the limit cycles
+    // of the equations (tests/reference.py integrates them with scipy's
+    // DOP853 at rtol 1e-10): the walk's legs 0.6912 and 0.6957 (fore and
+    // hind, or hind and fore in the mirror-image walk), the trot's 0.6024.
+    // Euler at dt = 0.01 is 2e-4 off (its first-order error); the paper
+    // quotes 0.69 and 0.61.
+    for (omega, duties) in [(0.7, [0.6912, 0.6957]), (1.5, [0.6024, 0.6024])] {
         let init = random_init(1, 4);
         let cfg = config(Method::Euler, 1_000_000);
         let batch = Batch {
@@ -91,10 +102,10 @@ fn paper_gaits_from_random_starts() {
         let out = run_batch(&batch, &cfg).unwrap();
         let window = 5000.0;
         for v in out.stance_time.iter() {
+            let duty = v / window;
             assert!(
-                (v / window - duty).abs() < 0.01,
-                "omega {omega}: {}",
-                v / window
+                duties.iter().any(|d| (duty - d).abs() < 1e-3),
+                "omega {omega}: {duty}"
             );
         }
     }
