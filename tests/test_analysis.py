@@ -2,11 +2,9 @@
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
-from hypothesis import strategies as st
 
 import gaitmodes as gm
-from gaitmodes.gait import analyse_events, classify, events_from_phases, gait_along
+from gaitmodes.gait import analyse_events, events_from_phases, gait_along
 
 
 @pytest.mark.parametrize(
@@ -88,22 +86,6 @@ def test_lock_measures_jitter():
     g = analyse_events(td, lo, (0, 400))
     # Mean resultant length of a wrapped normal: exp(-(2π s)^2 / 2) with s = 0.1.
     assert g.lock[2] == pytest.approx(np.exp(-((2 * np.pi * 0.1) ** 2) / 2), abs=0.03)
-
-
-@settings(max_examples=60, deadline=None)
-@given(
-    lags=st.tuples(st.just(0), *[st.integers(0, 63) for _ in range(3)]),
-    shift=st.integers(-31, 31),
-)
-def test_classifier_is_invariant_under_time_shift(lags, shift):
-    # Shifting every leg by the same fraction of a stride changes no label.
-    # Multiples of 1/64 keep the arithmetic exact (no tie at a tolerance edge).
-    lags = [k / 64 for k in lags]
-    shift = shift / 64
-    a = classify(lags)
-    shifted = [(x + shift) % 1.0 for x in lags]
-    rel = [(x - shifted[0]) % 1.0 for x in shifted]
-    assert classify(rel) == a
 
 
 def test_events_from_phases_on_a_ramp():

@@ -14,8 +14,10 @@ Measures over an analysis window (all from the touchdowns and lift-offs in it)
       latest LF touchdown as a fraction of that LF stride; the circular mean
       is the lag in [0, 1) (LF is 0) and the mean resultant length is the
       *lock* (1: perfectly locked, 0: drifting);
-    * limb phase (Hildebrand): the fraction of the stride by which the LF
-      touchdown follows the LH touchdown, ``(0 - lag_LH) mod 1``.
+    * limb phase (Hildebrand): the fraction of the stride by which a fore
+      touchdown follows the hind touchdown of its side, ``(lag_LF - lag_LH)
+      mod 1`` and ``(lag_RF - lag_RH) mod 1``; their circular midpoint, so
+      that naming the other side "left" gives the same number.
 
 The classifier (tolerance ``tol`` on phase fractions, default 0.1; minimum
 lock ``lock_min``, default 0.9; stride periods of all legs within
@@ -30,8 +32,9 @@ lock ``lock_min``, default 0.9; stride periods of all legs within
        ``trot`` if within ``tol`` of ½ (diagonal legs together), ``walk``
        otherwise, with ``sequence`` ``"lateral"`` for λ in (0, ½) (LH → LF →
        RH → RF) and ``"diagonal"`` for λ in (½, 1).
-    5. Both pairs in phase: ``pronk`` if fore and hind are in phase too,
-       else ``bound``.
+    5. Both pairs in phase: ``pronk`` if fore and hind are in phase too
+       (the circular midpoint of the LF–LH and RF–RH offsets within ``tol``
+       of 0), else ``bound``.
     6. One pair in phase, the other not: ``half-bound``.
     7. Otherwise an asymmetric gait with both pairs split: a ``gallop``, with
        the lead of each pair (the leg that lands second); leads on the same
@@ -59,6 +62,7 @@ __all__ = [
     "classify",
     "events_from_phases",
     "gait_along",
+    "limb_phase",
     "summarise",
 ]
 
@@ -100,7 +104,8 @@ class GaitSummary:
     lock : tuple of 4 floats
         Mean resultant length of each lag (1 = locked).
     limb_phase : float
-        Hildebrand's limb phase: LF touchdown after LH, fraction of stride.
+        Hildebrand's limb phase: fore touchdown after the hind one of its
+        side, fraction of a stride (:func:`limb_phase`).
     stride_periods : tuple of 4 floats
         Stride period per leg.
     n_touchdowns : tuple of 4 ints
@@ -191,6 +196,32 @@ def _d_half(x: float) -> float:
     return abs((x % 1.0) - 0.5)
 
 
+def _midpoint(a: float, b: float) -> float:
+    """The circular midpoint of two fractions (the nearer way round), in [0, 1)."""
+    return (a + ((b - a + 0.5) % 1.0 - 0.5) / 2) % 1.0
+
+
+def limb_phase(phase_lag: Sequence[float]) -> float:
+    """Hildebrand's limb phase from the touchdown lags (LF, RF, LH, RH).
+
+    The fraction of a stride by which each fore foot lands after the hind
+    foot of its side, the circular midpoint of the left and right sides (the
+    side with both lags known if only one has them; NaN if neither).
+
+    >>> limb_phase([0.0, 0.5, 0.75, 0.25])  # a lateral-sequence walk
+    0.25
+    """
+    lag = [float(x) for x in phase_lag]
+    sides = [
+        (lag[f] - lag[h]) % 1.0
+        for f, h in ((0, 2), (1, 3))
+        if math.isfinite(lag[f]) and math.isfinite(lag[h])
+    ]
+    if not sides:
+        return float("nan")
+    return sides[0] if len(sides) == 1 else _midpoint(*sides)
+
+
 def classify(
     phase_lag: Sequence[float],
     *,
@@ -240,14 +271,15 @@ def classify(
 
     sf, sh = state(fore), state(hind)
     if sf == "alt" and sh == "alt":
-        limb = (lag[0] - lag[2]) % 1.0
+        limb = limb_phase(lag)
         if _d0(limb) <= tol:
             return "pace", None
         if _d_half(limb) <= tol:
             return "trot", None
         return "walk", ("lateral" if limb < 0.5 else "diagonal")
     if sf == "sync" and sh == "sync":
-        return ("pronk" if _d0(lag[2] - lag[0]) <= tol else "bound"), None
+        fore_hind = _midpoint((lag[2] - lag[0]) % 1.0, (lag[3] - lag[1]) % 1.0)
+        return ("pronk" if _d0(fore_hind) <= tol else "bound"), None
     if sf == "sync" or sh == "sync":
         return "half-bound", None
     # Lead of a pair: the leg that lands second, i.e. the right leg when the
@@ -351,7 +383,6 @@ def summarise(
         lags, lock=locks, stride_periods=periods, tol=tol, lock_min=lock_min, period_tol=period_tol
     )
     moving = [x for x in periods if math.isfinite(x)]
-    ends_known = math.isfinite(lags[0]) and math.isfinite(lags[2])
     return GaitSummary(
         gait=gait,
         sequence=seq,
@@ -359,7 +390,7 @@ def summarise(
         duty_factor=tuple(float(x) for x in duty),
         phase_lag=lags,
         lock=locks,
-        limb_phase=(lags[0] - lags[2]) % 1.0 if ends_known else float("nan"),
+        limb_phase=limb_phase(lags),
         stride_periods=periods,
         n_touchdowns=tuple(int(x) for x in n_touchdowns),
         window=(float(window[0]), float(window[1])),
