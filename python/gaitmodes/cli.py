@@ -102,10 +102,13 @@ class _Main(click.Group):
         except IntegrationError as exc:
             click.echo(f"Error: {exc}", err=True)
             ctx.exit(1)
+        except KeyboardInterrupt:
+            click.echo("interrupted", err=True)
+            ctx.exit(130)
 
 
 @click.group(cls=_Main)
-@click.version_option(package_name="gaitmodes")
+@click.version_option(package_name="gaitmodes", prog_name="gaitmodes")
 def main() -> None:
     """Body-coupled oscillator model of quadruped gait (Tero et al.)."""
 
@@ -152,6 +155,9 @@ def _overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
     over = parse_sets(sets)
     if sigma is not None:
         over["sigma"] = sigma
+    if "n" in over:
+        # The API's `n` is ensemble's trajectory count; the matrix goes by `coupling`.
+        over["coupling"] = over.pop("n")
     return over
 
 
@@ -230,6 +236,11 @@ def simulate(
 @click.option("--n", "n", type=int, default=4096, show_default=True, help="trajectories")
 @click.option("--threads", type=int, default=0, show_default=True, help="0: all cores")
 @click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
+@click.option(
+    "--partial",
+    is_flag=True,
+    help="on Ctrl-C, print the trajectories that finished (the exit code stays 130)",
+)
 def ensemble(
     preset: str,
     omega: str,
@@ -245,8 +256,13 @@ def ensemble(
     n: int,
     threads: int,
     progress: bool | None,
+    partial: bool,
 ) -> None:
-    """Integrate N runs from random starts; report the fraction in each gait."""
+    """Integrate N runs from random starts; report the fraction in each gait.
+
+    Ctrl-C stops within one chunk of trajectories and exits 130, printing
+    nothing unless --partial asks for what finished.
+    """
     from .simulate import Interrupted
     from .simulate import ensemble as run
 
@@ -269,13 +285,18 @@ def ensemble(
     except Interrupted as exc:
         done = len(exc.partial) if exc.partial is not None else 0
         click.echo(f"interrupted after {done} of {n} trajectories", err=True)
-        if exc.partial is None:
+        if exc.partial is None or not partial:
             sys.exit(130)
         ens = exc.partial
+    interrupted = len(ens) < n
     summary = ens.summary()
     out = {**summary, **ens.run_info()}
+    if interrupted:
+        out["interrupted"] = {"done": len(ens), "requested": n}
     if as_json:
         _emit_json(out)
+        if interrupted:
+            sys.exit(130)
         return
     from rich.console import Console
     from rich.table import Table
@@ -295,11 +316,14 @@ def ensemble(
             _fmt([v["stride_period"]], 3),
         )
     console.print(table)
+    if interrupted:
+        console.print(f"partial: {len(ens)} of {n} trajectories (interrupted)")
+        sys.exit(130)
 
 
 @main.command()
 @click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
-@click.option("--sigma", type=float, default=0.01, show_default=True, help="noise intensity")
+@click.option("--sigma", type=float, default=None, help="noise intensity [default: 0.01]")
 @click.option("--seed", type=int, default=1, show_default=True)
 @click.option("--rate", type=float, default=1e-4, show_default=True, help="dω/dt of the sweep")
 @click.option("--omega-min", type=float, default=0.35, show_default=True)
@@ -314,7 +338,7 @@ def ensemble(
 @click.option("--plot", type=click.Path(dir_okay=False), help="sweep figure (.png/.svg/.pdf)")
 def hysteresis(
     preset: str,
-    sigma: float,
+    sigma: float | None,
     seed: int,
     rate: float,
     omega_min: float,
@@ -332,7 +356,9 @@ def hysteresis(
     from .hysteresis import hysteresis as run
 
     over = parse_sets(sets)
-    over.pop("sigma", None)
+    # --sigma wins over --set sigma=, as for simulate; 0.01 if neither is given.
+    set_sigma = over.pop("sigma", 0.01)
+    sigma = set_sigma if sigma is None else sigma
     [sweep] = run(
         preset,
         sigma=sigma,

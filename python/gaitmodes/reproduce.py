@@ -691,10 +691,15 @@ def _stage_bar(progress: Any, stages: list[str]) -> Callable[[int], None]:
         return lambda k: progress(stages[min(k, len(stages) - 1)], k, len(stages))
     if not progress:
         return lambda k: None
+    from rich.console import Console
     from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 
     bar = Progress(
-        TextColumn("{task.description:<14}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn()
+        TextColumn("{task.description:<14}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
     )
     task = bar.add_task(stages[0], total=len(stages))
     bar.start()

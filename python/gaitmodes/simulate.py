@@ -401,6 +401,7 @@ def _progress_bar(progress: bool | Callable[[int, int], None], total: int) -> Ca
         return lambda done, total: None if done is None else progress(done, total)
     if not progress:
         return lambda done, total: None
+    from rich.console import Console
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -417,6 +418,7 @@ def _progress_bar(progress: bool | Callable[[int, int], None], total: int) -> Ca
         TimeElapsedColumn(),
         TimeRemainingColumn(),
         transient=True,
+        console=Console(stderr=True),  # stdout carries the results (--json)
     )
     task = bar.add_task("run", total=total)
     bar.start()

@@ -524,6 +524,8 @@ def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
         def render(self, task: Any) -> Text:
             return Text(f"{task.speed:,.0f} runs/s" if task.speed else "")
 
+    from rich.console import Console
+
     bar = Progress(
         TextColumn("runs"),
         BarColumn(),
@@ -531,6 +533,7 @@ def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
         Rate(),
         TimeElapsedColumn(),
         TimeRemainingColumn(),
+        console=Console(stderr=True),  # stdout carries the results (--json)
     )
     task = bar.add_task("sweep", total=total)
     bar.start()
