@@ -1,6 +1,11 @@
 """Counter-based noise: bit-identical results whatever the threads or the batch split."""
 
+import os
+import subprocess
+import sys
+
 import numpy as np
+import pytest
 
 import gaitmodes as gm
 
@@ -77,26 +82,45 @@ def test_seed_and_id_change_the_noise():
 
 SIMD_SCRIPT = """
 import sys, numpy as np, gaitmodes as gm
-e = gm.ensemble("horse", 1.5, n=37, t_end=200.0, window=100.0, seed=3, sigma=0.05, method=sys.argv[2])
+method = sys.argv[2]
+sigma = 0.0 if method == "rk4" else 0.05
+e = gm.ensemble("horse", 1.5, n=37, t_end=200.0, window=100.0, seed=3, sigma=sigma, method=method)
 np.save(sys.argv[1], np.concatenate([e.raw["state"].ravel(), e.raw["touchdown"].ravel()]))
+print(gm._engine.simd_level())
 """
 
 
-def test_instruction_sets_give_the_same_bits(tmp_path):
-    # The kernel is compiled for AVX-512, AVX2 and baseline x86-64 with
-    # different block widths; each lane's arithmetic is the same.
-    import os
-    import subprocess
-    import sys
+def run_on(level, method, tmp_path):
+    path = tmp_path / f"{level}-{method}.npy"
+    env = {**os.environ, "GAITMODES_SIMD": level}
+    out = subprocess.run(
+        [sys.executable, "-c", SIMD_SCRIPT, str(path), method],
+        check=True,
+        env=env,
+        capture_output=True,
+        text=True,
+    )
+    return out.stdout.strip(), np.load(path).view(np.uint64)
 
-    for method in ("euler", "heun"):
-        outs = []
-        for level in ("generic", "avx2", "avx512"):
-            path = tmp_path / f"{level}-{method}.npy"
-            env = {**os.environ, "GAITMODES_SIMD": level}
-            subprocess.run(
-                [sys.executable, "-c", SIMD_SCRIPT, str(path), method], check=True, env=env
-            )
-            outs.append(np.load(path))
-        for other in outs[1:]:
-            np.testing.assert_array_equal(outs[0].view(np.uint64), other.view(np.uint64))
+
+@pytest.mark.parametrize("level", ["avx2", "avx512"])
+@pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
+def test_instruction_sets_give_the_same_bits(tmp_path, level, method):
+    # The kernel is compiled for AVX-512, AVX2 and baseline x86-64 with
+    # different block widths (16, 8, 4 lanes; 37 runs mix blocks and single
+    # lanes); each lane's arithmetic is the same. A level this CPU lacks
+    # would silently run another one, so the test asks which level ran.
+    if level not in gm._engine.simd_levels():
+        pytest.skip(f"this CPU has no {level} (it has {gm._engine.simd_levels()})")
+    ran, bits = run_on(level, method, tmp_path)
+    assert ran == level
+    ran, baseline = run_on("generic", method, tmp_path)
+    assert ran == "generic"
+    np.testing.assert_array_equal(bits, baseline)
+
+
+def test_the_best_level_runs_by_default():
+    levels = gm._engine.simd_levels()
+    assert levels[0] == "generic" and set(levels) <= {"generic", "avx2", "avx512"}
+    if "GAITMODES_SIMD" not in os.environ:
+        assert gm._engine.simd_level() == levels[-1]
