@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.gaitmodes-installed
 SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install test test-python test-rust lint fmt reproduce demo bench clean
+.PHONY: install test test-python test-rust lint fmt reproduce demo bench planted mutants clean
 
 install: $(STAMP)
 
@@ -54,6 +54,11 @@ bench: install
 	$(BIN)/python benches/memory.py
 	$(BIN)/python benches/sweep.py
 	$(BIN)/python benches/analysis.py
+
+# Each planted bug of tests/planted/ applied to a scratch copy: the suite must
+# fail on every one (tools/planted.py; not part of `make test`, ~15 min).
+planted: install
+	$(BIN)/python tools/planted.py
 
 clean:
 	rm -rf target $(VENV) demo report python/gaitmodes/*.so

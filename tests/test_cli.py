@@ -257,7 +257,7 @@ def test_ensemble_progress_goes_to_stderr():
     d = json.loads(r.stdout)
     quiet = cli_json("ensemble", "--n", 300, "--t-end", 100, "--no-progress")
     assert d == quiet
-    assert r.stdout.strip().startswith("{")
+    assert r.stdout.startswith("{")  # nothing of the bar on stdout
 
 
 def test_ensemble_table():
