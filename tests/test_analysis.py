@@ -27,14 +27,24 @@ def test_online_stance_time_matches_recorded_stance():
     sim = gm.simulate("horse", 1.5, t_end=2000, window=300, seed=1)
     dt = sim.spec.dt
     recorded = sim.stance[:-1].sum(axis=0) * dt / sim.spec.window
-    np.testing.assert_allclose(sim.stance_fraction, recorded, atol=2e-3)
+    # Sampled at the steps, each of the window's ~100 stance edges is off by
+    # less than one step: 100 dt / 300 = 3e-3 at worst.
+    np.testing.assert_allclose(sim.stance_fraction, recorded, atol=3e-3)
 
 
-def test_mode_amplitudes_match_recorded_modes():
-    sim = gm.simulate("horse", 1.5, t_end=2000, window=300, seed=1)
+@pytest.mark.parametrize(
+    ("preset", "omega", "mode"), [("horse", 1.5, 1), ("camel", 1.5, 0), ("horse", 3.0, 2)]
+)
+def test_mode_amplitudes_match_recorded_modes(preset, omega, mode):
+    sim = gm.simulate(preset, omega, t_end=2000, window=300, seed=1)
     np.testing.assert_allclose(sim.mode_amplitude, np.ptp(sim.mu, axis=0) / 2, rtol=1e-12)
-    # The trot is the resonance of the twist mode.
-    assert sim.mode_amplitude[1] > 10 * max(sim.mode_amplitude[0], sim.mode_amplitude[2])
+    # Each gait rides on one mode (the paper: trot on the twist, pace on the
+    # roll, bound on the pitch). On its symmetric orbit the other two modes'
+    # forcing Σ n_iX sin θ_i cancels leg by leg (the in-phase legs carry
+    # opposite signs n_iX), so they decay to nothing: measured < 1e-10 after
+    # 2000 time units.
+    others = np.delete(sim.mode_amplitude, mode)
+    assert sim.mode_amplitude[mode] > 0.1 and np.all(others < 1e-9)
 
 
 def synthetic(lags, duty, period=2.0, strides=20, t0=0.0):

@@ -55,6 +55,8 @@ def test_small_sweep_dataset(tmp_path):
     labels = np.array(GAITS)[ds["gait_code"].values]
     assert labels.tolist() == [["walk"] * 2, ["trot"] * 2, ["bound"] * 2]
     assert (ds["status"].values == 0).all()
+    # The paper's walk: "duty factors ... 0.69" (within 0.01; test_paper_gaits
+    # has the precise numbers of the equations).
     np.testing.assert_allclose(ds["duty_factor"].sel(omega=0.7).values, 0.69, atol=0.01)
     plain = xr.open_zarr(tmp_path / "sweep.zarr")  # readable with plain xarray
     assert json.loads(plain.attrs["gait_vocabulary"]) == list(GAITS)

@@ -123,8 +123,8 @@ class Schedule:
         return hash(self._knots)
 
     def __repr__(self) -> str:
-        if self.is_constant:
-            return f"Schedule.constant({self.values[0]!r})"
+        if len(self._knots) == 1:
+            return f"Schedule.constant({self._knots[0][1]!r})"
         return f"Schedule({list(self._knots)!r})"
 
 

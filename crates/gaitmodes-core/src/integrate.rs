@@ -272,6 +272,98 @@ mod tests {
     }
 
     #[test]
+    fn overdamped_limits_are_set_by_the_fast_eigenvalue() {
+        // γ = 5, k = 4: eigenvalues −1 and −4. On the real axis Euler and
+        // Heun are stable for z ∈ [−2, 0], so both allow dt < 2/4.
+        for method in [Method::Euler, Method::Heun] {
+            let h = mode_step_limit(method, 5.0, 4.0);
+            assert!((h - 0.5).abs() < 1e-9, "{method:?}: {h}");
+        }
+        let h = mode_step_limit(Method::Rk4, 5.0, 4.0) * 4.0;
+        assert!((h - 2.785_293_563).abs() < 1e-6, "{h}");
+    }
+
+    #[test]
+    fn a_slow_mode_has_a_long_limit() {
+        // |λ| = 0.1 (γ = 0.2, k = 0.01): Euler's limit γ/k = 20, found even
+        // though it lies far beyond 1.
+        let h = mode_step_limit(Method::Euler, 0.2, 0.01);
+        assert!((h - 20.0).abs() < 1e-6, "{h}");
+    }
+
+    #[test]
+    fn check_step_refuses_non_positive_and_non_finite_steps() {
+        let p = Params::horse();
+        for dt in [0.0, -0.01, -0.0, f64::INFINITY, f64::NAN, f64::NEG_INFINITY] {
+            assert!(check_step(Method::Euler, &p, dt).is_err(), "{dt}");
+        }
+        assert!(check_step(Method::Euler, &p, 0.01).is_ok());
+    }
+
+    #[test]
+    fn the_first_mode_at_the_limit_is_named() {
+        // Three identical modes: the error names P, the first.
+        let p = Params {
+            gamma: [2.0; 3],
+            k: [4.0; 3],
+            ..Params::horse()
+        };
+        let (limit, x) = step_limit(Method::Euler, &p);
+        assert_eq!((limit, x), (mode_step_limit(Method::Euler, 2.0, 4.0), 0));
+        let msg = check_step(Method::Euler, &p, 0.6).unwrap_err().to_string();
+        assert!(msg.contains("stability limit of mode P"), "{msg}");
+        // The mode that sets the limit is named, whichever it is.
+        let p = Params {
+            k: [3.9, 40.0, 16.0],
+            ..Params::horse()
+        };
+        assert_eq!(step_limit(Method::Euler, &p).1, 1);
+    }
+
+    #[test]
+    fn each_method_converges_at_its_order() {
+        // A step of h from the same state, against a 64× finer RK4 run: the
+        // error over a fixed time falls as h^order (Richardson: the log2 of
+        // the ratio of the errors at h and h/2).
+        let p = Params::camel();
+        let s = Schedule::new(vec![0.0, 2.0], vec![0.8, 2.4]).unwrap();
+        let y0 = [0.3, 2.0, 4.1, 5.9, 0.1, -0.2, 0.05, 0.0, 0.3, -0.1];
+        let run = |method: Method, h: f64| {
+            let mut y = y0;
+            let mut cur = Cursor::default();
+            let n = (2.0 / h).round() as u64;
+            for k in 0..n {
+                step(
+                    method,
+                    &p,
+                    &s,
+                    &mut cur,
+                    k as f64 * h,
+                    h,
+                    &mut y,
+                    &[0.0; LEGS],
+                );
+            }
+            y
+        };
+        let exact = run(Method::Rk4, 0.05 / 64.0);
+        let err = |y: [f64; DIM]| {
+            y.iter()
+                .zip(&exact)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max)
+        };
+        for method in [Method::Euler, Method::Heun, Method::Rk4] {
+            let (e1, e2) = (err(run(method, 0.05)), err(run(method, 0.025)));
+            let order = (e1 / e2).log2();
+            assert!(
+                (order - method.order() as f64).abs() < 0.25,
+                "{method:?}: {order} ({e1}, {e2})"
+            );
+        }
+    }
+
+    #[test]
     fn rk4_real_axis_limit() {
         // Overdamped, nearly real eigenvalue: RK4's real-axis interval is ~2.7853.
         let (g, k) = (100.0f64, 1e-6f64);

@@ -710,3 +710,77 @@ fn rotate(buf: &mut ArrayViewMut3<f64>, l: usize, i: usize, count: u64) {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::noise::normals4;
+
+    /// Steps in an order the engine never asks for (backwards, skipping,
+    /// repeating) and beyond 2³² (the counter's high word): the buffers
+    /// must still give every step's own normals.
+    const STEPS: [u64; 12] = [
+        0,
+        1,
+        9,
+        3,
+        3,
+        20,
+        27,
+        28,
+        (1 << 32) + 5,
+        (1 << 32) + 6,
+        (1 << 32) - 1,
+        u64::MAX - 3,
+    ];
+
+    #[test]
+    fn noise_ahead_gives_each_steps_normals() {
+        let (seed, id) = (0x1234_5678_9abc_def0, 7);
+        let mut ahead = NoiseAhead::<f64>::new();
+        for step in STEPS {
+            assert_eq!(
+                ahead.at(seed, id, step),
+                normals4(seed, id as u32, step),
+                "{step}"
+            );
+        }
+        let mut wide = NoiseAhead::<crate::simd::Pair<f64>>::new();
+        for step in STEPS {
+            assert_eq!(
+                wide.at(seed, id, step),
+                normals4(seed, id as u32, step),
+                "{step}"
+            );
+        }
+    }
+
+    #[test]
+    fn block_noise_gives_each_lanes_normals() {
+        let seed = 99;
+        let ids: [u64; 4] = [0, 5, 17, u32::MAX as u64];
+        let mut block = BlockNoise::<4>::new();
+        for step in STEPS {
+            let z = *block.at::<crate::simd::Pair<f64>>(seed, &ids, step);
+            for (l, &id) in ids.iter().enumerate() {
+                let want = normals4(seed, id as u32, step);
+                for i in 0..LEGS {
+                    assert_eq!(z[i][l], want[i], "step {step} lane {l} leg {i}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn thresholds_and_half_cycles() {
+        // The next half-cycle level above the highest reached, in the frame
+        // of whole cycles, capped at 2π (the wrap).
+        assert_eq!(threshold(0.0, 0.0), PI);
+        assert_eq!(threshold(1.0, 0.0), TAU);
+        assert_eq!(threshold(2.0, 1.0), PI);
+        assert_eq!(threshold(7.0, 3.0), TAU);
+        // A leg that slipped back a cycle: its next level is still 2π.
+        assert_eq!(threshold(4.0, 1.0), TAU);
+        assert!(odd(1.0) && odd(-1.0) && odd(7.0) && !odd(0.0) && !odd(-2.0) && !odd(8.0));
+    }
+}

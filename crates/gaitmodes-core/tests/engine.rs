@@ -154,8 +154,13 @@ fn failure_time_is_the_first_non_finite_step() {
     // between healthy lanes of the same block: at step 3 (`inf`: couplings of
     // 10²⁰⁰), or at step 1 (`nan`: the two terms of N_LF overflow with
     // opposite signs from body modes that start at ±10¹⁵⁰; NaN in the
-    // reference, −∞ through the engine's fused multiply-add).
-    let b = 20;
+    // reference, −∞ through the engine's fused multiply-add). And lanes whose
+    // body mode goes first (`body`: a roll coupling of 10³⁰⁸ on every leg,
+    // all in mid-swing, overflows μ̈_P at step 1 while the phases stay
+    // finite until step 3, when μ_P has reached them): the failure is the
+    // body's, at step 1. Every SIMD path runs them (blocks of 16, 8 or 4 and
+    // single lanes).
+    let b = 25;
     let mut init = random_init(4, b);
     let a = 1e200;
     let inf = Params {
@@ -166,16 +171,27 @@ fn failure_time_is_the_first_non_finite_step() {
         n: [[a, a, 0.0], [0.0; 3], [0.0; 3], [0.0; 3]],
         ..Params::horse()
     };
+    let body = Params {
+        n: [[1e308, 0.0, 0.0]; 4],
+        ..Params::horse()
+    };
     let (params, expect): (Vec<Params>, Vec<Option<u64>>) = (0..b)
-        .map(|j| match j % 4 {
+        .map(|j| match j % 5 {
             1 => (inf, Some(3)),
             3 => (nan, Some(1)),
+            4 => (body, Some(1)),
             _ => (Params::horse(), None),
         })
         .unzip();
-    for j in (3..b).step_by(4) {
+    for j in (3..b).step_by(5) {
         init[[j, 4]] = 1e150;
         init[[j, 5]] = -1e150;
+    }
+    for j in (4..b).step_by(5) {
+        for i in 0..4 {
+            init[[j, i]] = std::f64::consts::FRAC_PI_2;
+        }
+        init[[j, 4]] = 0.0;
     }
     let scheds = vec![Schedule::constant(1.5); b];
     let ids: Vec<u64> = (0..b as u64).collect();
@@ -194,6 +210,14 @@ fn failure_time_is_the_first_non_finite_step() {
         let y0 = init.row(j).to_vec();
         let want = first_non_finite_step(&params[j], 1.5, &y0, cfg.dt, 200);
         assert_eq!(want, expect[j], "lane {j}: the reference");
+        if j % 5 == 4 {
+            // The reference's first failure is the body's (phases still finite).
+            let mut y: [f64; DIM] = y0.clone().try_into().unwrap();
+            let mut dy = [0.0; DIM];
+            params[j].drift(1.5, &y, &mut dy);
+            y.iter_mut().zip(dy).for_each(|(v, d)| *v += cfg.dt * d);
+            assert!(y[..4].iter().all(|v| v.is_finite()) && !y[7].is_finite());
+        }
         if let Some(step) = want {
             assert_eq!(out.status[j], status::NON_FINITE, "lane {j}");
             assert_eq!(out.fail_time[j], step as f64 * cfg.dt, "lane {j}");
