@@ -185,3 +185,26 @@ def test_engine_window_measures_of_a_failed_run():
     assert g.window[1] == ens.raw["fail_time"][1]
     want = analyse_events(*ens.events(1), g.window)
     assert (g.gait, g.n_touchdowns) == (want.gait, want.n_touchdowns)
+
+
+def test_events_from_coarse_samples_cross_several_levels():
+    # θ from 0 to 3.5π between two samples: a touchdown at π, a lift-off at
+    # 2π and a touchdown at 3π, at the times of a straight line through them.
+    t = np.array([0.0, 1.0, 2.0])
+    theta = np.array([0.0, 3.5 * np.pi, 4.5 * np.pi])[:, None] * np.ones((1, 4))
+    td, lo = events_from_phases(t, theta)
+    np.testing.assert_allclose(td[0], [1 / 3.5, 3 / 3.5], rtol=1e-15)
+    np.testing.assert_allclose(lo[0], [2 / 3.5, 1.5], rtol=1e-15)
+
+
+def test_gait_from_states_needs_two_states():
+    sim = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, record=0.01)
+    assert len(sim.t) == 2
+    # Two states (one step) are enough to run; they hold no stride.
+    g = sim.gait_from_states()
+    assert g.window == sim.gait.window and g.gait == "stand"
+    none = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, record="none")
+    with pytest.raises(
+        ValueError, match=r"^no recorded states: run with record='window' or 'all'$"
+    ):
+        none.gait_from_states()

@@ -94,3 +94,103 @@ def test_event_buffer_overflow_shortens_window():
     assert sim.gait.gait == "bound"
     assert all(len(x) == 20 for x in sim.touchdowns)
     assert all(n > 20 for n in sim._ens.raw["n_touchdown"][0])
+
+
+# The export's schema: every variable's dimensions, type and attributes.
+SCHEMA = {
+    "gait": (("trajectory",), "<U4", {}),
+    "gait_code": (("trajectory",), "int8", {"vocabulary": json.dumps(list(gm.GAITS))}),
+    "status": (("trajectory",), "int8", {"codes": json.dumps({"0": "ok", "1": "non-finite"})}),
+    "duty_factor": (("trajectory", "leg"), "float64", {}),
+    "phase_lag": (
+        ("trajectory", "leg"),
+        "float64",
+        {"units": "fraction of stride", "description": "touchdown lag behind LF"},
+    ),
+    "lock": (("trajectory", "leg"), "float64", {}),
+    "stride_period": (("trajectory",), "float64", {"units": "model time"}),
+    "limb_phase": (("trajectory",), "float64", {}),
+    "stance_time": (("trajectory", "leg"), "float64", {}),
+    "mode_amplitude": (("trajectory", "mode"), "float64", {}),
+    "mode_rms": (("trajectory", "mode"), "float64", {}),
+    "final_state": (("trajectory", "state"), "float64", {}),
+    "theta": (
+        ("trajectory", "time", "leg"),
+        "float64",
+        {"units": "rad", "description": "leg phase wrapped to [0, 2pi)"},
+    ),
+    "mu": (("trajectory", "time", "mode"), "float64", {}),
+    "dmu": (("trajectory", "time", "mode"), "float64", {}),
+    "omega": (("trajectory",), "float64", {}),
+}
+
+
+def test_ensemble_to_xarray_schema_and_values():
+    e = gm.ensemble(
+        ["horse", "camel"],
+        [1.5, 0.7],
+        n=2,
+        t_end=300,
+        window=100,
+        record="window",
+        record_every=10,
+        seed=4,
+        first_id=5,
+    )
+    ds = e.to_xarray()
+    assert dict(ds.sizes) == {"trajectory": 2, "leg": 4, "mode": 3, "state": 10, "time": 1001}
+    assert set(ds.data_vars) == set(SCHEMA)
+    for name, (dims, dtype, attrs) in SCHEMA.items():
+        assert (ds[name].dims, str(ds[name].dtype), ds[name].attrs) == (dims, dtype, attrs), name
+    assert ds["trajectory"].values.tolist() == [5, 6] and ds["trajectory"].dtype == np.int64
+    assert ds["leg"].values.tolist() == ["LF", "RF", "LH", "RH"]
+    assert ds["mode"].values.tolist() == ["P", "T", "B"]
+    assert ds["state"].values.tolist() == [
+        "theta_LF",
+        "theta_RF",
+        "theta_LH",
+        "theta_RH",
+        "mu_P",
+        "mu_T",
+        "mu_B",
+        "dmu_P",
+        "dmu_T",
+        "dmu_B",
+    ]
+    assert ds["time"].attrs == {"units": "model time"}
+    np.testing.assert_allclose(ds["time"].values, np.arange(200.0, 300.01, 0.1), rtol=1e-12)
+    g = e.gaits
+    assert ds["gait"].values.tolist() == [x.gait for x in g] == list(e.labels)
+    assert ds["gait_code"].values.tolist() == [gm.GAITS.index(x.gait) for x in g]
+    assert ds["status"].values.tolist() == [0, 0]
+    for name in ("duty_factor", "phase_lag", "lock", "stride_period", "limb_phase"):
+        np.testing.assert_array_equal(ds[name].values, [getattr(x, name) for x in g], name)
+    r = e.raw
+    np.testing.assert_array_equal(ds["stance_time"].values, r["stance_time"])
+    np.testing.assert_array_equal(ds["mode_amplitude"].values, (r["mode_max"] - r["mode_min"]) / 2)
+    np.testing.assert_array_equal(ds["mode_rms"].values, r["mode_rms"])
+    np.testing.assert_array_equal(ds["final_state"].values, r["state"])
+    np.testing.assert_array_equal(ds["theta"].values, np.mod(r["records"][:, :, :4], 2 * np.pi))
+    np.testing.assert_array_equal(ds["mu"].values, r["records"][:, :, 4:7])
+    np.testing.assert_array_equal(ds["dmu"].values, r["records"][:, :, 7:10])
+    np.testing.assert_array_equal(ds["omega"].values, [1.5, 0.7])
+    assert ds.attrs == {
+        "title": "gaitmodes ensemble",
+        "run": json.dumps(e.run_info()),
+        "window": json.dumps([200.0, 300.0]),
+    }
+    # One trajectory: its slice, and ω along the record.
+    one = e[1].to_xarray()
+    assert int(one["trajectory"]) == 6 and str(one["gait"].values) == g[1].gait
+    np.testing.assert_array_equal(one["theta"].values, ds["theta"].values[1])
+    np.testing.assert_array_equal(one["omega_t"].values, np.full(1001, 0.7))
+    assert one["omega_t"].dims == ("time",)
+
+
+def test_ensemble_to_xarray_without_records_or_per_run_omega():
+    ds = gm.ensemble("horse", 1.5, n=3, t_end=100, window=50).to_xarray()
+    assert "time" not in ds.dims and "theta" not in ds and "omega" not in ds
+    assert json.loads(ds.attrs["run"])["omega"] == 1.5
+    assert json.loads(ds.attrs["run"])["params"]["gamma_P"] == 2.0
+    sim = gm.simulate("horse", 1.5, t_end=100, window=50, record="none")
+    assert "omega_t" not in sim.to_xarray()

@@ -140,3 +140,22 @@ def test_engine_rejects_bad_arrays_itself():
         e.run_batch(p, n, kt, kw, kc, y0, ids, **{**ok, "dt": 0.5})
     with pytest.raises(ValueError, match="method"):
         e.run_batch(p, n, kt, kw, kc, y0, ids, **{**ok, "method": "x"})
+
+
+def test_every_bad_parameter_is_named_at_once():
+    # Several problems in one call: each is reported, in order, "; " apart.
+    with pytest.raises(ConfigError) as info:
+        gm.Params(gamma_Q=1.0, k_B=-1.0, sigma=-2.0)
+    msg = str(info.value)
+    assert msg.startswith("invalid parameters: ")
+    parts = msg.removeprefix("invalid parameters: ").split("; ")
+    assert len(parts) == 3
+    assert parts[0] == "k_B = -1.0: Input should be greater than 0"
+    assert parts[1] == "sigma = -2.0: Input should be greater than or equal to 0"
+    assert parts[2].startswith("gamma_Q: unknown parameter (allowed: g, gamma_P")
+
+
+def test_interrupted_says_so():
+    exc = gm.Interrupted(None)
+    assert str(exc) == "interrupted" and exc.partial is None
+    assert isinstance(exc, KeyboardInterrupt)
