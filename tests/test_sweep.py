@@ -14,6 +14,7 @@ import xarray as xr
 import zarr
 from click.testing import CliRunner
 
+import gaitmodes as gm
 from gaitmodes import ConfigError
 from gaitmodes.cli import main
 from gaitmodes.gait import GAITS
@@ -311,3 +312,156 @@ def test_example_specs_are_valid():
     for f in root.glob("*.toml"):
         spec = load_spec(f)
         assert spec.n_runs > 0
+
+
+def test_store_schema_and_an_interrupted_sweep(tmp_path):
+    # Ctrl-C after the first chunk: what was stored stays, the rest is marked
+    # "not run" (-1, NaN), and a resume finishes with the same numbers as a
+    # sweep run in one go.
+    text = SMALL.replace("seeds = 2", "seeds = 2\nchunk = 1")
+
+    def stop(done, total):
+        if done >= 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sweep(text, tmp_path / "s", progress=stop)
+    ds = open_sweep(tmp_path / "s").load()
+    assert json.loads((tmp_path / "s" / "progress.json").read_text())["done"] == [[0, 1]]
+    assert (ds["status"].values[0] == 0).all() and (ds["status"].values[1:] == -1).all()
+    assert (ds["gait_code"].values[1:] == -1).all()
+    assert np.isnan(ds["duty_factor"].values[1:]).all() and np.isnan(ds["stride_period"][1:]).all()
+    spec = load_spec(text)
+    assert ds.attrs == {
+        "title": "gaitmodes sweep",
+        "spec": spec.model_dump_json(),
+        "spec_digest": spec.digest(),
+        "gaitmodes_version": gm.__version__,
+        "gait_vocabulary": json.dumps(list(GAITS)),
+        "status_codes": json.dumps({"-1": "not run", "0": "ok", "1": "non-finite"}),
+    }
+    assert ds["gait_code"].attrs == {"vocabulary": json.dumps(list(GAITS))}
+    assert ds["phase_lag"].attrs == {"units": "fraction of stride"}
+    assert ds["stride_period"].attrs == {"units": "model time"}
+    assert ds["omega"].values.tolist() == [0.7, 1.5, 3.0]
+    assert ds["seed"].values.tolist() == [0, 1]
+    assert ds["leg"].values.tolist() == ["LF", "RF", "LH", "RH"]
+    assert ds["mode"].values.tolist() == ["P", "T", "B"]
+    types = {v: str(ds[v].dtype) for v in VARS}
+    assert types == {
+        "gait_code": "int8",
+        "status": "int8",
+        "duty_factor": "float64",
+        "phase_lag": "float64",
+        "lock": "float64",
+        "stride_period": "float64",
+        "limb_phase": "float64",
+        "mode_amplitude": "float64",
+    }
+    assert ds["duty_factor"].dims == ("omega", "seed", "leg")
+    assert ds["mode_amplitude"].dims == ("omega", "seed", "mode")
+    done = sweep(text, tmp_path / "s", resume=True)
+    assert_same(done, sweep(SMALL, tmp_path / "whole"))
+
+
+def test_omega_set_in_params_and_sweep_runs_are_the_ensembles(tmp_path):
+    # ω fixed in [params] while γ_P is swept; run r of the sweep is
+    # trajectory r of one ensemble of the same runs.
+    text = """
+preset = "camel"
+[params]
+omega = 1.5
+sigma = 0.01
+[grid]
+gamma_P = [1.8, 2.2]
+[run]
+seeds = 3
+t_end = 600.0
+window = 200.0
+seed = 5
+"""
+    ds = sweep(text, tmp_path)
+    params = [
+        gm.Params.preset("camel", gamma_P=gp, sigma=0.01) for gp in (1.8, 2.2) for _ in range(3)
+    ]
+    ens = gm.ensemble(params, 1.5, n=6, t_end=600.0, window=200.0, seed=5)
+    np.testing.assert_array_equal(
+        ds["duty_factor"].values.reshape(6, 4), np.array([g.duty_factor for g in ens.gaits])
+    )
+    assert ds["gait_code"].values.ravel().tolist() == [GAITS.index(g) for g in ens.labels]
+    with pytest.raises(
+        ConfigError, match=r"omega: neither swept in \[grid\] nor set in \[params\]"
+    ):
+        sweep(text.replace("omega = 1.5\n", ""), tmp_path / "x")
+
+
+def test_run_init_and_chunk_defaults():
+    # Equal phases from [run] init (the paper's 3π/2) at σ = 0 stay together: a pronk.
+    spec = load_spec(SMALL.replace("seeds = 2", "seeds = 2\ninit = 4.71238898038469"))
+    out = __import__("gaitmodes.sweeps", fromlist=["run_chunk"]).run_chunk(
+        spec.model_dump_json(), 0, 3
+    )
+    assert (np.array(GAITS)[out["gait_code"]] == "pronk").all()
+    # Without [run] chunk, a chunk is about 512 runs: 512 // seeds grid points.
+    for seeds, points in ((1, 512), (2, 256), (100, 5), (1000, 1)):
+        s = load_spec(SMALL.replace("seeds = 2", f"seeds = {seeds}"))
+        assert s.chunk_points() == points
+
+
+def test_gait_fractions_leave_out_runs_that_failed_or_did_not_run():
+    import xarray as xr
+
+    codes = np.array([[2, 2, 3, -1], [-1, -1, -1, -1], [0, 4, 4, 4]], dtype=np.int8)
+    ds = xr.Dataset({"gait_code": (("omega", "seed"), codes)}, coords={"omega": [1.0, 2.0, 3.0]})
+    f = gait_fractions(ds)
+    assert f.dims == ("gait", "omega") and f["gait"].values.tolist() == list(GAITS)
+    np.testing.assert_allclose(f.sel(omega=1.0, gait="trot"), 2 / 3)
+    np.testing.assert_allclose(f.sel(omega=1.0, gait="pace"), 1 / 3)
+    np.testing.assert_allclose(f.sel(omega=3.0, gait="bound"), 3 / 4)
+    np.testing.assert_allclose(f.sel(omega=3.0, gait="stand"), 1 / 4)
+    assert np.isnan(f.sel(omega=2.0)).all()  # no run finished there
+
+
+def test_spec_sources_and_digest(tmp_path):
+    path = tmp_path / "spec.toml"
+    path.write_text(SMALL)
+    a, b = load_spec(path), load_spec(str(path))
+    c = load_spec(SMALL)
+    d = load_spec(
+        {
+            "preset": "horse",
+            "params": {"sigma": 0.0},
+            "grid": {"omega": [0.7, 1.5, 3.0]},
+            "run": {"seeds": 2, "t_end": 1500.0, "window": 200.0},
+        }
+    )
+    assert a == b == c == d and len({a.digest(), c.digest(), d.digest()}) == 1
+    assert load_spec(SMALL.replace("seeds = 2", "seeds = 3")).digest() != a.digest()
+    with pytest.raises(ConfigError, match=r"spec .*nope.toml: no such file"):
+        load_spec(tmp_path / "nope.toml")
+    with pytest.raises(
+        ConfigError, match=r"grid.omega.num: Input should be less than or equal to 100000"
+    ):
+        text = SMALL.replace(
+            "omega = [0.7, 1.5, 3.0]", "omega = { start = 0.4, stop = 1.0, num = 1000000 }"
+        )
+        load_spec(text)
+    with pytest.raises(
+        ConfigError, match=r"^invalid sweep spec: run.t_end \(line 9\): .*; run.window \(line 10\)"
+    ):
+        load_spec(
+            SMALL.replace("t_end = 1500.0", "t_end = -1.0").replace(
+                "window = 200.0", "window = 0.0"
+            )
+        )
+    with pytest.raises(
+        ConfigError,
+        match=r"grid: Value error, needs at least one swept parameter|grid: needs at least one",
+    ):
+        load_spec({"grid": {}, "run": {"seeds": 1, "t_end": 1.0, "window": 1.0}})
+    with pytest.raises(ConfigError, match=r"grid \(line 5\): preset: a list of preset names \(camel, horse\)"):
+        load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", 'omega = [1.5]\npreset = ["zebra"]'))
+    with pytest.raises(ConfigError, match=r"grid \(line 5\): g: values must be numbers"):
+        load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", 'omega = [1.5]\ng = ["a"]'))
+    with pytest.raises(ConfigError, match=r"grid \(line 5\): k_P: empty list"):
+        load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = [1.5]\nk_P = []"))

@@ -97,7 +97,8 @@ class SweepSpec(_Strict):
     @field_validator("params")
     @classmethod
     def _params(cls, v: dict[str, float]) -> dict[str, float]:
-        allowed = set(Params.field_names()) - {"n"}
+        # ω too: fixed for the whole sweep when it is not a grid dimension.
+        allowed = (set(Params.field_names()) - {"n"}) | {"omega"}
         for k in v:
             if k not in allowed:
                 raise ValueError(f"{k}: unknown parameter (allowed: {', '.join(sorted(allowed))})")
