@@ -4,9 +4,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 BENCH = Path(__file__).resolve().parents[1] / "benches" / "run.py"
 
 
+@pytest.mark.subprocess
 def test_bench_harness_smoke(tmp_path):
     out = tmp_path / "RESULTS.md"
     r = subprocess.run(
@@ -25,6 +28,7 @@ def test_bench_harness_smoke(tmp_path):
     assert len(rows) == 4 and all(line.rstrip().endswith("× |") for line in rows)
 
 
+@pytest.mark.subprocess
 def test_analysis_bench_smoke():
     script = BENCH.parent / "analysis.py"
     r = subprocess.run(

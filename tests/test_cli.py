@@ -281,6 +281,7 @@ def interrupt(extra):
     return proc.returncode, out, err, time.time() - sent
 
 
+@pytest.mark.subprocess
 def test_interrupted_ensemble_exits_130_and_prints_nothing():
     code, out, err, took = interrupt([])
     assert code == 130
@@ -289,6 +290,7 @@ def test_interrupted_ensemble_exits_130_and_prints_nothing():
     assert took < 3.0  # stops within a chunk
 
 
+@pytest.mark.subprocess
 def test_interrupted_ensemble_with_partial_prints_what_finished():
     code, out, _, _ = interrupt(["--partial"])
     assert code == 130
@@ -302,6 +304,7 @@ def test_interrupted_ensemble_with_partial_prints_what_finished():
     assert d["gaits"] == api_json(full.summary())["gaits"]
 
 
+@pytest.mark.subprocess
 def test_installed_entry_point():
     out = subprocess.run(
         [EXE, "simulate", "--omega", "0.7", "--t-end", "3000", "--json"],
@@ -366,7 +369,20 @@ def test_hysteresis_options_reach_the_sweep(args, kwargs):
     assert t[0] == pytest.approx(kw["width"] / 2)
 
 
-def test_sweep_cli_format_workers_scheduler_and_resume(tmp_path):
+@pytest.mark.subprocess
+def test_sweep_cli_workers(tmp_path):
+    # A local cluster of two worker processes: the same numbers as in-process.
+    from test_sweep import SMALL
+
+    spec = tmp_path / "spec.toml"
+    spec.write_text(SMALL)
+    codes = gm.sweep(SMALL, tmp_path / "api")["gait_code"].values
+    w = cli_json("sweep", spec, "--out", tmp_path / "w", "--workers", 2, "--no-progress")
+    assert w["gaits"] == {"walk": 2, "trot": 2, "bound": 2}
+    np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait_code"].values, codes)
+
+
+def test_sweep_cli_format_scheduler_and_resume(tmp_path):
     from distributed import LocalCluster
 
     from test_sweep import SMALL
@@ -385,7 +401,7 @@ def test_sweep_cli_format_workers_scheduler_and_resume(tmp_path):
     assert d["gaits"] == {"walk": 2, "trot": 2, "bound": 2}
     assert d["spec_digest"] == local.attrs["spec_digest"]
 
-    w = cli_json("sweep", spec, "--out", tmp_path / "w", "--workers", 2, "--no-progress")
+    w = cli_json("sweep", spec, "--out", tmp_path / "w", "--no-progress", "--threads", 1)
     assert w["gaits"] == d["gaits"]
     np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait_code"].values, codes)
 
@@ -415,6 +431,7 @@ def test_sweep_cli_format_workers_scheduler_and_resume(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.subprocess
 def test_cli_start_up_imports_nothing_heavy():
     # simulate/ensemble must not pay for plotting, xarray, zarr or dask at start-up.
     code = "import sys, gaitmodes.cli; print(sorted(m for m in ('xarray', 'matplotlib', 'zarr', 'dask', 'distributed') if m in sys.modules))"

@@ -103,6 +103,7 @@ def run_on(level, method, tmp_path):
     return out.stdout.strip(), np.load(path).view(np.uint64)
 
 
+@pytest.mark.subprocess
 @pytest.mark.parametrize("level", ["avx2", "avx512"])
 @pytest.mark.parametrize("method", ["euler", "heun", "rk4"])
 def test_instruction_sets_give_the_same_bits(tmp_path, level, method):

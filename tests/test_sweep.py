@@ -217,6 +217,7 @@ chunk = 1
 """
 
 
+@pytest.mark.subprocess
 def test_sigkill_and_resume_is_bit_identical(tmp_path):
     spec_file = tmp_path / "spec.toml"
     spec_file.write_text(KILL_SPEC)
@@ -249,12 +250,14 @@ def test_sigkill_and_resume_is_bit_identical(tmp_path):
     assert_same(open_sweep(out).load(), whole)
 
 
+@pytest.mark.subprocess
 def test_dask_local_cluster_gives_the_same_bits(tmp_path):
     a = sweep(SMALL, tmp_path / "local")
     b = sweep(SMALL, tmp_path / "dask", workers=2)
     assert_same(a, b)
 
 
+@pytest.mark.subprocess
 def test_lost_worker_costs_only_its_chunk(tmp_path):
     from distributed import LocalCluster
 
@@ -459,7 +462,9 @@ def test_spec_sources_and_digest(tmp_path):
         match=r"grid: Value error, needs at least one swept parameter|grid: needs at least one",
     ):
         load_spec({"grid": {}, "run": {"seeds": 1, "t_end": 1.0, "window": 1.0}})
-    with pytest.raises(ConfigError, match=r"grid \(line 5\): preset: a list of preset names \(camel, horse\)"):
+    with pytest.raises(
+        ConfigError, match=r"grid \(line 5\): preset: a list of preset names \(camel, horse\)"
+    ):
         load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", 'omega = [1.5]\npreset = ["zebra"]'))
     with pytest.raises(ConfigError, match=r"grid \(line 5\): g: values must be numbers"):
         load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", 'omega = [1.5]\ng = ["a"]'))
