@@ -60,5 +60,13 @@ bench: install
 planted: install
 	$(BIN)/python tools/planted.py
 
+# Mutation testing (tools/mutants.py; hours on 2 cores, not part of `make test`):
+# mutmut on the Python modules, cargo-mutants on the Rust core. MUTANTS passes
+# options, e.g. MUTANTS="rust --in-diff change.diff". Scores: tests/MUTATION.md.
+mutants: install
+	$(BIN)/pip install --quiet "mutmut==3.10.0"
+	cargo mutants --version 2>/dev/null | grep -q "27.1.0" || cargo install --locked --quiet cargo-mutants --version 27.1.0
+	$(BIN)/python tools/mutants.py $(MUTANTS)
+
 clean:
 	rm -rf target $(VENV) demo report python/gaitmodes/*.so
