@@ -372,3 +372,40 @@ fn a_step_error_names_the_first_offending_trajectory() {
         "sigma (trajectory 3)"
     );
 }
+
+#[test]
+fn a_phase_that_jumps_a_thousand_half_cycles_in_a_step_fails() {
+    // ω = 4·10⁵ at dt = 0.01 moves a phase 4000 rad (1273 half-cycles) a
+    // step: no solution of anything, counted as a failure at that step. At
+    // 2·10⁵ (637 half-cycles) the run goes on, every crossing counted.
+    let init = random_init(6, 2);
+    for (omega, fails) in [(4e5, true), (2e5, false)] {
+        let out = run_batch(
+            &Batch {
+                params: &[Params::horse()],
+                schedules: &[Schedule::constant(omega)],
+                init: init.view(),
+                ids: &[0, 1],
+            },
+            &RunConfig {
+                stats: Some(Stats {
+                    start: 0,
+                    capacity: 4,
+                }),
+                ..config(Method::Euler, 5)
+            },
+        )
+        .unwrap();
+        for j in 0..2 {
+            if fails {
+                assert_eq!(out.status[j], status::NON_FINITE, "{omega}");
+                assert_eq!(out.fail_time[j], 0.01, "{omega}");
+            } else {
+                assert_eq!(out.status[j], status::OK, "{omega}");
+                // 5 steps of about 2000 rad: about 1600 touchdowns per leg.
+                let n = out.n_touchdown[[j, 0]];
+                assert!((1500..1700).contains(&n), "{n}");
+            }
+        }
+    }
+}

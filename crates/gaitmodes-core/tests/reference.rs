@@ -93,7 +93,7 @@ fn case(noisy: bool, shared_schedule: bool, seed: u64) -> Case {
     }
 }
 
-fn engine_run(c: &Case, method: Method, simd: Simd, seed: u64) -> BatchOutput {
+fn engine_run(c: &Case, method: Method, simd: Simd, seed: u64, w0: u64) -> BatchOutput {
     let params: Vec<Params> = c.params.iter().map(|p| p.to_engine()).collect();
     let scheds: Vec<Schedule> = c
         .knots
@@ -118,7 +118,7 @@ fn engine_run(c: &Case, method: Method, simd: Simd, seed: u64) -> BatchOutput {
             every: RECORD.1,
         }),
         stats: Some(Stats {
-            start: WINDOW_START,
+            start: w0,
             capacity: CAPACITY,
         }),
     };
@@ -132,13 +132,13 @@ fn engine_run(c: &Case, method: Method, simd: Simd, seed: u64) -> BatchOutput {
     run_batch_on(&batch, &cfg, simd).unwrap()
 }
 
-fn reference_run(c: &Case, j: usize, method: &str, seed: u64) -> RefRun {
+fn reference_run(c: &Case, j: usize, method: &str, seed: u64, w0: u64) -> RefRun {
     let cfg = RefConfig {
         method,
         dt: DT,
         n_steps: STEPS,
         seed,
-        window_start: WINDOW_START,
+        window_start: w0,
         record: Some(RECORD),
     };
     common::run(
@@ -260,17 +260,17 @@ fn bits(a: &BatchOutput) -> Vec<u64> {
     .concat()
 }
 
-fn check_method(method: Method, noisy: bool) {
+fn check_method(method: Method, noisy: bool, w0: u64) {
     let levels = Simd::available();
     for shared in [true, false] {
         let seed = 7 + method as u64;
         let c = case(noisy, shared, seed);
         let want: Vec<RefRun> = (0..B)
-            .map(|j| reference_run(&c, j, method.name(), seed))
+            .map(|j| reference_run(&c, j, method.name(), seed, w0))
             .collect();
         let mut first: Option<Vec<u64>> = None;
         for &simd in &levels {
-            let out = engine_run(&c, method, simd, seed);
+            let out = engine_run(&c, method, simd, seed, w0);
             let what = format!(
                 "{} on {} (shared schedule: {shared})",
                 method.name(),
@@ -300,17 +300,25 @@ fn check_method(method: Method, noisy: bool) {
 
 #[test]
 fn euler_matches_the_reference_on_every_instruction_set() {
-    check_method(Method::Euler, true);
+    check_method(Method::Euler, true, WINDOW_START);
 }
 
 #[test]
 fn heun_matches_the_reference_on_every_instruction_set() {
-    check_method(Method::Heun, true);
+    check_method(Method::Heun, true, WINDOW_START);
 }
 
 #[test]
 fn rk4_matches_the_reference_on_every_instruction_set() {
-    check_method(Method::Rk4, false);
+    check_method(Method::Rk4, false, WINDOW_START);
+}
+
+#[test]
+fn a_window_from_the_first_step_matches_the_reference() {
+    // Events from step 0 on: the half-cycle level of each initial phase
+    // (some start in stance, some in swing, some cycles away from [0, 2π))
+    // decides which crossing comes first.
+    check_method(Method::Euler, true, 0);
 }
 
 #[test]
