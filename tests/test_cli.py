@@ -270,10 +270,11 @@ def test_ensemble_table():
 
 
 def interrupt(extra):
-    # An ensemble of 64 chunks of 256 runs (~0.1 s each), Ctrl-C after 1.5 s.
-    cmd = [EXE, "ensemble", "--n", "16384", "--t-end", "1000", "--json", "--progress", *extra]
+    # An ensemble of 64 chunks of 256 runs (~0.3 s each here, ~20 s in all),
+    # Ctrl-C after 3 s: a few chunks done even on a machine 4x slower.
+    cmd = [EXE, "ensemble", "--n", "16384", "--t-end", "500", "--json", "--progress", *extra]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(1.5)
+    time.sleep(3.0)
     assert proc.poll() is None, "finished before the interrupt"
     sent = time.time()
     proc.send_signal(signal.SIGINT)
@@ -300,7 +301,7 @@ def test_interrupted_ensemble_with_partial_prints_what_finished():
     assert 0 < done < 16384 and done % 256 == 0
     assert d["n"] == done == sum(v["count"] for v in d["gaits"].values())
     # The runs that finished are the first ones, as they would be in full.
-    full = gm.ensemble("horse", 1.5, n=done, t_end=1000)
+    full = gm.ensemble("horse", 1.5, n=done, t_end=500)
     assert d["gaits"] == api_json(full.summary())["gaits"]
 
 
