@@ -208,3 +208,16 @@ def test_gait_from_states_needs_two_states():
         ValueError, match=r"^no recorded states: run with record='window' or 'all'$"
     ):
         none.gait_from_states()
+
+
+def test_gait_along_window_arguments():
+    td, lo = synthetic((0, 0.5, 0.5, 0), 0.6, period=0.4, strides=100)
+    # Windows of any positive width and step, under one time unit too.
+    got = gait_along(td, lo, 0.0, 4.0, width=0.8, step=0.5)
+    assert [g.window for g in got] == [(0.5 * k, 0.5 * k + 0.8) for k in range(7)]
+    assert {g.gait for g in got} == {"trot"}
+    for width, step in ((0.0, 1.0), (1.0, 0.0), (-1.0, 1.0), (1.0, -1.0)):
+        with pytest.raises(
+            ValueError, match=rf"^width = {width}, step = {step}: both must be > 0$"
+        ):
+            gait_along(td, lo, 0.0, 4.0, width=width, step=step)

@@ -194,3 +194,21 @@ def test_ensemble_to_xarray_without_records_or_per_run_omega():
     assert json.loads(ds.attrs["run"])["params"]["gamma_P"] == 2.0
     sim = gm.simulate("horse", 1.5, t_end=100, window=50, record="none")
     assert "omega_t" not in sim.to_xarray()
+
+
+def test_summary_is_the_mean_of_the_trajectories():
+    huge = gm.Params.preset("horse", n=[[1e200] * 3] * 4)
+    ens = gm.ensemble([gm.Params()] * 5 + [huge], [1.5] * 3 + [3.0] * 3, n=6, t_end=1000, seed=2)
+    s = ens.summary()
+    assert s["n"] == 6 and s["n_failed"] == 1
+    assert list(ens.labels) == ["trot"] * 3 + ["bound"] * 2 + ["failed"]
+    for gait, idx in (("trot", [0, 1, 2]), ("bound", [3, 4])):
+        g = s["gaits"][gait]
+        assert g["count"] == len(idx) and g["fraction"] == len(idx) / 6
+        want = np.mean([ens.gaits[j].duty_factor for j in idx], axis=0)
+        np.testing.assert_allclose(g["duty_factor"], want, rtol=1e-15)
+        period = np.mean([ens.gaits[j].stride_period for j in idx])
+        assert g["stride_period"] == pytest.approx(period, rel=1e-15)
+    # The failed run has its own entry, with no gait measures.
+    assert s["gaits"]["failed"]["count"] == 1 and s["gaits"]["failed"]["fraction"] == 1 / 6
+    assert list(s["gaits"]) == ["trot", "bound", "failed"]  # vocabulary order

@@ -111,3 +111,12 @@ def test_the_engine_follows_the_schedule():
     area = 0.5 * (1 + 3) * 2 + 0.5 * (3 + 0.5) * 3 + 0.5 * 1
     np.testing.assert_allclose(sim.final_state[:4], area, rtol=1e-12)
     np.testing.assert_allclose(sim.omega, s(sim.t))
+
+
+def test_up_down_defaults_are_the_papers_and_spans_are_rounded():
+    assert Schedule.up_down() == Schedule.up_down(0.35, 3.0, rate=1e-4)
+    assert Schedule.up_down().knots[1] == (26500.0, 3.0)
+    # A span that is not a whole number is kept to 1e-6.
+    assert Schedule.up_down(0.5, 1.5, rate=0.03).knots[1] == (33.333333, 1.5)
+    with pytest.raises(ConfigError, match=r"omega_max = 1.0: must be > omega_min = 1.0"):
+        Schedule.up_down(1.0, 1.0)

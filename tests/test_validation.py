@@ -159,3 +159,12 @@ def test_interrupted_says_so():
     exc = gm.Interrupted(None)
     assert str(exc) == "interrupted" and exc.partial is None
     assert isinstance(exc, KeyboardInterrupt)
+
+
+def test_errors_after_the_coupling_and_every_unknown_name_are_kept():
+    with pytest.raises(ConfigError) as info:
+        gm.Params(n=np.zeros((3, 3)), gamma_Q=1.0, k_Z=2.0)
+    parts = str(info.value).removeprefix("invalid parameters: ").split("; ")
+    assert parts[0].startswith("n (coupling matrix): coupling matrix must have shape (4, 3)")
+    assert parts[1].startswith("gamma_Q: unknown parameter")
+    assert parts[2].startswith("k_Z: unknown parameter")
