@@ -1,5 +1,7 @@
 """Gait analysis: events from states vs online events, synthetic gaits, the classifier."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -221,3 +223,56 @@ def test_gait_along_window_arguments():
             ValueError, match=rf"^width = {width}, step = {step}: both must be > 0$"
         ):
             gait_along(td, lo, 0.0, 4.0, width=width, step=step)
+
+
+def test_analyse_events_window_edges_and_sparse_legs():
+    # The window is closed: events at t0 and t1 count. LF lands at 1, 5, 9
+    # (two strides of 4); RF once, at 3, inside the first LF stride (a lag of
+    # one half from that one touchdown); LH exactly twice, at 2 and 6, lifting
+    # off only at 4 (its second stride has no lift-off before the window
+    # ends, so its stance runs to the next touchdown... which is not there:
+    # one whole stride, stance 2 of 4); RH lands at 1 and 9 and never lifts
+    # off (stance all the way: duty 1).
+    td = [np.array([1.0, 5.0, 9.0]), np.array([3.0]), np.array([2.0, 6.0]), np.array([1.0, 9.0])]
+    lo = [np.array([3.0, 7.0]), np.array([]), np.array([4.0]), np.array([])]
+    g = analyse_events(td, lo, (1.0, 9.0))
+    assert g.n_touchdowns == (3, 1, 2, 2)
+    assert g.stride_periods[0] == 4.0 and g.stride_periods[2] == 4.0 and g.stride_periods[3] == 8.0
+    assert math.isnan(g.stride_periods[1]) and math.isnan(g.duty_factor[1])
+    assert g.duty_factor[0] == 0.5 and g.duty_factor[2] == 0.5 and g.duty_factor[3] == 1.0
+    assert g.phase_lag[1] == 0.5 and g.lock[1] == 1.0
+    assert g.phase_lag[2] == 0.25 and g.lock[2] == 1.0
+    # RH lands with LF at 1 and 9: in phase (9 opens no LF stride in the window).
+    assert g.phase_lag[3] == 0.0
+    # Shrink the window by a hair at either end and the edge events drop out.
+    h = analyse_events(td, lo, (1.0 + 1e-9, 9.0 - 1e-9))
+    assert h.n_touchdowns == (1, 1, 2, 0)
+    # NaN padding (the engine's event rings) changes nothing.
+    pad = [np.concatenate([x, [np.nan] * 3]) for x in td]
+    lpad = [np.concatenate([x, [np.nan] * 3]) for x in lo]
+    assert analyse_events(pad, lpad, (1.0, 9.0)).to_dict() == g.to_dict()
+    # Lift-offs outside the window: the first stride's stance still ends at 3.
+    other = analyse_events(td, [np.array([-5.0, 3.0, 7.0]), *lo[1:]], (1.0, 9.0))
+    assert other.to_dict() == g.to_dict()
+
+
+def test_engine_window_measures_of_sparse_legs():
+    # The same sparse case through the engine's measure_windows.
+    from gaitmodes import _engine
+
+    td = [[1.0, 5.0, 9.0], [3.0], [2.0, 6.0], [1.0, 9.0]]
+    lo = [[3.0, 7.0], [], [4.0], []]
+
+    def rings(x):
+        out = np.full((1, 4, 3), np.nan)
+        for i, v in enumerate(x):
+            out[0, i, : len(v)] = v
+        return out
+
+    m = _engine.measure_windows(rings(td), rings(lo), np.array([1.0]), np.array([9.0]))
+    want = analyse_events([np.array(x) for x in td], [np.array(x) for x in lo], (1.0, 9.0))
+    np.testing.assert_array_equal(m["duty_factor"][0], want.duty_factor)
+    np.testing.assert_array_equal(m["stride_period"][0], want.stride_periods)
+    np.testing.assert_array_equal(m["phase_lag"][0], want.phase_lag)
+    np.testing.assert_array_equal(m["lock"][0], want.lock)
+    assert m["n_touchdowns"][0].tolist() == list(want.n_touchdowns)

@@ -179,9 +179,7 @@ def events_from_phases(
 
 
 def _circ_mean(x: np.ndarray) -> tuple[float, float]:
-    """Circular mean in [0, 1) and resultant length of fractions ``x``."""
-    if len(x) == 0:
-        return float("nan"), 0.0
+    """Circular mean in [0, 1) and resultant length of fractions ``x`` (not empty)."""
     z = np.exp(2j * np.pi * np.asarray(x)).mean()
     return float(np.angle(z) / (2 * np.pi) % 1.0), float(abs(z))
 
@@ -325,11 +323,10 @@ def analyse_events(
             # Stance of each whole stride: touchdown to the next lift-off, or to
             # the next touchdown if the leg never lifted off in between.
             nxt = np.searchsorted(loi, tdi[:-1], side="right")
-            lift = np.where(nxt < len(loi), loi[np.minimum(nxt, len(loi) - 1)], np.inf)
+            # (A leg with no lift-off at all stays in stance: np.inf pads.)
+            lift = np.append(loi, np.inf)[nxt]
             stance = np.minimum(lift, tdi[1:]) - tdi[:-1]
             duty[i] = float(stance.sum() / span)
-        elif len(tdi) == 0 and len(loi) == 0:
-            duty[i] = np.nan
     lags = np.full(n_legs, np.nan)
     locks = np.zeros(n_legs)
     ref = td[0]
