@@ -212,3 +212,62 @@ def test_summary_is_the_mean_of_the_trajectories():
     # The failed run has its own entry, with no gait measures.
     assert s["gaits"]["failed"]["count"] == 1 and s["gaits"]["failed"]["fraction"] == 1 / 6
     assert list(s["gaits"]) == ["trot", "bound", "failed"]  # vocabulary order
+
+
+def test_params_label_names_the_nearest_preset():
+    assert gm.Params.preset("horse").label() == "horse"
+    assert gm.Params.preset("camel").label() == "camel"
+    assert gm.Params.preset("camel", sigma=0.01).label() == "camel (sigma=0.01)"
+    # γ_P of the horse and γ_T of the camel: one difference from each; the first wins.
+    assert gm.Params(gamma_P=2.0, gamma_T=2.0).label() == "horse (gamma_T=2)"
+    assert gm.Params(n=np.zeros((4, 3)), k_B=15).label() == "horse (k_B=15, n=custom)"
+
+
+def test_simulation_json_document():
+    # simulate --json's object: the gait summary (without its internal
+    # details), the legs, status, mode amplitudes, the run's settings, the
+    # parameters, ω and the trajectory id; NaN as None.
+    sim = gm.simulate("horse", 0.0, t_end=10.0, window=5.0, seed=3, trajectory_id=7)
+    d = sim.to_dict()
+    assert sorted(d) == sorted(
+        [
+            "gait",
+            "sequence",
+            "stride_period",
+            "duty_factor",
+            "phase_lag",
+            "lock",
+            "limb_phase",
+            "stride_periods",
+            "n_touchdowns",
+            "window",
+            "legs",
+            "status",
+            "mode_amplitude",
+            "method",
+            "dt",
+            "t_end",
+            "window_length",
+            "seed",
+            "version",
+            "params",
+            "omega",
+            "trajectory_id",
+        ]
+    )
+    assert (d["gait"], d["status"], d["trajectory_id"], d["seed"]) == ("stand", "ok", 7, 3)
+    assert d["stride_period"] is None and d["duty_factor"] == [None] * 4
+    assert d["legs"] == ["LF", "RF", "LH", "RH"] and d["omega"] == 0.0
+    assert d["params"] == gm.Params().as_dict() and d["version"] == gm.__version__
+    assert set(d["mode_amplitude"]) == {"P", "T", "B"}
+    # One member of an ensemble with its own parameters and ω.
+    ens = gm.ensemble(["horse", "camel"], [1.5, 0.7], n=2, t_end=50.0, window=20.0)
+    e = ens[1].to_dict()
+    assert e["params"] == gm.Params.preset("camel").as_dict() and e["omega"] == 0.7
+    assert "params" not in ens.run_info() and "omega" not in ens.run_info()
+    # A failed run: its status, and no amplitudes.
+    bad = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, coupling=[[1e200] * 3] * 4, throw=False)
+    b = bad.to_dict()
+    assert b["status"] == "non-finite"
+    assert b["mode_amplitude"] == {"P": None, "T": None, "B": None}
+    assert bad.gait.to_dict()["stride_period"] is None

@@ -190,16 +190,15 @@ class Params(BaseModel):
         'camel (sigma=0.01)'
         """
         mine = self.model_dump()
-        best, best_diff = "custom", None
+        diffs = {}
         for name, values in PRESETS.items():
             ref = Params(**values).model_dump()
-            diff = {k: v for k, v in mine.items() if ref[k] != v}
-            if best_diff is None or len(diff) < len(best_diff):
-                best, best_diff = name, diff
-        assert best_diff is not None
-        if not best_diff:
+            diffs[name] = {k: v for k, v in mine.items() if ref[k] != v}
+        # The preset with the fewest differences (the first of a tie).
+        best = min(diffs, key=lambda name: len(diffs[name]))
+        if not diffs[best]:
             return best
-        parts = ", ".join(f"{k}={v:g}" if k != "n" else "n=custom" for k, v in best_diff.items())
+        parts = ", ".join(f"{k}={v:g}" if k != "n" else "n=custom" for k, v in diffs[best].items())
         return f"{best} ({parts})"
 
     def as_dict(self) -> dict[str, Any]:
