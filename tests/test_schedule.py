@@ -28,11 +28,11 @@ def test_the_papers_sweep():
     np.testing.assert_allclose(s(t), want, atol=1e-12)
     shifted = Schedule.up_down(0.5, 1.5, rate=0.01, t0=10.0)
     assert shifted.knots == ((10.0, 0.5), (110.0, 1.5), (210.0, 0.5))
-    with pytest.raises(ConfigError, match=r"rate = 0.0: must be a finite number > 0"):
+    with pytest.raises(ConfigError, match=r"^rate = 0.0: must be a finite number > 0$"):
         Schedule.up_down(rate=0.0)
-    with pytest.raises(ConfigError, match=r"rate = inf"):
+    with pytest.raises(ConfigError, match=r"^rate = inf: must be a finite number > 0$"):
         Schedule.up_down(rate=math.inf)
-    with pytest.raises(ConfigError, match=r"omega_max = 0.3: must be > omega_min = 0.35"):
+    with pytest.raises(ConfigError, match=r"^omega_max = 0.3: must be > omega_min = 0.35$"):
         Schedule.up_down(0.35, 0.3)
 
 
@@ -65,9 +65,12 @@ def test_as_schedule():
     assert as_schedule(np.float32(0.5)) == Schedule.constant(0.5)
     assert as_schedule(3) == Schedule.constant(3.0)
     assert as_schedule([(0, 1.0), (2, 3.0)]) == Schedule([(0.0, 1.0), (2.0, 3.0)])
-    with pytest.raises(ConfigError, match="expressions are not evaluated"):
+    with pytest.raises(
+        ConfigError,
+        match=r"^omega = '0.35 \+ 1e-4 \* t': expressions are not evaluated; give a number or \(t, omega\) knots$",
+    ):
         as_schedule("0.35 + 1e-4 * t")
-    with pytest.raises(ConfigError, match="omega = inf: must be finite"):
+    with pytest.raises(ConfigError, match=r"^omega = inf: must be finite$"):
         as_schedule(math.inf)
     with pytest.raises(ConfigError, match="expected a number or a list of"):
         as_schedule(True)
@@ -78,12 +81,21 @@ def test_as_schedule():
 @pytest.mark.parametrize(
     ("knots", "match"),
     [
-        ([], "at least one knot"),
-        ([(0.0, 1.0), (0.0, 2.0)], r"omega knot 1: time = 0.0: must be > 0.0"),
-        ([(0.0, 1.0), (1.0, 2.0), (0.5, 1.0)], r"omega knot 2: time = 0.5: must be > 1.0"),
-        ([(math.nan, 1.0)], r"omega knot 0: time = nan: must be finite"),
-        ([(0.0, 1.0), (1.0, -math.inf)], r"omega knot 1: omega = -inf: must be finite"),
-        ([("a", 1.0)], "expected a number or a list of"),
+        ([], r"^omega: a schedule needs at least one knot$"),
+        (
+            [(0.0, 1.0), (0.0, 2.0)],
+            r"^omega knot 1: time = 0.0: must be > 0.0 \(knot times strictly increasing\)$",
+        ),
+        (
+            [(0.0, 1.0), (1.0, 2.0), (0.5, 1.0)],
+            r"^omega knot 2: time = 0.5: must be > 1.0 \(knot times strictly increasing\)$",
+        ),
+        ([(math.nan, 1.0)], r"^omega knot 0: time = nan: must be finite$"),
+        ([(0.0, 1.0), (1.0, -math.inf)], r"^omega knot 1: omega = -inf: must be finite$"),
+        (
+            [("a", 1.0)],
+            r"^omega = \[\('a', 1.0\)\]: expected a number or a list of \(t, omega\) pairs$",
+        ),
     ],
 )
 def test_bad_knots(knots, match):
@@ -118,5 +130,5 @@ def test_up_down_defaults_are_the_papers_and_spans_are_rounded():
     assert Schedule.up_down().knots[1] == (26500.0, 3.0)
     # A span that is not a whole number is kept to 1e-6.
     assert Schedule.up_down(0.5, 1.5, rate=0.03).knots[1] == (33.333333, 1.5)
-    with pytest.raises(ConfigError, match=r"omega_max = 1.0: must be > omega_min = 1.0"):
+    with pytest.raises(ConfigError, match=r"^omega_max = 1.0: must be > omega_min = 1.0$"):
         Schedule.up_down(1.0, 1.0)

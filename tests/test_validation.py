@@ -8,58 +8,105 @@ import pytest
 import gaitmodes as gm
 from gaitmodes import ConfigError
 
+ALLOWED_PARAMS = "g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma, n"
+INIT_SHAPES = (
+    "give a phase, 4 phases, a 10-state (4 phases, mu_P, mu_T, mu_B, dmu_P, dmu_T, dmu_B), "
+    "or (1, 4) / (1, 10)"
+)
 
+
+# The whole message, word for word: it is what a user reads.
 @pytest.mark.parametrize(
-    ("kwargs", "match"),
+    ("kwargs", "message"),
     [
-        ({"dt": 0.0}, r"dt = 0.0: allowed a finite number > 0"),
-        ({"dt": -0.01}, r"dt = -0.01: allowed a finite number > 0"),
-        ({"dt": math.nan}, r"dt = nan"),
-        ({"dt": math.inf}, r"dt = inf"),
-        ({"t_end": 0.0}, r"t_end = 0.0: allowed a finite number > 0"),
-        ({"t_end": -5.0}, r"t_end = -5.0"),
-        ({"t_end": 1.005, "dt": 0.01}, r"t_end = 1.005: must be a whole number of steps"),
-        ({"window": 0.0}, r"window = 0.0"),
-        ({"window": 50.0, "t_end": 10.0}, r"window = 50.0: allowed 0 < window <= t_end"),
-        ({"method": "midpoint"}, r"method = 'midpoint': allowed 'euler', 'heun', 'rk4'"),
-        ({"method": "rk4", "sigma": 0.1}, r"sigma = 0.1: method 'rk4' is deterministic"),
-        ({"sigma": -0.1}, r"sigma = -0.1: Input should be greater than or equal to 0"),
-        ({"gamma_P": math.nan}, r"gamma_P = nan"),
-        ({"k_T": 0.0}, r"k_T = 0.0: Input should be greater than 0"),
-        ({"g": math.inf}, r"g = inf"),
-        ({"gamma_Q": 1.0}, r"gamma_Q: unknown parameter \(allowed: g, gamma_P"),
+        ({"dt": 0.0}, "dt = 0.0: allowed a finite number > 0"),
+        ({"dt": -0.01}, "dt = -0.01: allowed a finite number > 0"),
+        ({"dt": math.nan}, "dt = nan: allowed a finite number > 0"),
+        ({"dt": math.inf}, "dt = inf: allowed a finite number > 0"),
+        ({"dt": "fast"}, "dt = 'fast': must be a number"),
+        ({"t_end": 0.0}, "t_end = 0.0: allowed a finite number > 0"),
+        ({"t_end": -5.0}, "t_end = -5.0: allowed a finite number > 0"),
+        ({"t_end": 1.005, "dt": 0.01}, "t_end = 1.005: must be a whole number of steps dt = 0.01"),
+        (
+            {"t_end": 1e17, "dt": 1.0, "window": 1.0},
+            "t_end / dt = 100000000000000000: allowed at most 2**53 steps",
+        ),
+        ({"window": 0.0}, "window = 0.0: allowed a finite number > 0"),
+        ({"window": 50.0, "t_end": 10.0}, "window = 50.0: allowed 0 < window <= t_end = 10.0"),
+        ({"method": "midpoint"}, "method = 'midpoint': allowed 'euler', 'heun', 'rk4'"),
+        (
+            {"method": "rk4", "sigma": 0.1},
+            "sigma = 0.1: method 'rk4' is deterministic (sigma = 0); use 'euler' or 'heun' with noise",
+        ),
+        (
+            {"sigma": -0.1},
+            "invalid parameters: sigma = -0.1: Input should be greater than or equal to 0",
+        ),
+        (
+            {"gamma_P": math.nan},
+            "invalid parameters: gamma_P = nan: Input should be a finite number",
+        ),
+        ({"k_T": 0.0}, "invalid parameters: k_T = 0.0: Input should be greater than 0"),
+        ({"g": math.inf}, "invalid parameters: g = inf: Input should be a finite number"),
+        (
+            {"gamma_Q": 1.0},
+            f"invalid parameters: gamma_Q: unknown parameter (allowed: {ALLOWED_PARAMS})",
+        ),
         (
             {"n": np.zeros((3, 3))},
-            r"n \(coupling matrix\): coupling matrix must have shape \(4, 3\)",
+            "invalid parameters: n (coupling matrix): coupling matrix must have shape (4, 3) "
+            "(legs x modes), got (3, 3)",
         ),
-        ({"n": [[math.nan] * 3] * 4}, r"coupling matrix entries must be finite"),
-        ({"init": np.zeros(5)}, r"init: shape \(5,\) not allowed"),
-        ({"init": [math.nan] * 4}, r"init: values must be finite"),
-        ({"init": "upright"}, r"init = 'upright'"),
-        ({"seed": -1}, r"seed = -1: allowed an integer in \[0, 2\*\*64\)"),
-        ({"record": "some"}, r"record = 'some'"),
-        ({"record_every": 0}, r"record_every = 0"),
+        (
+            {"n": [[math.nan] * 3] * 4},
+            "invalid parameters: n (coupling matrix): coupling matrix entries must be finite",
+        ),
+        ({"init": np.zeros(5)}, f"init: shape (5,) not allowed; {INIT_SHAPES}"),
+        ({"init": [math.nan] * 4}, "init: values must be finite"),
+        ({"init": "upright"}, "init = 'upright': allowed 'random', a phase, or an array"),
+        ({"seed": -1}, "seed = -1: allowed an integer in [0, 2**64)"),
+        ({"record": "some"}, "record = 'some': allowed 'window', 'all', 'none', or a time span"),
+        ({"record": 20.0}, "record = 20.0: allowed a span 0 < record <= t_end = 10.0"),
+        ({"record": -1.0}, "record = -1.0: allowed a finite number > 0"),
+        ({"record_every": 0}, "record_every = 0: allowed an integer >= 1"),
+        ({"record_every": 1.5}, "record_every = 1.5: allowed an integer >= 1"),
+        ({"capacity": -1}, "capacity = -1: allowed an integer in [0, 1000000]"),
+        ({"capacity": 2_000_000}, "capacity = 2000000: allowed an integer in [0, 1000000]"),
+        ({"capacity": 2.5}, "capacity = 2.5: allowed an integer in [0, 1000000]"),
+        (
+            {"gamma_T": 0.0},
+            "gamma_T = 0.0: method 'euler' is unstable at every dt on an undamped mode; "
+            "allowed gamma > 0, or use method 'rk4'",
+        ),
     ],
 )
-def test_bad_input(kwargs, match):
+def test_bad_input(kwargs, message):
     kw = {"t_end": 10.0, "window": 5.0, **kwargs}
-    with pytest.raises(ConfigError, match=match):
+    with pytest.raises(ConfigError) as info:
         gm.simulate("horse", 1.5, **kw)
+    assert str(info.value) == message
 
 
 @pytest.mark.parametrize(
-    ("omega", "match"),
+    ("omega", "message"),
     [
-        (math.nan, r"omega = nan: must be finite"),
-        ("1.5 + t", r"expressions are not evaluated"),
-        ([(0.0, 1.0), (0.0, 2.0)], r"omega knot 1: time = 0.0: must be > 0.0"),
-        ([(0.0, 1.0), (1.0, math.inf)], r"omega knot 1: omega = inf"),
-        ([], r"at least one knot"),
+        (math.nan, "omega = nan: must be finite"),
+        (
+            "1.5 + t",
+            "omega = '1.5 + t': expressions are not evaluated; give a number or (t, omega) knots",
+        ),
+        (
+            [(0.0, 1.0), (0.0, 2.0)],
+            "omega knot 1: time = 0.0: must be > 0.0 (knot times strictly increasing)",
+        ),
+        ([(0.0, 1.0), (1.0, math.inf)], "omega knot 1: omega = inf: must be finite"),
+        ([], "omega: a schedule needs at least one knot"),
     ],
 )
-def test_bad_omega(omega, match):
-    with pytest.raises(ConfigError, match=match):
+def test_bad_omega(omega, message):
+    with pytest.raises(ConfigError) as info:
         gm.simulate("horse", omega, t_end=10.0, window=5.0)
+    assert str(info.value) == message
 
 
 def test_unknown_preset():
@@ -113,13 +160,36 @@ def test_non_finite_in_ensemble_is_a_status():
         ens.raise_on_failure()
 
 
-def test_ensemble_argument_errors():
-    with pytest.raises(ConfigError, match=r"n = 0: allowed an integer >= 1"):
-        gm.ensemble("horse", 1.5, n=0)
-    with pytest.raises(ConfigError, match=r"omega: got 2 entries for n = 3"):
-        gm.ensemble("horse", [1.0, 2.0], n=3, t_end=10.0)
-    with pytest.raises(ConfigError, match=r"first_id"):
-        gm.ensemble("horse", 1.5, n=2, first_id=2**32 - 1, t_end=10.0)
+@pytest.mark.parametrize(
+    ("args", "kwargs", "message"),
+    [
+        (("horse", 1.5), {"n": 0}, "n = 0: allowed an integer >= 1 (the number of trajectories)"),
+        (
+            ("horse", 1.5),
+            {"n": 2.0},
+            "n = 2.0: allowed an integer >= 1 (the number of trajectories)",
+        ),
+        (("horse", [1.0, 2.0]), {"n": 3}, "omega: got 2 entries for n = 3 trajectories"),
+        ((["horse", "camel"], 1.5), {"n": 3}, "model: got 2 entries for n = 3 trajectories"),
+        (
+            ("horse", 1.5),
+            {"n": 2, "first_id": 2**32 - 1},
+            "first_id = 4294967295: ids first_id..first_id+n must fit in 32 bits",
+        ),
+        (
+            ("horse", 1.5),
+            {"n": 2, "first_id": -1},
+            "first_id = -1: ids first_id..first_id+n must fit in 32 bits",
+        ),
+        (("horse", 1.5), {"n": 2, "chunk": 0}, "chunk = 0: allowed an integer >= 1"),
+        ((3.0, 1.5), {"n": 2}, "model = 3.0: expected a preset name or a Params"),
+        (("zebra", 1.5), {"n": 2}, "preset = 'zebra': unknown (allowed: camel, horse)"),
+    ],
+)
+def test_ensemble_argument_errors(args, kwargs, message):
+    with pytest.raises(ConfigError) as info:
+        gm.ensemble(*args, t_end=10.0, window=5.0, **kwargs)
+    assert str(info.value) == message
 
 
 def test_engine_rejects_bad_arrays_itself():
