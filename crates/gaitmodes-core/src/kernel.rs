@@ -697,16 +697,13 @@ fn push(buf: &mut ArrayViewMut3<f64>, l: usize, i: usize, cap: u64, count: &mut 
 fn rotate(buf: &mut ArrayViewMut3<f64>, l: usize, i: usize, count: u64) {
     let cap = buf.shape()[2] as u64;
     if cap > 0 && count > cap {
+        // Once per leg and kind at the end of a run: a copy costs nothing,
+        // and works for any layout of the view.
         let mut row = buf.slice_mut(ndarray::s![l, i, ..]);
+        let v: Vec<f64> = row.iter().copied().collect();
         let start = (count % cap) as usize;
-        match row.as_slice_mut() {
-            Some(r) => r.rotate_left(start),
-            None => {
-                let v: Vec<f64> = row.iter().copied().collect();
-                for (j, x) in row.iter_mut().enumerate() {
-                    *x = v[(start + j) % v.len()];
-                }
-            }
+        for (j, x) in row.iter_mut().enumerate() {
+            *x = v[(start + j) % v.len()];
         }
     }
 }
@@ -769,6 +766,38 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn rings_rotate_oldest_first() {
+        // Five events into rings of 3 (and of 0: counts only).
+        let mut buf = ndarray::Array3::from_elem((1, 2, 3), f64::NAN);
+        let mut count = 0;
+        for t in [1.0, 2.0, 3.0, 4.0, 5.0] {
+            push(&mut buf.view_mut(), 0, 1, 3, &mut count, t);
+        }
+        assert_eq!(count, 5);
+        rotate(&mut buf.view_mut(), 0, 1, count);
+        assert_eq!(
+            buf.slice(ndarray::s![0, 1, ..]).to_vec(),
+            vec![3.0, 4.0, 5.0]
+        );
+        assert!(buf.slice(ndarray::s![0, 0, ..]).iter().all(|v| v.is_nan()));
+        // Exactly full: already in order.
+        let mut full = ndarray::Array3::from_elem((1, 1, 3), f64::NAN);
+        let mut n = 0;
+        for t in [1.0, 2.0, 3.0] {
+            push(&mut full.view_mut(), 0, 0, 3, &mut n, t);
+        }
+        rotate(&mut full.view_mut(), 0, 0, n);
+        assert_eq!(full.into_raw_vec_and_offset().0, vec![1.0, 2.0, 3.0]);
+        let mut none = ndarray::Array3::<f64>::zeros((1, 1, 0));
+        let mut n = 0;
+        for t in [1.0, 2.0] {
+            push(&mut none.view_mut(), 0, 0, 0, &mut n, t);
+        }
+        rotate(&mut none.view_mut(), 0, 0, n);
+        assert_eq!(n, 2);
     }
 
     #[test]

@@ -171,3 +171,71 @@ impl fmt::Display for ModelError {
 }
 
 impl std::error::Error for ModelError {}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn error(p: Params) -> String {
+        p.validate().unwrap_err().to_string()
+    }
+
+    #[test]
+    fn validation_names_the_parameter_and_its_range() {
+        assert!(Params::horse().validate().is_ok());
+        // No damping is allowed (it is the step check's business); no
+        // stiffness is not.
+        let undamped = Params {
+            gamma: [0.0, 1.8, 4.0],
+            ..Params::horse()
+        };
+        assert!(undamped.validate().is_ok());
+        let h = Params::horse();
+        assert_eq!(
+            error(Params { g: f64::NAN, ..h }),
+            "g = NaN: allowed a finite number"
+        );
+        assert_eq!(
+            error(Params { sigma: -0.5, ..h }),
+            "sigma = -0.5: allowed >= 0"
+        );
+        assert_eq!(
+            error(Params {
+                sigma: f64::INFINITY,
+                ..h
+            }),
+            "sigma = inf: allowed a finite number"
+        );
+        assert_eq!(
+            error(Params {
+                gamma: [2.0, -0.1, 4.0],
+                ..h
+            }),
+            "gamma_T = -0.1: allowed >= 0"
+        );
+        assert_eq!(
+            error(Params {
+                k: [3.9, 4.0, 0.0],
+                ..h
+            }),
+            "k_B = 0: allowed > 0 (the body mode needs a restoring force)"
+        );
+        assert_eq!(
+            error(Params {
+                k: [f64::NEG_INFINITY, 4.0, 16.0],
+                ..h
+            }),
+            "k_P = -inf: allowed a finite number"
+        );
+        let mut n = PAPER_COUPLING;
+        n[2][1] = f64::NAN;
+        assert_eq!(
+            error(Params { n, ..h }),
+            "n[LH,T] = NaN: allowed a finite number"
+        );
+        assert_eq!(
+            ModelError::Shape("bad shape".into()).to_string(),
+            "bad shape"
+        );
+    }
+}

@@ -134,6 +134,21 @@ mod tests {
     }
 
     #[test]
+    fn knots_and_largest_magnitude() {
+        let s = Schedule::new(vec![0.0, 1.0, 3.0], vec![0.5, -2.5, 1.0]).unwrap();
+        assert_eq!(s.times(), &[0.0, 1.0, 3.0]);
+        assert_eq!(s.values(), &[0.5, -2.5, 1.0]);
+        assert_eq!(s.max_abs(), 2.5);
+        assert_eq!(Schedule::constant(-0.0).max_abs(), 0.0);
+        assert_eq!(Schedule::constant(1.5).times(), &[0.0]);
+        // Before the first knot ω is the first value, after the last the last.
+        assert_eq!(
+            (s.at(-1.0), s.at(0.5), s.at(2.0), s.at(9.0)),
+            (0.5, -1.0, -0.75, 1.0)
+        );
+    }
+
+    #[test]
     fn rejects_bad_knots() {
         assert!(Schedule::new(vec![], vec![]).is_err());
         assert!(Schedule::new(vec![0.0, 0.0], vec![1.0, 2.0]).is_err());

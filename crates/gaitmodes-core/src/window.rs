@@ -190,6 +190,44 @@ mod tests {
     }
 
     #[test]
+    fn a_walks_quarter_lags_and_a_jittered_lock() {
+        // A lateral walk: RF a half, LH three quarters, RH a quarter of a
+        // stride behind LF (lags that are neither 0 nor ½ need the sine part
+        // of the circular mean).
+        let lf: Vec<f64> = (0..9).map(|k| 2.0 * k as f64).collect();
+        let shift = |x: f64| lf.iter().map(|t| t + 2.0 * x).collect::<Vec<f64>>();
+        let (rf, lh, rh) = (shift(0.5), shift(0.75), shift(0.25));
+        let lo: Vec<f64> = lf.iter().map(|t| t + 1.2).collect();
+        let td = legs([&lf, &rf, &lh, &rh]);
+        let los = legs([&lo, &lo, &lo, &lo]);
+        let m = measure(td.view(), los.view(), 0.0, 30.0);
+        for (i, want) in [0.0, 0.5, 0.75, 0.25].into_iter().enumerate() {
+            assert!(
+                (m.phase_lag[i] - want).abs() < 1e-12,
+                "{i}: {:?}",
+                m.phase_lag
+            );
+            assert!((m.lock[i] - 1.0).abs() < 1e-12);
+        }
+        // LH's touchdowns alternately 0.1 of a stride early and late: the
+        // mean lag stays, the lock is cos(2π·0.1).
+        // (eight of them, all inside LF strides: four early, four late)
+        let jit: Vec<f64> = lh[..8]
+            .iter()
+            .enumerate()
+            .map(|(k, t)| t + if k % 2 == 0 { 0.2 } else { -0.2 })
+            .collect();
+        let td = legs([&lf, &rf, &jit, &rh]);
+        let m = measure(td.view(), los.view(), 0.0, 30.0);
+        assert!((m.phase_lag[2] - 0.75).abs() < 1e-12, "{:?}", m.phase_lag);
+        assert!(
+            (m.lock[2] - (TAU * 0.1).cos()).abs() < 1e-12,
+            "{:?}",
+            m.lock
+        );
+    }
+
+    #[test]
     fn window_and_missing_events() {
         let td = legs([&[1.0, 5.0, 9.0, f64::NAN], &[3.0], &[], &[2.0, 6.0]]);
         let lo = legs([&[3.0, 7.0], &[], &[], &[]]);

@@ -409,3 +409,48 @@ fn a_phase_that_jumps_a_thousand_half_cycles_in_a_step_fails() {
         }
     }
 }
+
+#[test]
+fn without_statistics_or_event_rings() {
+    // No window: no events, no counts, mode statistics NaN. A window with
+    // rings of 0: exact counts and stance times, no event kept.
+    let init = random_init(8, 3);
+    let batch = Batch {
+        params: &[Params::horse()],
+        schedules: &[Schedule::constant(1.5)],
+        init: init.view(),
+        ids: &[0, 1, 2],
+    };
+    let none = run_batch(
+        &batch,
+        &RunConfig {
+            stats: None,
+            ..config(Method::Euler, 4000)
+        },
+    )
+    .unwrap();
+    assert_eq!(none.touchdown.shape(), &[3, 4, 0]);
+    assert!(none.n_touchdown.iter().all(|&n| n == 0));
+    assert!(none.stance_time.iter().all(|&t| t == 0.0));
+    for a in [&none.mode_min, &none.mode_max, &none.mode_rms] {
+        assert!(a.iter().all(|v| v.is_nan()));
+    }
+    let counted = run_batch(
+        &batch,
+        &RunConfig {
+            stats: Some(Stats {
+                start: 2000,
+                capacity: 0,
+            }),
+            ..config(Method::Euler, 4000)
+        },
+    )
+    .unwrap();
+    let kept = run_batch(&batch, &config(Method::Euler, 4000)).unwrap();
+    assert_eq!(counted.touchdown.shape(), &[3, 4, 0]);
+    assert_eq!(counted.n_touchdown, kept.n_touchdown);
+    assert_eq!(counted.n_liftoff, kept.n_liftoff);
+    assert_eq!(bits(&counted.stance_time), bits(&kept.stance_time));
+    assert!(kept.n_touchdown.iter().all(|&n| n >= 2));
+    assert_eq!(bits(&counted.state), bits(&none.state));
+}
