@@ -281,6 +281,13 @@ mod tests {
         }
         let h = mode_step_limit(Method::Rk4, 5.0, 4.0) * 4.0;
         assert!((h - 2.785_293_563).abs() < 1e-6, "{h}");
+        // Whatever the damping, the slow eigenvalue never sets the limit:
+        // 2 / |fast| for Euler, with |fast| = (γ + √(γ² − 4k)) / 2.
+        for (g, k) in [(5.0f64, 5.0f64), (4.0, 3.99), (10.0, 0.5)] {
+            let fast = (g + (g * g - 4.0 * k).sqrt()) / 2.0;
+            let h = mode_step_limit(Method::Euler, g, k);
+            assert!((h - 2.0 / fast).abs() < 1e-9, "{g} {k}: {h}");
+        }
     }
 
     #[test]
