@@ -270,16 +270,46 @@ def test_ensemble_table():
 
 
 def interrupt(extra):
-    # An ensemble of 64 chunks of 256 runs (~0.3 s each here, ~20 s in all),
-    # Ctrl-C after 3 s: a few chunks done even on a machine 4x slower.
-    cmd = [EXE, "ensemble", "--n", "16384", "--t-end", "500", "--json", "--progress", *extra]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    time.sleep(3.0)
-    assert proc.poll() is None, "finished before the interrupt"
-    sent = time.time()
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=30)
-    return proc.returncode, out, err, time.time() - sent
+    """Ctrl-C an ensemble once its progress bar shows a finished chunk.
+
+    stderr is a terminal (a pty), as for a user at a prompt, so the bar is
+    drawn live; the test waits for it, not for a fixed time, because start-up
+    and the speed of a chunk differ a lot between machines. 64 chunks of 256
+    runs take ~0.5 s each here, so the run is far from done when it is
+    stopped."""
+    import pty
+    import re
+    import select
+
+    cmd = [EXE, "ensemble", "--n", "16384", "--t-end", "5000", "--json", "--progress", *extra]
+    master, slave = pty.openpty()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=slave, text=True)
+    os.close(slave)
+    seen, deadline = b"", time.time() + 120
+    try:
+        while not re.search(rb"[1-9][0-9]*/16384", seen):
+            assert time.time() < deadline, f"no progress shown: {seen[-300:]!r}"
+            assert proc.poll() is None, f"finished before the interrupt: {seen[-300:]!r}"
+            if select.select([master], [], [], 0.1)[0]:
+                seen += os.read(master, 65536)
+        sent = time.time()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=30)
+        took = time.time() - sent
+        while True:
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            seen += chunk
+    finally:
+        os.close(master)
+        if proc.poll() is None:
+            proc.kill()
+    err = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", seen.decode(errors="replace"))
+    return proc.returncode, out, err, took
 
 
 @pytest.mark.subprocess
@@ -301,7 +331,7 @@ def test_interrupted_ensemble_with_partial_prints_what_finished():
     assert 0 < done < 16384 and done % 256 == 0
     assert d["n"] == done == sum(v["count"] for v in d["gaits"].values())
     # The runs that finished are the first ones, as they would be in full.
-    full = gm.ensemble("horse", 1.5, n=done, t_end=500)
+    full = gm.ensemble("horse", 1.5, n=done, t_end=5000)
     assert d["gaits"] == api_json(full.summary())["gaits"]
 
 
