@@ -56,6 +56,9 @@ def test_equality_and_hash_follow_the_knots():
     assert a == b and hash(a) == hash(b)
     assert a != c and len({a, b, c}) == 2
     assert a != ((0.0, 1.0), (1.0, 2.0))
+    # The hash is that of the knots (a constant hash would also be valid, and
+    # would make every set or dict of schedules a list).
+    assert hash(a) == hash(((0.0, 1.0), (1.0, 2.0))) != hash(c)
 
 
 def test_as_schedule():

@@ -84,6 +84,11 @@ class Ensemble:
         """Mask of trajectories that went non-finite."""
         return self.status != 0
 
+    @property
+    def mode_amplitude(self) -> np.ndarray:
+        """Half the peak-to-peak range of each body mode over the window, (n, 3)."""
+        return (self.raw["mode_max"] - self.raw["mode_min"]) / 2
+
     def raise_on_failure(self) -> None:
         """Raise :class:`IntegrationError` naming the first failed trajectory."""
         bad = np.flatnonzero(self.failed)
@@ -219,10 +224,7 @@ class Ensemble:
                 ),
                 "limb_phase": (("trajectory",), np.array([x.limb_phase for x in g])),
                 "stance_time": (("trajectory", "leg"), self.raw["stance_time"]),
-                "mode_amplitude": (
-                    ("trajectory", "mode"),
-                    (self.raw["mode_max"] - self.raw["mode_min"]) / 2,
-                ),
+                "mode_amplitude": (("trajectory", "mode"), self.mode_amplitude),
                 "mode_rms": (("trajectory", "mode"), self.raw["mode_rms"]),
                 "final_state": (("trajectory", "state"), self.raw["state"]),
             },
@@ -358,8 +360,7 @@ class Simulation:
     @property
     def mode_amplitude(self) -> np.ndarray:
         """Half the peak-to-peak range of each body mode over the window."""
-        r = self._ens.raw
-        return (r["mode_max"][self.index] - r["mode_min"][self.index]) / 2
+        return self._ens.mode_amplitude[self.index]
 
     @property
     def stance_fraction(self) -> np.ndarray:

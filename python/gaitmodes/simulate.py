@@ -466,7 +466,7 @@ def simulate(
     if "coupling" in overrides:
         overrides["n"] = overrides.pop("coupling")
     ens = ensemble(
-        as_params(model, overrides) if isinstance(model, (str, Params)) else model,
+        as_params(model, overrides),
         omega,
         n=1,
         t_end=t_end,

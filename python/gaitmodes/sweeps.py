@@ -37,7 +37,7 @@ from pathlib import Path
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .gait import GAITS
 from .model import PRESETS, ConfigError, Params
@@ -123,6 +123,12 @@ class SweepSpec(_Strict):
                 raise ValueError(f"{k}: values must be numbers")
         return v
 
+    @model_validator(mode="after")
+    def _omega(self) -> SweepSpec:
+        if "omega" not in self.grid and "omega" not in self.params:
+            raise ValueError("omega: neither swept in [grid] nor set in [params]")
+        return self
+
     @cached_property
     def _axes(self) -> dict[str, list]:
         # Computed once: point() runs for every grid point, and rebuilding a
@@ -164,10 +170,9 @@ class SweepSpec(_Strict):
         """Model parameters and ω of grid point ``flat``."""
         pt = self.point(flat)
         preset = pt.pop("preset", self.preset)
-        omega = pt.pop("omega", self.params.get("omega"))
+        # The spec's validator made sure ω is in one or the other.
+        omega = pt.pop("omega") if "omega" in pt else self.params["omega"]
         over = {k: v for k, v in self.params.items() if k != "omega"}
-        if omega is None:
-            raise ConfigError("omega: neither swept in [grid] nor set in [params]")
         return Params.preset(preset, **{**over, **pt}), float(omega)
 
     def chunk_points(self) -> int:
@@ -250,7 +255,7 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
             msg = err["msg"].removeprefix("Value error, ")
             if err["type"] == "extra_forbidden":
                 msg = "unknown key"
-            msgs.append(f"{key}{where}: {msg}")
+            msgs.append(f"{key}{where}: {msg}" if key else msg)
         raise ConfigError("invalid sweep spec: " + "; ".join(msgs)) from None
 
 
@@ -303,7 +308,7 @@ def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.
         "duty_factor": np.array([g.duty_factor for g in gs]).reshape((*shape, 4)),
         "phase_lag": np.array([g.phase_lag for g in gs]).reshape((*shape, 4)),
         "lock": np.array([g.lock for g in gs]).reshape((*shape, 4)),
-        "mode_amplitude": ((ens.raw["mode_max"] - ens.raw["mode_min"]) / 2).reshape((*shape, 3)),
+        "mode_amplitude": ens.mode_amplitude.reshape((*shape, 3)),
     }
     # A failed run has no gait; its status says why.
     out["gait_code"][out["status"] != 0] = -1
