@@ -4,6 +4,7 @@ Usage (``make mutants`` runs ``all``)::
 
     python tools/mutants.py [python|rust|all] [--jobs N] [--shard K/N]
                             [--in-diff FILE] [--iterate] [--fresh]
+                            [--only PATTERN ...]
 
 ``python``
     mutmut on the modules in ``PY_MODULES`` against ``tests/``. mutmut 3
@@ -13,6 +14,8 @@ Usage (``make mutants`` runs ``all``)::
     pyproject.toml with this project's pytest settings and the mutmut
     section below. mutmut remembers its results there: a rerun tests only
     mutants of functions that changed (``--fresh`` starts over).
+    ``--only`` (re)runs just the mutants whose names match the patterns
+    (fnmatch, as ``mutmut run`` takes them), e.g. last run's survivors.
 ``rust``
     cargo-mutants on the core files in ``RUST_FILES`` with the cargo profile
     ``mutants`` (opt-level 1: the dev profile builds the core at 3, slowly).
@@ -99,7 +102,7 @@ def _copy_tree(src: Path, dst: Path) -> None:
     shutil.copytree(src, dst, ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
 
 
-def run_python(jobs: int, fresh: bool, modules: list[str]) -> int:
+def run_python(jobs: int, fresh: bool, modules: list[str], only: list[str]) -> int:
     """Mutmut over PY_MODULES; returns its exit code."""
     work = OUT / "python"
     if fresh and work.exists():
@@ -113,7 +116,8 @@ def run_python(jobs: int, fresh: bool, modules: list[str]) -> int:
         _copy_tree(ROOT / folder, work / folder)
     (work / "pyproject.toml").write_text(_pyproject(modules))
     mutmut = Path(sys.executable).parent / "mutmut"
-    code = subprocess.run([mutmut, "run", "--max-children", str(jobs)], cwd=work).returncode
+    cmd = [mutmut, "run", "--max-children", str(jobs), *only]
+    code = subprocess.run(cmd, cwd=work).returncode
     summarise_python(work)
     return code
 
@@ -204,10 +208,11 @@ def main() -> int:
     ap.add_argument("--iterate", action="store_true")
     ap.add_argument("--fresh", action="store_true")
     ap.add_argument("--modules", nargs="+", default=PY_MODULES, help="Python modules to mutate")
+    ap.add_argument("--only", nargs="+", default=[], help="mutmut: only mutants matching these")
     a = ap.parse_args()
     code = 0
     if a.part in ("python", "all"):
-        code |= run_python(a.jobs, a.fresh, a.modules)
+        code |= run_python(a.jobs, a.fresh, a.modules, a.only)
     if a.part in ("rust", "all"):
         code |= run_rust(a.jobs, a.shard, a.in_diff, a.iterate)
     return code
