@@ -274,20 +274,20 @@ def interrupt(extra):
 
     stderr is a terminal (a pty), as for a user at a prompt, so the bar is
     drawn live; the test waits for it, not for a fixed time, because start-up
-    and the speed of a chunk differ a lot between machines. 64 chunks of 256
-    runs take ~0.5 s each here, so the run is far from done when it is
-    stopped."""
+    and the speed of a chunk differ a lot between machines. 256 chunks of
+    256 runs take ~0.25 s each here (a minute in all), so the run is far from
+    done when it is stopped, and stopping within a chunk is quick."""
     import pty
     import re
     import select
 
-    cmd = [EXE, "ensemble", "--n", "16384", "--t-end", "5000", "--json", "--progress", *extra]
+    cmd = [EXE, "ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress", *extra]
     master, slave = pty.openpty()
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=slave, text=True)
     os.close(slave)
     seen, deadline = b"", time.time() + 120
     try:
-        while not re.search(rb"[1-9][0-9]*/16384", seen):
+        while not re.search(rb"[1-9][0-9]*/65536", seen):
             assert time.time() < deadline, f"no progress shown: {seen[-300:]!r}"
             assert proc.poll() is None, f"finished before the interrupt: {seen[-300:]!r}"
             if select.select([master], [], [], 0.1)[0]:
@@ -317,7 +317,7 @@ def test_interrupted_ensemble_exits_130_and_prints_nothing():
     code, out, err, took = interrupt([])
     assert code == 130
     assert out == ""
-    assert "interrupted after" in err and "of 16384 trajectories" in err
+    assert "interrupted after" in err and "of 65536 trajectories" in err
     assert took < 3.0  # stops within a chunk
 
 
@@ -327,11 +327,11 @@ def test_interrupted_ensemble_with_partial_prints_what_finished():
     assert code == 130
     d = json.loads(out)
     done = d["interrupted"]["done"]
-    assert d["interrupted"]["requested"] == 16384
-    assert 0 < done < 16384 and done % 256 == 0
+    assert d["interrupted"]["requested"] == 65536
+    assert 0 < done < 65536 and done % 256 == 0
     assert d["n"] == done == sum(v["count"] for v in d["gaits"].values())
     # The runs that finished are the first ones, as they would be in full.
-    full = gm.ensemble("horse", 1.5, n=done, t_end=5000)
+    full = gm.ensemble("horse", 1.5, n=done, t_end=1000)
     assert d["gaits"] == api_json(full.summary())["gaits"]
 
 
