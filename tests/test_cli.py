@@ -283,7 +283,15 @@ def interrupt(extra):
 
     cmd = [EXE, "ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress", *extra]
     master, slave = pty.openpty()
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=slave, text=True)
+    # A job started in the background (`make test &`) inherits SIGINT ignored,
+    # and Python keeps it so: restore the default, as a terminal has it.
+    proc = subprocess.Popen(
+        cmd,
+        stdout=subprocess.PIPE,
+        stderr=slave,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
     os.close(slave)
     seen, deadline = b"", time.time() + 120
     try:
