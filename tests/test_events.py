@@ -1,6 +1,6 @@
 """analyse_events on footfall patterns at its edges: a leg that never lands,
-a leg that lifts off the instant it lands, and stride periods that differ by
-less than a thousandth (found by mutation testing: each test here failed on a
+a leg that lifts off the instant it lands, stride periods that differ by
+less than a thousandth, and a limb phase whose sides straddle 0 (found by mutation testing: each test here failed on a
 mutant that the rest of the suite let through). The expected numbers follow
 from the event times written in each test."""
 
@@ -9,7 +9,7 @@ import math
 import numpy as np
 import pytest
 
-from gaitmodes.gait import analyse_events
+from gaitmodes.gait import analyse_events, limb_phase
 
 
 def trot_events(period=2.0, duty=0.6, strides=40):
@@ -57,3 +57,10 @@ def test_period_tol_reaches_the_classifier():
     assert analyse_events(td, lo, window, period_tol=1e-7).gait == "irregular"
     assert analyse_events(td, lo, window, period_tol=spread * 1.01).gait == "trot"
     assert analyse_events(td, lo, window, period_tol=spread * 0.99).gait == "irregular"
+
+
+def test_limb_phase_is_the_circular_midpoint_across_zero():
+    # Sides 0.95 and 0.15 (left, right) or 0.15 and 0.95: the nearer way
+    # round their midpoint is 0.05, not 0.55 and not 1.05.
+    assert limb_phase([0.0, 0.5, 0.05, 0.35]) == pytest.approx(0.05, abs=1e-12)
+    assert limb_phase([0.0, 0.5, 0.85, 0.55]) == pytest.approx(0.05, abs=1e-12)
