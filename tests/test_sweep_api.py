@@ -149,3 +149,24 @@ def test_mode_amplitude_is_half_the_range_of_the_recorded_modes(tmp_path):
         sim = gm.simulate("horse", omega, t_end=300.0, window=100.0, trajectory_id=r)
         np.testing.assert_allclose(amp[r], np.ptp(sim.mu, axis=0) / 2, rtol=1e-12, atol=1e-15)
     assert (amp > 1e-3).any()
+
+
+@pytest.mark.parametrize(
+    ("grid", "message"),
+    [
+        # The least value of a linspace, the greatest of a list, under either preset.
+        (
+            'preset = ["horse", "camel"]\ngamma_P = { start = -1.0, stop = 2.0, num = 4 }',
+            "gamma_P = -1.0: Input should be greater than or equal to 0",
+        ),
+        ("k_B = [16.0, 8.0, -2.0]", "k_B = -2.0: Input should be greater than 0"),
+    ],
+)
+def test_a_grid_value_making_invalid_parameters_is_refused_before_anything_is_written(
+    tmp_path, grid, message
+):
+    text = TINY.replace("omega = [0.7, 1.5]", f"omega = [0.7, 1.5]\n{grid}")
+    with pytest.raises(ConfigError) as e:
+        sweep(text, tmp_path / "x")
+    assert str(e.value) == f"invalid sweep spec: invalid parameters: {message}"
+    assert not (tmp_path / "x").exists()

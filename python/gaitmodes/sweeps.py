@@ -124,9 +124,22 @@ class SweepSpec(_Strict):
         return v
 
     @model_validator(mode="after")
-    def _omega(self) -> SweepSpec:
+    def _points(self) -> SweepSpec:
+        # Refused here, before a store is written: ω missing, or a value that
+        # makes invalid parameters. Params' checks are a range per field, so
+        # the least and greatest value of each axis (with each preset) cover
+        # every point of the grid (and non-finite values, checked each).
         if "omega" not in self.grid and "omega" not in self.params:
             raise ValueError("omega: neither swept in [grid] nor set in [params]")
+        over = {k: v for k, v in self.params.items() if k != "omega"}
+        presets = self._axes.get("preset", [self.preset])
+        for preset in presets:
+            Params.preset(preset, **over)
+            for k, vals in self._axes.items():
+                if k not in ("preset", "omega"):
+                    odd = [v for v in vals if not math.isfinite(v)]  # min/max skip NaN
+                    for v in {min(vals), max(vals), *odd}:
+                        Params.preset(preset, **{**over, k: v})
         return self
 
     @cached_property
