@@ -272,8 +272,8 @@ def test_ensemble_table():
 def interrupt(extra):
     """Ctrl-C an ensemble once its progress bar shows a finished chunk.
 
-    stderr is a terminal (a pty), as for a user at a prompt, so the bar is
-    drawn live; the test waits for it, not for a fixed time, because start-up
+    stderr is a terminal (a pty, or where there is none a pipe with
+    FORCE_COLOR set), as for a user at a prompt, so the bar is drawn live; the test waits for it, not for a fixed time, because start-up
     and the speed of a chunk differ a lot between machines. 256 chunks of
     256 runs take ~0.25 s each here (a minute in all), so the run is far from
     done when it is stopped, and stopping within a chunk is quick."""
@@ -282,7 +282,12 @@ def interrupt(extra):
     import select
 
     cmd = [EXE, "ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress", *extra]
-    master, slave = pty.openpty()
+    env = None
+    try:
+        master, slave = pty.openpty()
+    except OSError:  # no pseudo-terminals here: a pipe that rich is told is one
+        master, slave = os.pipe()
+        env = {**os.environ, "FORCE_COLOR": "1"}
     # A job started in the background (`make test &`) inherits SIGINT ignored,
     # and Python keeps it so: restore the default, as a terminal has it.
     proc = subprocess.Popen(
@@ -290,6 +295,7 @@ def interrupt(extra):
         stdout=subprocess.PIPE,
         stderr=slave,
         text=True,
+        env=env,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     os.close(slave)
