@@ -126,21 +126,23 @@ class SweepSpec(_Strict):
     @model_validator(mode="after")
     def _points(self) -> SweepSpec:
         # Refused here, before a store is written: ω missing, or a value that
-        # makes invalid parameters. Params' checks are a range per field, so
-        # the least and greatest value of each axis (with each preset) cover
-        # every point of the grid (and non-finite values, checked each).
+        # makes invalid parameters. Params' checks are a range per field (and
+        # the grid holds finite numbers only), so the least and greatest value
+        # of each axis, with each preset, cover every point of the grid.
         if "omega" not in self.grid and "omega" not in self.params:
             raise ValueError("omega: neither swept in [grid] nor set in [params]")
-        over = {k: v for k, v in self.params.items() if k != "omega"}
-        presets = self._axes.get("preset", [self.preset])
-        for preset in presets:
-            Params.preset(preset, **over)
+        for preset in self._axes.get("preset", [self.preset]):
+            self._params_of(preset, {})
             for k, vals in self._axes.items():
                 if k not in ("preset", "omega"):
-                    odd = [v for v in vals if not math.isfinite(v)]  # min/max skip NaN
-                    for v in {min(vals), max(vals), *odd}:
-                        Params.preset(preset, **{**over, k: v})
+                    for v in {min(vals), max(vals)}:
+                        self._params_of(preset, {k: v})
         return self
+
+    def _params_of(self, preset: str, swept: dict[str, float]) -> Params:
+        """The Params of ``preset`` with [params] (less ω) and then ``swept`` applied."""
+        fixed = {k: v for k, v in self.params.items() if k != "omega"}
+        return Params.preset(preset, **{**fixed, **swept})
 
     @cached_property
     def _axes(self) -> dict[str, list]:
@@ -185,8 +187,7 @@ class SweepSpec(_Strict):
         preset = pt.pop("preset", self.preset)
         # The spec's validator made sure ω is in one or the other.
         omega = pt.pop("omega") if "omega" in pt else self.params["omega"]
-        over = {k: v for k, v in self.params.items() if k != "omega"}
-        return Params.preset(preset, **{**over, **pt}), float(omega)
+        return self._params_of(preset, pt), float(omega)
 
     def chunk_points(self) -> int:
         """Grid points per engine call."""
