@@ -170,3 +170,21 @@ def test_a_grid_value_making_invalid_parameters_is_refused_before_anything_is_wr
         sweep(text, tmp_path / "x")
     assert str(e.value) == f"invalid sweep spec: invalid parameters: {message}"
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize(
+    ("where", "message"),
+    [
+        ("grid", "grid (line 3): sigma: values must be numbers, not true or false"),
+        ("params", "params (line 3): sigma: values must be numbers, not true or false"),
+    ],
+)
+def test_true_and_false_are_not_numbers(tmp_path, where, message):
+    if where == "grid":
+        text = TINY.replace("omega = [0.7, 1.5]", "omega = [0.7, 1.5]\nsigma = [true]")
+    else:
+        text = TINY.replace("[grid]", "[params]\nsigma = true\n[grid]")
+    with pytest.raises(ConfigError) as e:
+        sweep(text, tmp_path / "x")
+    assert str(e.value) == f"invalid sweep spec: {message}"
+    assert not (tmp_path / "x").exists()

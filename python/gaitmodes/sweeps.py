@@ -94,6 +94,17 @@ class SweepSpec(_Strict):
             raise ValueError(f"unknown preset (allowed: {', '.join(sorted(PRESETS))})")
         return v
 
+    @field_validator("params", "grid", mode="before")
+    @classmethod
+    def _no_booleans(cls, v: Any) -> Any:
+        # TOML's true and false would pass as 1.0 and 0.0.
+        if isinstance(v, dict):
+            for k, x in v.items():
+                xs = x if isinstance(x, list) else list(x.values()) if isinstance(x, dict) else [x]
+                if any(isinstance(y, bool) for y in xs):
+                    raise ValueError(f"{k}: values must be numbers, not true or false")
+        return v
+
     @field_validator("params")
     @classmethod
     def _params(cls, v: dict[str, float]) -> dict[str, float]:
