@@ -13,8 +13,14 @@
 //! statistics and failure times: 203 trajectories (a remainder block
 //! included), each with its own damping and ω (walks, trots, pace-like
 //! transients and bounds), 5000 steps, events kept from step 2000 on.
+//!
+//! The hashes are committed in `tests/output_bits.txt`, and `cargo test`
+//! (tests/output_bits.rs) compares them on every instruction set the CPU
+//! has. Regenerate that file only in a commit whose fix must change the
+//! numbers, and say which and why in the message:
+//! `cargo run --release --example output_bits > tests/output_bits.txt`.
 
-use gaitmodes_core::engine::{run_batch, Batch, RunConfig, Stats};
+use gaitmodes_core::engine::{run_batch_on, Batch, RunConfig, Simd, Stats};
 use gaitmodes_core::noise::initial_phases;
 use gaitmodes_core::{Method, Params, Schedule, DIM};
 use ndarray::Array2;
@@ -27,6 +33,14 @@ fn fold(hash: &mut u64, words: impl Iterator<Item = u64>) {
 }
 
 fn main() {
+    for line in fingerprints(Simd::detect()) {
+        println!("{line}");
+    }
+}
+
+/// One line per configuration: `sigma S METHOD: HASH`.
+pub fn fingerprints(simd: Simd) -> Vec<String> {
+    let mut lines = Vec::new();
     let b = 203;
     let mut init = Array2::zeros((b, DIM));
     for j in 0..b {
@@ -71,7 +85,7 @@ fn main() {
                 capacity: 16,
             }),
         };
-        let out = run_batch(&batch, &cfg).expect("valid configuration");
+        let out = run_batch_on(&batch, &cfg, simd).expect("valid configuration");
         let mut hash = 0xcbf2_9ce4_8422_2325u64;
         let floats = out
             .state
@@ -89,6 +103,7 @@ fn main() {
             out.n_touchdown.iter().chain(out.n_liftoff.iter()).copied(),
         );
         fold(&mut hash, out.status.iter().map(|&s| s as u64));
-        println!("sigma {sigma:<4} {method:?}: {hash:016x}");
+        lines.push(format!("sigma {sigma:<4} {method:?}: {hash:016x}"));
     }
+    lines
 }
