@@ -39,7 +39,7 @@ def test_the_last_trajectory_id_is_two_to_the_32_minus_one():
     assert ens.ids.tolist() == [2**32 - 2, 2**32 - 1]
     with pytest.raises(ConfigError) as e:
         gm.ensemble("horse", 1.5, n=2, t_end=1, first_id=2**32 - 1)
-    assert str(e.value) == ("first_id = 4294967295: ids first_id..first_id+n must fit in 32 bits")
+    assert str(e.value) == "first_id = 4294967295: allowed an integer 0 <= first_id <= 4294967294"
 
 
 def test_window_and_record_may_span_the_whole_run_and_no_more():

@@ -97,7 +97,9 @@ def test_seed_range_edges():
     b = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, seed=np.uint64(top), sigma=0.1)
     np.testing.assert_array_equal(a.final_state, b.final_state)
     for bad in (2**64, -1, 1.5, "1"):
-        with pytest.raises(ConfigError, match=r"seed = .*: allowed an integer in \[0, 2\*\*64\)"):
+        with pytest.raises(
+            ConfigError, match=r"seed = .*: allowed an integer 0 <= seed <= 2\*\*64 - 1"
+        ):
             gm.simulate("horse", 1.5, t_end=10.0, window=5.0, seed=bad)
 
 
@@ -107,9 +109,9 @@ def test_step_limit_is_refused_exactly_at_the_limit(method):
     # method; dt equal to it is refused, the largest double below runs.
     limit = _engine.step_limit(method, 4.0, 16.0)
     with pytest.raises(ConfigError, match=rf"dt = {limit}: allowed dt < {limit:.6g}"):
-        gm.simulate("horse", 1.5, dt=limit, t_end=10 * limit, window=limit, method=method)
+        gm.simulate("horse", 0.5, dt=limit, t_end=10 * limit, window=limit, method=method)
     below = math.nextafter(limit, 0.0)
-    sim = gm.simulate("horse", 1.5, dt=below, t_end=10 * below, window=below, method=method)
+    sim = gm.simulate("horse", 0.5, dt=below, t_end=10 * below, window=below, method=method)
     assert sim.status == "ok"
 
 

@@ -189,20 +189,20 @@ def test_omega_knots_and_stance_init():
 @pytest.mark.parametrize(
     ("args", "message"),
     [
-        (["--dt", "-1"], "dt = -1.0: allowed a finite number > 0"),
-        (["--set", "gamma_X=1"], "gamma_X: unknown parameter"),
-        (["--set", "gamma_P"], "expected NAME=VALUE"),
-        (["--set", "k_B=abc"], "not a number"),
-        (["--set", "n=[[1,2]]"], "coupling matrix must have shape (4, 3)"),
-        (["--set", "n=[[1,2"], "not a number (n takes JSON)"),
-        (["--omega", "fast"], "expected a number or knots"),
-        (["--omega", "__import__('os')"], "expected a number or knots"),
+        (["--dt", "-1"], "error: --dt = -1.0: allowed a finite number > 0"),
+        (["--set", "gamma_X=1"], "error: --set NAME = 'gamma_X': allowed one of g, gamma_P"),
+        (["--set", "gamma_P"], "error: --set = 'gamma_P': allowed NAME=VALUE"),
+        (["--set", "k_B=abc"], "error: --set k_B = 'abc': allowed a number"),
+        (["--set", "n=[[1,2]]"], "allowed shape (4, 3) (legs x modes), not (1, 2)"),
+        (["--set", "n=[[1,2"], "error: --set n = '[[1,2': allowed a 4x3 JSON matrix"),
+        (["--omega", "fast"], "error: --omega = 'fast': allowed a number or knots"),
+        (["--omega", "__import__('os')"], "allowed a number or knots"),
         (["--omega", "0:1,0:2"], "knot times strictly increasing"),
         (["--dt", "0.3"], "stability limit of mode B"),
         (["--init", "upright"], "allowed 'random', 'stance', or a phase"),
         (["--method", "rk4", "--sigma", "0.1"], "method 'rk4' is deterministic"),
-        (["--seed", "-1"], "seed = -1: allowed an integer in [0, 2**64)"),
-        (["--window", "50"], "window = 50.0: allowed 0 < window <= t_end"),
+        (["--seed", "-1"], "error: --seed = -1: allowed an integer 0 <= seed <= 2**64 - 1"),
+        (["--window", "50"], "error: --window = 50.0: allowed 0 < window <= t_end"),
     ],
 )
 def test_cli_errors(args, message):
@@ -210,6 +210,7 @@ def test_cli_errors(args, message):
     assert r.exit_code == 2, r.output
     assert message in r.output
     assert "Traceback" not in r.output
+    assert r.output.count("\n") == 1, r.output
 
 
 def test_cli_numerical_failure_exits_1():
@@ -472,7 +473,7 @@ def test_sweep_cli_format_scheduler_and_resume(tmp_path):
     r = run("sweep", other, "--out", tmp_path / "w", "--resume", "--no-progress")
     assert r.exit_code == 2 and "different spec" in r.output
     r = run("sweep", spec, "--out", tmp_path / "x", "--scheduler", "tcp://h:1", "--workers", 2)
-    assert r.exit_code == 2 and "--scheduler and --workers: give one or the other" in r.output
+    assert r.exit_code == 2 and "no --workers with --scheduler" in r.output
     assert not (tmp_path / "x").exists()
 
 

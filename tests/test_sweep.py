@@ -161,26 +161,35 @@ def test_grid_points_and_axes(monkeypatch):
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        (SMALL.replace("seeds = 2", "seeds = 2\nsteps = 9"), r"run.steps \(line 9\): unknown key"),
+        (
+            SMALL.replace("seeds = 2", "seeds = 2\nsteps = 9"),
+            r"run.steps = 9: no such key \(see docs/sweeps.md\) \(line 9\)",
+        ),
         (
             SMALL.replace("omega = [0.7, 1.5, 3.0]", "n = [1.0]"),
-            r"grid: Value error|n: cannot be swept",
+            r"grid.n = \[1.0\]: allowed a key that can be swept: preset, omega",
         ),
         (
             SMALL.replace('preset = "horse"', 'preset = "zebra"'),
-            r"preset \(line 2\): unknown preset",
+            r"preset = 'zebra': allowed one of camel, horse \(line 2\)",
         ),
-        (SMALL.replace("sigma = 0.0", "sigmaa = 0.0"), r"sigmaa: unknown parameter"),
+        (
+            SMALL.replace("sigma = 0.0", "sigmaa = 0.0"),
+            r"params.sigmaa = 0.0: allowed one of g, gamma_B",
+        ),
         (
             SMALL.replace("seeds = 2", "seeds = 0"),
-            r"run.seeds \(line 8\): Input should be greater than or equal to 1",
+            r"run.seeds = 0: allowed >= 1 \(line 8\)",
         ),
         (
             SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = { start = 0.4, stop = 1.0 }"),
             r"grid.omega.num",
         ),
-        (SMALL.replace("t_end = 1500.0", 't_end = "long"'), r"run.t_end \(line 9\)"),
-        ("preset = [", r"not valid TOML"),
+        (
+            SMALL.replace("t_end = 1500.0", 't_end = "long"'),
+            r"run.t_end = 'long': allowed a number \(line 9\)",
+        ),
+        ("preset = [", r"SPEC \(TOML text\): allowed valid TOML"),
     ],
 )
 def test_broken_specs(text, message):
@@ -307,7 +316,11 @@ def test_cli_sweep_json_and_plot(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(SMALL.replace("seeds = 2", "seeds = 2\nbogus = 1"))
     r = CliRunner().invoke(main, ["sweep", str(bad), "--out", str(tmp_path / "x")])
-    assert r.exit_code == 2 and "run.bogus (line 9): unknown key" in r.output
+    assert (
+        r.exit_code == 2
+        and "error: run.bogus = 1: no such key (see docs/sweeps.md) (bad.toml, line 9)\n"
+        == r.output
+    )
 
 
 def test_example_specs_are_valid():
@@ -440,17 +453,20 @@ def test_spec_sources_and_digest(tmp_path):
     )
     assert a == b == c == d and len({a.digest(), c.digest(), d.digest()}) == 1
     assert load_spec(SMALL.replace("seeds = 2", "seeds = 3")).digest() != a.digest()
-    with pytest.raises(ConfigError, match=r"spec .*nope.toml: no such file"):
+    with pytest.raises(
+        ConfigError, match=r"SPEC = .*nope.toml: allowed a sweep spec file \(no such file\)"
+    ):
         load_spec(tmp_path / "nope.toml")
     with pytest.raises(
-        ConfigError, match=r"grid.omega.num: Input should be less than or equal to 100000"
+        ConfigError, match=r"grid.omega.num = 1000000: allowed <= 100000 \(line 6\)"
     ):
         text = SMALL.replace(
             "omega = [0.7, 1.5, 3.0]", "omega = { start = 0.4, stop = 1.0, num = 1000000 }"
         )
         load_spec(text)
     with pytest.raises(
-        ConfigError, match=r"^invalid sweep spec: run.t_end \(line 9\): .*; run.window \(line 10\)"
+        ConfigError,
+        match=r"^run.t_end = -1.0: allowed > 0 \(line 9\); run.window = .* \(line 10\)$",
     ):
         load_spec(
             SMALL.replace("t_end = 1500.0", "t_end = -1.0").replace(
@@ -459,14 +475,17 @@ def test_spec_sources_and_digest(tmp_path):
         )
     with pytest.raises(
         ConfigError,
-        match=r"grid: Value error, needs at least one swept parameter|grid: needs at least one",
+        match=r"^grid = \{\}: allowed at least one swept parameter$",
     ):
         load_spec({"grid": {}, "run": {"seeds": 1, "t_end": 1.0, "window": 1.0}})
     with pytest.raises(
-        ConfigError, match=r"grid \(line 5\): preset: a list of preset names \(camel, horse\)"
+        ConfigError,
+        match=r"grid.preset = \['zebra'\]: allowed a list of preset names \(camel, horse\)",
     ):
         load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", 'omega = [1.5]\npreset = ["zebra"]'))
-    with pytest.raises(ConfigError, match=r"grid \(line 5\): g: values must be numbers"):
+    with pytest.raises(ConfigError, match=r"grid.g = \['a'\]: allowed numbers \(line 7\)"):
         load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", 'omega = [1.5]\ng = ["a"]'))
-    with pytest.raises(ConfigError, match=r"grid \(line 5\): k_P: empty list"):
+    with pytest.raises(
+        ConfigError, match=r"grid.k_P = \[\]: allowed a list of at least one value \(line 7\)"
+    ):
         load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = [1.5]\nk_P = []"))

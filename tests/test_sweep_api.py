@@ -84,14 +84,14 @@ def test_toml_text_without_a_key_is_text_not_a_path():
     with pytest.raises(ConfigError) as e:
         load_spec("[run]\n")
     assert str(e.value) == (
-        "invalid sweep spec: grid: Field required; run.seeds: Field required; "
-        "run.t_end: Field required; run.window: Field required"
+        "grid: missing (a required key); run.seeds: missing (a required key); "
+        "run.t_end: missing (a required key); run.window: missing (a required key)"
     )
 
 
 def test_omega_neither_swept_nor_set_is_refused_before_anything_is_written(tmp_path):
     text = TINY.replace("omega = [0.7, 1.5]", "gamma_P = [1.8, 2.2]")
-    msg = "invalid sweep spec: omega: neither swept in [grid] nor set in [params]"
+    msg = "omega: neither swept in [grid] nor set in [params]"
     with pytest.raises(ConfigError) as e:
         load_spec(text)
     assert str(e.value) == msg
@@ -105,7 +105,10 @@ def test_a_wrong_grid_entry_is_named_without_pydantic_types():
     with pytest.raises(ConfigError) as e:
         load_spec(TINY.replace("omega = [0.7, 1.5]", 'omega = [0.7, "a"]'))
     msg = str(e.value)
-    assert msg.startswith("invalid sweep spec: grid.omega.1: Input should be a valid number")
+    assert msg == (
+        "grid.omega = [0.7, 'a']: allowed a list of numbers, a list of preset names, "
+        "or { start, stop, num } (line 4)"
+    )
     assert "list[" not in msg
 
 
@@ -157,9 +160,9 @@ def test_mode_amplitude_is_half_the_range_of_the_recorded_modes(tmp_path):
         # The least value of a linspace, the greatest of a list, under either preset.
         (
             'preset = ["horse", "camel"]\ngamma_P = { start = -1.0, stop = 2.0, num = 4 }',
-            "gamma_P = -1.0: Input should be greater than or equal to 0",
+            "gamma_P = -1.0: allowed a finite number >= 0",
         ),
-        ("k_B = [16.0, 8.0, -2.0]", "k_B = -2.0: Input should be greater than 0"),
+        ("k_B = [16.0, 8.0, -2.0]", "k_B = -2.0: allowed a finite number > 0"),
     ],
 )
 def test_a_grid_value_making_invalid_parameters_is_refused_before_anything_is_written(
@@ -168,15 +171,15 @@ def test_a_grid_value_making_invalid_parameters_is_refused_before_anything_is_wr
     text = TINY.replace("omega = [0.7, 1.5]", f"omega = [0.7, 1.5]\n{grid}")
     with pytest.raises(ConfigError) as e:
         sweep(text, tmp_path / "x")
-    assert str(e.value) == f"invalid sweep spec: invalid parameters: {message}"
+    assert str(e.value) == f"grid.{message}"
     assert not (tmp_path / "x").exists()
 
 
 @pytest.mark.parametrize(
     ("where", "message"),
     [
-        ("grid", "grid (line 3): sigma: values must be numbers, not true or false"),
-        ("params", "params (line 3): sigma: values must be numbers, not true or false"),
+        ("grid", "grid.sigma = [True]: allowed numbers (not true or false) (line 5)"),
+        ("params", "params.sigma = True: allowed numbers (not true or false) (line 4)"),
     ],
 )
 def test_true_and_false_are_not_numbers(tmp_path, where, message):
@@ -186,5 +189,5 @@ def test_true_and_false_are_not_numbers(tmp_path, where, message):
         text = TINY.replace("[grid]", "[params]\nsigma = true\n[grid]")
     with pytest.raises(ConfigError) as e:
         sweep(text, tmp_path / "x")
-    assert str(e.value) == f"invalid sweep spec: {message}"
+    assert str(e.value) == message
     assert not (tmp_path / "x").exists()

@@ -23,13 +23,13 @@ INIT_SHAPES = (
         ({"dt": -0.01}, "dt = -0.01: allowed a finite number > 0"),
         ({"dt": math.nan}, "dt = nan: allowed a finite number > 0"),
         ({"dt": math.inf}, "dt = inf: allowed a finite number > 0"),
-        ({"dt": "fast"}, "dt = 'fast': must be a number"),
+        ({"dt": "fast"}, "dt = 'fast': allowed a finite number > 0"),
         ({"t_end": 0.0}, "t_end = 0.0: allowed a finite number > 0"),
         ({"t_end": -5.0}, "t_end = -5.0: allowed a finite number > 0"),
         ({"t_end": 1.005, "dt": 0.01}, "t_end = 1.005: must be a whole number of steps dt = 0.01"),
         (
             {"t_end": 1e17, "dt": 1.0, "window": 1.0},
-            "t_end / dt = 100000000000000000: allowed at most 2**53 steps",
+            "t_end = 1e+17: allowed t_end / dt <= 2**53 steps (dt = 1)",
         ),
         ({"window": 0.0}, "window = 0.0: allowed a finite number > 0"),
         ({"window": 50.0, "t_end": 10.0}, "window = 50.0: allowed 0 < window <= t_end = 10.0"),
@@ -40,39 +40,43 @@ INIT_SHAPES = (
         ),
         (
             {"sigma": -0.1},
-            "invalid parameters: sigma = -0.1: Input should be greater than or equal to 0",
+            "sigma = -0.1: allowed a finite number >= 0",
         ),
         (
             {"gamma_P": math.nan},
-            "invalid parameters: gamma_P = nan: Input should be a finite number",
+            "gamma_P = nan: allowed a finite number >= 0",
         ),
-        ({"k_T": 0.0}, "invalid parameters: k_T = 0.0: Input should be greater than 0"),
-        ({"g": math.inf}, "invalid parameters: g = inf: Input should be a finite number"),
+        ({"k_T": 0.0}, "k_T = 0.0: allowed a finite number > 0"),
+        ({"g": math.inf}, "g = inf: allowed a finite number"),
         (
             {"gamma_Q": 1.0},
-            f"invalid parameters: gamma_Q: unknown parameter (allowed: {ALLOWED_PARAMS})",
+            f"gamma_Q: unknown parameter (allowed: {ALLOWED_PARAMS})",
         ),
         (
             {"n": np.zeros((3, 3))},
-            "invalid parameters: n (coupling matrix): coupling matrix must have shape (4, 3) "
-            "(legs x modes), got (3, 3)",
+            "n (coupling matrix) = array([[0., 0., 0.], [0., 0., 0.], [0., 0., 0.]]): "
+            "allowed shape (4, 3) (legs x modes), not (3, 3)",
         ),
         (
             {"n": [[math.nan] * 3] * 4},
-            "invalid parameters: n (coupling matrix): coupling matrix entries must be finite",
+            "n (coupling matrix) = [[nan, nan, nan], [nan, nan, nan], [nan,… (68 characters): "
+            "allowed finite entries",
         ),
         ({"init": np.zeros(5)}, f"init: shape (5,) not allowed; {INIT_SHAPES}"),
-        ({"init": [math.nan] * 4}, "init: values must be finite"),
-        ({"init": "upright"}, "init = 'upright': allowed 'random', a phase, or an array"),
-        ({"seed": -1}, "seed = -1: allowed an integer in [0, 2**64)"),
+        ({"init": [math.nan] * 4}, "init = nan: allowed finite values"),
+        ({"init": "upright"}, "init = 'upright': allowed 'random', 'stance', a phase, or an array"),
+        ({"seed": -1}, "seed = -1: allowed an integer 0 <= seed <= 2**64 - 1"),
         ({"record": "some"}, "record = 'some': allowed 'window', 'all', 'none', or a time span"),
         ({"record": 20.0}, "record = 20.0: allowed a span 0 < record <= t_end = 10.0"),
         ({"record": -1.0}, "record = -1.0: allowed a finite number > 0"),
         ({"record_every": 0}, "record_every = 0: allowed an integer >= 1"),
         ({"record_every": 1.5}, "record_every = 1.5: allowed an integer >= 1"),
-        ({"capacity": -1}, "capacity = -1: allowed an integer in [0, 1000000]"),
-        ({"capacity": 2_000_000}, "capacity = 2000000: allowed an integer in [0, 1000000]"),
-        ({"capacity": 2.5}, "capacity = 2.5: allowed an integer in [0, 1000000]"),
+        ({"capacity": -1}, "capacity = -1: allowed an integer 0 <= capacity <= 1000000"),
+        (
+            {"capacity": 2_000_000},
+            "capacity = 2000000: allowed an integer 0 <= capacity <= 1000000",
+        ),
+        ({"capacity": 2.5}, "capacity = 2.5: allowed an integer 0 <= capacity <= 1000000"),
         (
             {"gamma_T": 0.0},
             "gamma_T = 0.0: method 'euler' is unstable at every dt on an undamped mode; "
@@ -126,7 +130,7 @@ def test_step_stability_limit(method, limit, bad, good):
         match=rf"dt = {bad}: allowed dt < {limit:g} for method '{method}' \(stability limit of mode B",
     ):
         gm.simulate("horse", 1.5, dt=bad, t_end=bad * 100, method=method, window=bad * 10)
-    gm.simulate("horse", 1.5, dt=good, t_end=good * 100, method=method, window=good * 10)
+    gm.simulate("horse", 1.0, dt=good, t_end=good * 100, method=method, window=good * 10)
 
 
 def test_rk4_limit_is_wider():
@@ -163,23 +167,29 @@ def test_non_finite_in_ensemble_is_a_status():
 @pytest.mark.parametrize(
     ("args", "kwargs", "message"),
     [
-        (("horse", 1.5), {"n": 0}, "n = 0: allowed an integer >= 1 (the number of trajectories)"),
+        (("horse", 1.5), {"n": 0}, "n = 0: allowed an integer 1 <= n <= 2**32"),
+        (("horse", 1.5), {"n": 2.0}, "n = 2.0: allowed an integer 1 <= n <= 2**32"),
+        (("horse", 1.5), {"n": True}, "n = True: allowed an integer 1 <= n <= 2**32"),
         (
-            ("horse", 1.5),
-            {"n": 2.0},
-            "n = 2.0: allowed an integer >= 1 (the number of trajectories)",
+            ("horse", [1.0, 2.0]),
+            {"n": 3},
+            "omega = [1.0, 2.0]: allowed one omega for all trajectories, or one per trajectory (3)",
         ),
-        (("horse", [1.0, 2.0]), {"n": 3}, "omega: got 2 entries for n = 3 trajectories"),
-        ((["horse", "camel"], 1.5), {"n": 3}, "model: got 2 entries for n = 3 trajectories"),
+        (
+            (["horse", "camel"], 1.5),
+            {"n": 3},
+            "model = ['horse', 'camel']: allowed one model for all trajectories, or one per "
+            "trajectory (3)",
+        ),
         (
             ("horse", 1.5),
             {"n": 2, "first_id": 2**32 - 1},
-            "first_id = 4294967295: ids first_id..first_id+n must fit in 32 bits",
+            "first_id = 4294967295: allowed an integer 0 <= first_id <= 4294967294",
         ),
         (
             ("horse", 1.5),
             {"n": 2, "first_id": -1},
-            "first_id = -1: ids first_id..first_id+n must fit in 32 bits",
+            "first_id = -1: allowed an integer 0 <= first_id <= 4294967294",
         ),
         (("horse", 1.5), {"n": 2, "chunk": 0}, "chunk = 0: allowed an integer >= 1"),
         ((3.0, 1.5), {"n": 2}, "model = 3.0: expected a preset name or a Params"),
@@ -216,12 +226,10 @@ def test_every_bad_parameter_is_named_at_once():
     # Several problems in one call: each is reported, in order, "; " apart.
     with pytest.raises(ConfigError) as info:
         gm.Params(gamma_Q=1.0, k_B=-1.0, sigma=-2.0)
-    msg = str(info.value)
-    assert msg.startswith("invalid parameters: ")
-    parts = msg.removeprefix("invalid parameters: ").split("; ")
+    parts = str(info.value).split("; ")
     assert len(parts) == 3
-    assert parts[0] == "k_B = -1.0: Input should be greater than 0"
-    assert parts[1] == "sigma = -2.0: Input should be greater than or equal to 0"
+    assert parts[0] == "k_B = -1.0: allowed a finite number > 0"
+    assert parts[1] == "sigma = -2.0: allowed a finite number >= 0"
     assert parts[2].startswith("gamma_Q: unknown parameter (allowed: g, gamma_P")
 
 
@@ -234,7 +242,7 @@ def test_interrupted_says_so():
 def test_errors_after_the_coupling_and_every_unknown_name_are_kept():
     with pytest.raises(ConfigError) as info:
         gm.Params(n=np.zeros((3, 3)), gamma_Q=1.0, k_Z=2.0)
-    parts = str(info.value).removeprefix("invalid parameters: ").split("; ")
-    assert parts[0].startswith("n (coupling matrix): coupling matrix must have shape (4, 3)")
+    parts = str(info.value).split("; ")
+    assert parts[0].endswith(": allowed shape (4, 3) (legs x modes), not (3, 3)")
     assert parts[1].startswith("gamma_Q: unknown parameter")
     assert parts[2].startswith("k_Z: unknown parameter")

@@ -11,18 +11,89 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sys
 from pathlib import Path
 from typing import Any
 
 import click
 
+from .checks import MissingExtra, refuse, show
 from .model import LEGS, PRESETS, ConfigError, Params
 from .result import IntegrationError
 from .schedule import Schedule
+from .simulate import INITS, METHODS
 
-METHOD_CHOICE = click.Choice(["euler", "heun", "rk4"])
-PRESET_CHOICE = click.Choice(sorted(PRESETS))
+REPORT = "https://github.com/gaitmodes/gaitmodes/issues"
+"""Where internal errors are to be reported."""
+MAX_SET_CHARS = 10_000
+"""The longest VALUE a ``--set NAME=VALUE`` may have."""
+PLOT_FORMATS = (".png", ".svg", ".pdf")
+
+
+class _Choice(click.Choice):
+    """A choice whose refusal reads ``VALUE: allowed A, B, C``."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if value in self.choices:
+            return value
+        self.fail(f"{show(value)}: allowed {', '.join(map(repr, self.choices))}", param, ctx)
+
+
+class _Number(click.ParamType):
+    """A float (``real``) or an int (``count``) whose refusal reads ``VALUE: allowed …``."""
+
+    def __init__(self, kind: type) -> None:
+        self.kind = kind
+        self.name = "float" if kind is float else "integer"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, self.kind) and not isinstance(value, bool):
+            return value
+        try:
+            return self.kind(value)
+        except (TypeError, ValueError):
+            self.fail(
+                f"{show(value)}: allowed {'a number' if self.kind is float else 'an integer'}"
+            )
+
+
+REAL = _Number(float)
+COUNT = _Number(int)
+METHOD_CHOICE = _Choice(list(METHODS))
+PRESET_CHOICE = _Choice(sorted(PRESETS))
+
+
+def _cli_name(message: str, ctx: click.Context) -> str:
+    """``t_end = …`` → ``--t-end = …`` where the API's name is one of this command's options."""
+    name, sep, rest = message.partition(" = ")
+    base, _, suffix = name.partition(" (")
+    if not sep or " " in base:
+        return message
+    for param in ctx.command.params:
+        if param.name == base and isinstance(param, click.Option):
+            base = param.opts[0]
+            return f"{base}{' (' + suffix if suffix else ''}{sep}{rest}"
+    return message
+
+
+def _fail(code: int, message: str) -> None:
+    click.echo(" ".join(message.split("\n")), err=True)
+    sys.exit(code)
+
+
+class _Command(click.Command):
+    """Maps the package's errors to one line and the brief's exit codes."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except ConfigError as exc:
+            _fail(2, f"error: {_cli_name(str(exc), ctx)}")
+        except IntegrationError as exc:
+            _fail(1, f"error: {exc}")
+        except MissingExtra as exc:
+            _fail(3, f"error: {exc}")
 
 
 def parse_omega(text: str) -> float | Schedule:
@@ -32,16 +103,14 @@ def parse_omega(text: str) -> float | Schedule:
         try:
             return float(text)
         except ValueError:
-            raise ConfigError(
-                f"--omega {text!r}: expected a number or knots 't:omega,t:omega,...'"
-            ) from None
+            raise refuse("--omega", text, "a number or knots 't:omega,t:omega,...'") from None
     knots = []
     for part in text.split(","):
         try:
             t, w = part.split(":")
             knots.append((float(t), float(w)))
         except ValueError:
-            raise ConfigError(f"--omega: knot {part!r} is not 't:omega'") from None
+            raise refuse("--omega", text, f"knots 't:omega,...' (not {show(part)})") from None
     return Schedule(knots)
 
 
@@ -51,27 +120,58 @@ def parse_sets(items: tuple[str, ...]) -> dict[str, Any]:
     names = Params.field_names()
     for item in items:
         if "=" not in item:
-            raise ConfigError(f"--set {item!r}: expected NAME=VALUE")
+            raise refuse("--set", item, "NAME=VALUE")
         key, value = (s.strip() for s in item.split("=", 1))
         if key not in names:
-            raise ConfigError(f"--set {key}: unknown parameter (allowed: {', '.join(names)})")
+            raise refuse("--set NAME", key, f"one of {', '.join(names)}")
+        if len(value) > MAX_SET_CHARS:
+            raise refuse(f"--set {key}", value, f"a value of at most {MAX_SET_CHARS} characters")
         try:
             out[key] = json.loads(value) if key == "n" else float(value)
-        except ValueError:
-            raise ConfigError(f"--set {key}={value!r}: not a number (n takes JSON)") from None
+        except (ValueError, RecursionError):
+            what = "a 4x3 JSON matrix" if key == "n" else "a number"
+            raise refuse(f"--set {key}", value, what) from None
     return out
 
 
 def parse_init(text: str) -> Any:
-    """``random``, ``stance`` (all phases 3π/2) or a phase in radians."""
-    if text == "random":
-        return "random"
-    if text == "stance":
-        return 1.5 * math.pi
+    """A name of :data:`~gaitmodes.simulate.INITS` or a phase in radians."""
+    if text in INITS:
+        return text
     try:
         return float(text)
     except ValueError:
-        raise ConfigError(f"--init {text!r}: allowed 'random', 'stance', or a phase") from None
+        raise refuse("--init", text, f"{', '.join(map(repr, INITS))}, or a phase") from None
+
+
+def plot_target(option: str, path: str | None) -> str | None:
+    """Check a figure's path before any work: its folder, and the format from its suffix.
+
+    A path without a suffix gets ``.png``; the path returned is the file written.
+    """
+    if path is None:
+        return None
+    target = Path(path)
+    if target.suffix == "":
+        target = target.with_name(target.name + ".png")
+    if target.suffix.lower() not in PLOT_FORMATS:
+        raise refuse(option, path, f"a file ending in {', '.join(PLOT_FORMATS)}")
+    folder = target.parent
+    if not folder.is_dir():
+        raise refuse(option, path, f"a file in an existing folder ({show(str(folder))} is not one)")
+    if not os.access(folder, os.W_OK):
+        raise refuse(option, path, f"a file in a folder you can write ({show(str(folder))})")
+    if target.is_dir():
+        raise refuse(option, path, "a file name (this is a folder)")
+    return str(target)
+
+
+def _write_figure(option: str, path: str, draw: Any) -> None:
+    """Draw and save a figure; a failure to write names the option."""
+    try:
+        draw(path)
+    except OSError as exc:
+        raise refuse(option, path, f"a path that can be written ({exc.strerror or exc})") from None
 
 
 def _clean(v: Any) -> Any:
@@ -93,18 +193,34 @@ def _fmt(xs: Any, nd: int = 2) -> str:
 
 
 class _Main(click.Group):
-    def invoke(self, ctx: click.Context) -> Any:
+    """The command group: usage errors in one line, internal errors as exit 70."""
+
+    command_class = _Command
+
+    def main(self, *args: Any, **kwargs: Any) -> Any:  # type: ignore[override]
+        kwargs["standalone_mode"] = False
         try:
-            return super().invoke(ctx)
-        except ConfigError as exc:
-            click.echo(f"Error: {exc}", err=True)
-            ctx.exit(2)
-        except IntegrationError as exc:
-            click.echo(f"Error: {exc}", err=True)
-            ctx.exit(1)
-        except KeyboardInterrupt:
-            click.echo("interrupted", err=True)
-            ctx.exit(130)
+            rv = super().main(*args, **kwargs)
+        except click.exceptions.BadParameter as exc:
+            name = exc.param.opts[0] if isinstance(exc.param, click.Option) else exc.param_hint
+            name = name or (exc.param.name if exc.param else "value")
+            _fail(2, f"error: {name} = {exc.message}")
+        except click.exceptions.UsageError as exc:
+            cmd = exc.ctx.command_path if exc.ctx else "gaitmodes"
+            _fail(2, f"error: {exc.format_message()} (see '{cmd} --help')")
+        except (KeyboardInterrupt, click.exceptions.Abort):
+            _fail(130, "interrupted")
+        except click.exceptions.ClickException as exc:
+            _fail(exc.exit_code, f"error: {exc.format_message()}")
+        except Exception as exc:
+            if os.environ.get("GAITMODES_TRACEBACK"):
+                raise
+            _fail(
+                70,
+                f"internal error: {type(exc).__name__}: {show(str(exc))}; please report it at "
+                f"{REPORT} with the command line (GAITMODES_TRACEBACK=1 shows the traceback)",
+            )
+        sys.exit(rv if isinstance(rv, int) else 0)
 
 
 @click.group(cls=_Main)
@@ -118,13 +234,13 @@ def common_options(f: Any) -> Any:
     opts = [
         click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True),
         click.option("--omega", default="1.5", show_default=True, help="number or knots t:w,t:w"),
-        click.option("--t-end", type=float, default=10_000.0, show_default=True),
-        click.option("--dt", type=float, default=0.01, show_default=True),
-        click.option("--sigma", type=float, default=None, help="noise intensity (default 0)"),
-        click.option("--seed", type=int, default=0, show_default=True),
+        click.option("--t-end", type=REAL, default=10_000.0, show_default=True),
+        click.option("--dt", type=REAL, default=0.01, show_default=True),
+        click.option("--sigma", type=REAL, default=None, help="noise intensity (default 0)"),
+        click.option("--seed", type=COUNT, default=0, show_default=True),
         click.option(
             "--window",
-            type=float,
+            type=REAL,
             default=None,
             help="analyse the last W time units [default: 300]",
         ),
@@ -165,7 +281,7 @@ def _overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
 @common_options
 @click.option("--plot", type=click.Path(dir_okay=False), help="footfall diagram (.png/.svg/.pdf)")
 @click.option(
-    "--plot-span", type=float, default=30.0, show_default=True, help="time span drawn, at the end"
+    "--plot-span", type=REAL, default=30.0, show_default=True, help="time span drawn, at the end"
 )
 def simulate(
     preset: str,
@@ -185,6 +301,7 @@ def simulate(
     """Integrate one run and report its gait over the last WINDOW time units."""
     from .simulate import simulate as run
 
+    plot = plot_target("--plot", plot)
     sim = run(
         preset,
         parse_omega(omega),
@@ -197,14 +314,18 @@ def simulate(
         record="window" if plot else "none",
         **_overrides(sigma, sets),
     )
+    d = sim.to_dict()
     if plot:
         from .plot import save_footfall
 
         t1 = sim.spec.t_end
-        save_footfall(sim, plot, window=(t1 - min(plot_span, sim.spec.window), t1))
-    d = sim.to_dict()
+        span = (t1 - min(plot_span, sim.spec.window), t1)
+        if as_json:  # the results first: a figure that fails never loses them
+            _emit_json({**d, "plot": plot})
+        _write_figure("--plot", plot, lambda p: save_footfall(sim, p, window=span))
     if as_json:
-        _emit_json(d)
+        if not plot:
+            _emit_json(d)
         return
     g = sim.gait
     from rich.console import Console
@@ -233,8 +354,8 @@ def simulate(
 
 @main.command()
 @common_options
-@click.option("--n", "n", type=int, default=4096, show_default=True, help="trajectories")
-@click.option("--threads", type=int, default=0, show_default=True, help="0: all cores")
+@click.option("--n", "n", type=COUNT, default=4096, show_default=True, help="trajectories")
+@click.option("--threads", type=COUNT, default=0, show_default=True, help="0: all cores")
 @click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
 @click.option(
     "--partial",
@@ -323,15 +444,15 @@ def ensemble(
 
 @main.command()
 @click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
-@click.option("--sigma", type=float, default=None, help="noise intensity [default: 0.01]")
-@click.option("--seed", type=int, default=1, show_default=True)
-@click.option("--rate", type=float, default=1e-4, show_default=True, help="dω/dt of the sweep")
-@click.option("--omega-min", type=float, default=0.35, show_default=True)
-@click.option("--omega-max", type=float, default=3.0, show_default=True)
-@click.option("--dt", type=float, default=0.01, show_default=True)
+@click.option("--sigma", type=REAL, default=None, help="noise intensity [default: 0.01]")
+@click.option("--seed", type=COUNT, default=1, show_default=True)
+@click.option("--rate", type=REAL, default=1e-4, show_default=True, help="dω/dt of the sweep")
+@click.option("--omega-min", type=REAL, default=0.35, show_default=True)
+@click.option("--omega-max", type=REAL, default=3.0, show_default=True)
+@click.option("--dt", type=REAL, default=0.01, show_default=True)
 @click.option("--method", type=METHOD_CHOICE, default="euler", show_default=True)
-@click.option("--width", type=float, default=200.0, show_default=True, help="analysis window")
-@click.option("--step", type=float, default=100.0, show_default=True, help="window spacing")
+@click.option("--width", type=REAL, default=200.0, show_default=True, help="analysis window")
+@click.option("--step", type=REAL, default=100.0, show_default=True, help="window spacing")
 @click.option("--init", "init", default="stance", show_default=True, help="as for simulate")
 @click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
@@ -355,6 +476,7 @@ def hysteresis(
     """One up-and-down ω sweep: the gait along it and where it changes."""
     from .hysteresis import hysteresis as run
 
+    plot = plot_target("--plot", plot)
     over = parse_sets(sets)
     # --sigma wins over --set sigma=, as for simulate; 0.01 if neither is given.
     set_sigma = over.pop("sigma", 0.01)
@@ -374,14 +496,18 @@ def hysteresis(
         record_every=10 if plot else None,
         **over,
     )
-    if plot:
-        from .plot import save, sweep_figure
-
-        stem, ext = plot.rsplit(".", 1) if "." in plot else (plot, "png")
-        save(sweep_figure(sweep, sweep.result[0]), stem, (f".{ext}",))
     d = {**sweep.to_dict(), "dt": dt, "method": method, "rate": rate}
+    if plot:
+        d["plot"] = plot
     if as_json:
         _emit_json(d)
+    if plot:
+        from .plot import save_figure, sweep_figure
+
+        _write_figure(
+            "--plot", plot, lambda p: save_figure(sweep_figure(sweep, sweep.result[0]), p)
+        )
+    if as_json:
         return
     click.echo(
         f"{sweep.params.label()}: ω {omega_min:g} → {omega_max:g} → {omega_min:g} at rate "
@@ -414,9 +540,9 @@ def reproduce(out: str, quick: bool, progress: bool | None) -> None:
 @click.argument("spec_file", metavar="SPEC.toml", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", type=click.Path(file_okay=False), default="sweep", show_default=True)
 @click.option("--scheduler", help="address of a dask.distributed scheduler (tcp://host:8786)")
-@click.option("--workers", type=int, help="start a local dask.distributed cluster of N workers")
+@click.option("--workers", type=COUNT, help="start a local dask.distributed cluster of N workers")
 @click.option("--resume", is_flag=True, help="finish a stopped sweep; recompute nothing stored")
-@click.option("--threads", type=int, default=0, show_default=True, help="engine threads (local)")
+@click.option("--threads", type=COUNT, default=0, show_default=True, help="engine threads (local)")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option("--plot", type=click.Path(dir_okay=False), help="gait map (.png/.svg)")
 @click.option(
@@ -452,7 +578,9 @@ def sweep(
     from .sweeps import sweep as run
 
     if scheduler and workers:
-        raise ConfigError("--scheduler and --workers: give one or the other")
+        raise refuse("--workers", workers, "no --workers with --scheduler (give one or the other)")
+    plot = plot_target("--plot", plot)
+    hildebrand = plot_target("--hildebrand", hildebrand)
     spec = load_spec(spec_file)
     show = sys.stderr.isatty() if progress is None else progress
     ds = run(
@@ -475,22 +603,27 @@ def sweep(
         "spec_digest": spec.digest(),
     }
     if plot:
-        from .plot import gait_map_1d, gait_map_2d, save
-
-        axes = [k for k in spec.axes() if len(spec.axes()[k]) > 1]
-        fig = gait_map_2d(ds, axes[0], axes[1]) if len(axes) >= 2 else gait_map_1d(ds, axes[0])
-        stem, ext = plot.rsplit(".", 1) if "." in plot else (plot, "png")
-        save(fig, stem, (f".{ext}",))
         summary["plot"] = plot
     if hildebrand:
-        from .plot import hildebrand as hildebrand_plot
-        from .plot import save
-
-        stem, ext = hildebrand.rsplit(".", 1) if "." in hildebrand else (hildebrand, "png")
-        save(hildebrand_plot(ds), stem, (f".{ext}",))
         summary["hildebrand"] = hildebrand
     if as_json:
         _emit_json(summary)
+    if plot:
+        from .plot import gait_map_1d, gait_map_2d, save_figure
+
+        axes = [k for k in spec.axes() if len(spec.axes()[k]) > 1]
+
+        def draw_map(path: str) -> None:
+            fig = gait_map_2d(ds, axes[0], axes[1]) if len(axes) >= 2 else gait_map_1d(ds, axes[0])
+            save_figure(fig, path)
+
+        _write_figure("--plot", plot, draw_map)
+    if hildebrand:
+        from .plot import hildebrand as hildebrand_plot
+        from .plot import save_figure
+
+        _write_figure("--hildebrand", hildebrand, lambda p: save_figure(hildebrand_plot(ds), p))
+    if as_json:
         return
     click.echo(f"{summary['n_runs']} runs -> {summary['out']}")
     for g, n in summary["gaits"].items():
@@ -499,7 +632,7 @@ def sweep(
 
 @main.command()
 @click.option("--out", type=click.Path(file_okay=False), default="demo", show_default=True)
-@click.option("--t-end", type=float, default=10_000.0, show_default=True)
+@click.option("--t-end", type=REAL, default=10_000.0, show_default=True)
 def demo(out: str, t_end: float) -> None:
     """The horse at ω = 0.7, 1.5, 3.0: footfall diagrams and a summary."""
     from .plot import save_footfall
@@ -509,7 +642,7 @@ def demo(out: str, t_end: float) -> None:
     path.mkdir(parents=True, exist_ok=True)
     summary = []
     for omega in (0.7, 1.5, 3.0):
-        sim = run("horse", omega, t_end=t_end, window=300.0, seed=1)
+        sim = run("horse", omega, t_end=t_end, seed=1)
         stem = path / f"horse_omega{omega:g}"
         for ext in (".png", ".svg"):
             save_footfall(sim, str(stem) + ext, window=(sim.spec.t_end - 30.0, sim.spec.t_end))

@@ -22,11 +22,12 @@ from typing import Any
 
 import numpy as np
 
+from .checks import count, real
 from .gait import GaitSummary, gait_along
-from .model import ConfigError, Params, as_params
+from .model import Params, as_params
 from .result import Ensemble, Simulation
 from .schedule import Schedule
-from .simulate import ensemble
+from .simulate import MAX_CAPACITY, ensemble
 
 __all__ = ["Sweep", "Transition", "find_transitions", "hysteresis"]
 
@@ -215,16 +216,23 @@ def hysteresis(
     >>> [(x.direction, x.from_gait, x.to_gait) for x in s.transitions][:2]
     [('up', 'walk', 'trot'), ('up', 'trot', 'bound')]
     """
+    sigma = real("sigma", sigma, low=0.0)
     params = as_params(model, {**overrides, "sigma": sigma})
+    omega_min = real("omega_min", omega_min, low=0.0)
+    omega_max = real("omega_max", omega_max, low=omega_min, low_open=True)
+    dt = real("dt", dt, low=0.0, low_open=True)
+    # Every footfall of the sweep is kept: at most MAX_CAPACITY per leg.
+    footfalls = 2 * (omega_max - omega_min) * (omega_max + 2.0) / (2 * math.pi) * 1.2
+    slowest = footfalls / (MAX_CAPACITY - 64)
+    rate = real("rate", rate, low=slowest)
     sched = Schedule.up_down(omega_min, omega_max, rate)
     t_turn = float(sched.times[1])
     t_end = float(sched.times[-1])
     # A whole number of steps: round the end of the sweep to the step.
     t_end = round(t_end / dt) * dt
-    if not (isinstance(seeds, int) and seeds >= 1):
-        raise ConfigError(f"seeds = {seeds!r}: allowed an integer >= 1")
-    if not (width > 0 and step > 0 and width < t_turn):
-        raise ConfigError(f"width = {width}, step = {step}: allowed 0 < width < {t_turn}, step > 0")
+    seeds = count("seeds", seeds, low=1)
+    width = real("width", width, low=0.0, low_open=True, high=t_turn, high_open=True)
+    step = real("step", step, low=0.0, low_open=True)
     capacity = math.ceil(t_end * (omega_max + 2.0) / (2 * math.pi) * 1.2) + 64
     ens = ensemble(
         params,

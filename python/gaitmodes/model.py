@@ -55,19 +55,41 @@ class ConfigError(ValueError):
     """Invalid user input; the message names the parameter and the allowed range."""
 
 
-def _format_validation(exc: ValidationError, where: str) -> str:
+def _allowed(err: Any, name: str) -> str:
+    """Pydantic's error as the range the user may set: the field's bounds."""
+    if err["type"] not in (
+        "greater_than_equal",
+        "greater_than",
+        "finite_number",
+        "float_type",
+        "float_parsing",
+    ):
+        return str(err["msg"]).removeprefix("Value error, ")
+    bounds = []
+    field = Params.model_fields.get(name)
+    for m in field.metadata if field is not None else ():
+        for attr, op in (("ge", ">="), ("gt", ">")):
+            if getattr(m, attr, None) is not None:
+                bounds.append(f" {op} {getattr(m, attr):g}")
+    return "a finite number" + "".join(bounds)
+
+
+def _format_validation(exc: ValidationError) -> str:
+    """Every error, each as ``NAME = VALUE: allowed …``, on one line."""
+    from .checks import show, trim
+
     lines = []
     for err in exc.errors():
-        loc = ".".join(str(p) for p in err["loc"]) or where
+        loc = str(err["loc"][0]) if err["loc"] else "parameters"
         if err["type"] == "extra_forbidden":
-            lines.append(f"{loc}: unknown parameter (allowed: {', '.join(Params.field_names())})")
-            continue
-        msg = err["msg"].removeprefix("Value error, ")
-        if loc == "n":
-            lines.append(f"n (coupling matrix): {msg}")
-            continue
-        lines.append(f"{loc} = {err.get('input')!r}: {msg}")
-    return f"invalid {where}: " + "; ".join(lines)
+            names = ", ".join(Params.field_names())
+            lines.append(f"{trim(loc)}: unknown parameter (allowed: {names})")
+        elif loc == "n":
+            msg = str(err["msg"]).removeprefix("Value error, ")
+            lines.append(f"n (coupling matrix) = {show(err.get('input'))}: {msg}")
+        else:
+            lines.append(f"{loc} = {show(err.get('input'))}: allowed {_allowed(err, loc)}")
+    return "; ".join(lines)
 
 
 class Params(BaseModel):
@@ -95,10 +117,10 @@ class Params(BaseModel):
     >>> Params(k_B=-1.0)
     Traceback (most recent call last):
     ...
-    gaitmodes.model.ConfigError: invalid parameters: k_B = -1.0: Input should be greater than 0
+    gaitmodes.model.ConfigError: k_B = -1.0: allowed a finite number > 0
     """
 
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
     g: float = 0.5
     gamma_P: float = Field(2.0, ge=0)
@@ -119,18 +141,22 @@ class Params(BaseModel):
         try:
             super().__init__(**data)
         except ValidationError as exc:
-            raise ConfigError(_format_validation(exc, "parameters")) from None
+            raise ConfigError(_format_validation(exc)) from None
 
     @field_validator("n", mode="before")
     @classmethod
     def _coupling_shape(cls, v: Any) -> Any:
-        arr = np.asarray(v, dtype=float)
+        try:
+            arr = np.asarray(v)
+        except (TypeError, ValueError):
+            raise ValueError("allowed a 4x3 matrix of numbers (legs x modes)") from None
+        if arr.dtype.kind not in "iuf":
+            raise ValueError("allowed a 4x3 matrix of numbers (legs x modes)")
+        arr = arr.astype(float)
         if arr.shape != (4, 3):
-            raise ValueError(
-                f"coupling matrix must have shape (4, 3) (legs x modes), got {arr.shape}"
-            )
+            raise ValueError(f"allowed shape (4, 3) (legs x modes), not {arr.shape}")
         if not np.all(np.isfinite(arr)):
-            raise ValueError("coupling matrix entries must be finite")
+            raise ValueError("allowed finite entries")
         return tuple(tuple(float(x) for x in row) for row in arr)
 
     @classmethod

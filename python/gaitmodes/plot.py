@@ -231,13 +231,20 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
 
 def save(fig: Figure, stem: str, formats: tuple[str, ...] = (".png", ".svg")) -> list[str]:
     """Save a figure in several formats and close it; returns the paths."""
-    plt = _pyplot()
-    paths = []
-    for ext in formats:
-        fig.savefig(stem + ext, dpi=130)
-        paths.append(stem + ext)
-    plt.close(fig)
+    paths = [stem + ext for ext in formats]
+    for path in paths:
+        fig.savefig(path, dpi=130)
+    _pyplot().close(fig)
     return paths
+
+
+def save_figure(fig: Figure, path: str) -> str:
+    """Save a figure to ``path`` (format from the suffix) and close it."""
+    try:
+        fig.savefig(path, dpi=130)
+    finally:
+        _pyplot().close(fig)
+    return path
 
 
 def _gait_colors() -> dict[str, Any]:

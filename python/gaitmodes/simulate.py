@@ -7,6 +7,7 @@ runs the time loop with the GIL released and the batch spread over cores.
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -14,13 +15,20 @@ from typing import Any
 import numpy as np
 
 from . import _engine
+from .checks import count, max_threads, real, refuse
 from .model import ConfigError, Params, as_params
 from .result import Ensemble, Simulation
 from .schedule import Schedule, as_schedule
 
-__all__ = ["METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulate"]
+__all__ = ["INITS", "METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulate"]
 
 METHODS = ("euler", "heun", "rk4")
+INITS: dict[str, float | None] = {"random": None, "stance": 1.5 * math.pi}
+"""Named initial states: random phases from (seed, id), or every leg at 3π/2."""
+MAX_OMEGA_DT = 0.5
+"""The largest ω·dt allowed: a stride (2π/ω) of at least 4π ≈ 12.6 steps."""
+MAX_TRAJECTORIES = 2**32
+"""Trajectory ids are 32 bits (they key the noise)."""
 MAX_CAPACITY = 1_000_000
 DEFAULT_WINDOW = 300.0
 """Analysis window used when none is given (clipped to the run length)."""
@@ -51,19 +59,38 @@ class RunSpec:
     seed: int
 
     @property
+    def n_records(self) -> int:
+        """Recorded states per trajectory."""
+        if self.record_start_step is None:
+            return 0
+        return (self.n_steps - self.record_start_step) // self.record_every + 1
+
+    @property
     def window_span(self) -> tuple[float, float]:
         """The analysis window ``(t0, t1)``."""
         return (self.window_start_step * self.dt, self.n_steps * self.dt)
 
 
 def _positive(name: str, value: Any) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError):
-        raise ConfigError(f"{name} = {value!r}: must be a number") from None
-    if not math.isfinite(v) or v <= 0:
-        raise ConfigError(f"{name} = {v}: allowed a finite number > 0")
-    return v
+    return real(name, value, low=0.0, low_open=True)
+
+
+def check_omega(schedules: Sequence[Schedule], dt: float) -> None:
+    """Refuse ω < 0, and ω·dt > :data:`MAX_OMEGA_DT`, at any knot of any schedule."""
+    w_max = MAX_OMEGA_DT / dt
+    for s in schedules:
+        for j, (_, w) in enumerate(s.knots):
+            if 0.0 <= w <= w_max:
+                continue
+            name = "omega" if len(s.knots) == 1 else f"omega (knot {j})"
+            if w < 0:
+                raise refuse(name, w, "omega >= 0 (a leg frequency)")
+            raise refuse(
+                name,
+                w,
+                f"omega <= {w_max:g} at dt = {dt:g} (omega*dt <= {MAX_OMEGA_DT}, about a "
+                "dozen steps per stride); lower dt for a faster omega",
+            )
 
 
 def run_spec(
@@ -80,27 +107,24 @@ def run_spec(
     schedules: Sequence[Schedule],
 ) -> RunSpec:
     """Check run settings against the parameters and build a :class:`RunSpec`."""
-    if method not in METHODS:
-        raise ConfigError(f"method = {method!r}: allowed {', '.join(map(repr, METHODS))}")
+    if not isinstance(method, str) or method not in METHODS:
+        raise refuse("method", method, ", ".join(map(repr, METHODS)))
     dt = _positive("dt", dt)
     t_end = _positive("t_end", t_end)
     n_steps = round(t_end / dt)
     if n_steps < 1 or abs(n_steps * dt - t_end) > 1e-9 * max(1.0, t_end):
         raise ConfigError(f"t_end = {t_end}: must be a whole number of steps dt = {dt}")
     if n_steps > 2**53:
-        raise ConfigError(f"t_end / dt = {n_steps}: allowed at most 2**53 steps")
+        raise refuse("t_end", t_end, f"t_end / dt <= 2**53 steps (dt = {dt:g})")
     window = min(DEFAULT_WINDOW, t_end) if window is None else _positive("window", window)
     if window > t_end + 1e-12:
         raise ConfigError(f"window = {window}: allowed 0 < window <= t_end = {t_end}")
     w_steps = min(n_steps, round(window / dt))
     w_start = n_steps - max(w_steps, 1)
-    if int(record_every) != record_every or record_every < 1:
-        raise ConfigError(f"record_every = {record_every}: allowed an integer >= 1")
+    record_every = count("record_every", record_every, low=1)
     if isinstance(record, str):
         if record not in ("window", "all", "none"):
-            raise ConfigError(
-                f"record = {record!r}: allowed 'window', 'all', 'none', or a time span"
-            )
+            raise refuse("record", record, "'window', 'all', 'none', or a time span")
         rec_start = {"window": w_start, "all": 0, "none": None}[record]
     else:
         span = _positive("record", record)
@@ -108,8 +132,7 @@ def run_spec(
             raise ConfigError(f"record = {span}: allowed a span 0 < record <= t_end = {t_end}")
         rec_start = n_steps - min(n_steps, round(span / dt))
         record = f"last {span:g}"
-    if not (isinstance(seed, (int, np.integer)) and 0 <= int(seed) < 2**64):
-        raise ConfigError(f"seed = {seed!r}: allowed an integer in [0, 2**64)")
+    seed = count("seed", seed, low=0, high=2**64 - 1, high_text="2**64 - 1")
     checked = set()  # an ensemble often shares its modes' (gamma, k)
     for p in params:
         if method == "rk4" and p.sigma != 0:
@@ -132,13 +155,13 @@ def run_spec(
                     f"dt = {dt}: allowed dt < {limit:.6g} for method {method!r} "
                     f"(stability limit of mode {mode} with gamma_{mode} = {g}, k_{mode} = {k})"
                 )
+    check_omega(schedules, dt)
     if capacity is None:
         # Touchdowns per leg fit in window * (stride frequency); the body can speed a
         # leg beyond omega, so leave a wide margin. Counts stay exact regardless.
         w_max = max(abs(s.values).max() for s in schedules)
         capacity = math.ceil(window * (w_max + 2.0) / (2 * math.pi) * 1.5) + 16
-    if int(capacity) != capacity or not 0 <= capacity <= MAX_CAPACITY:
-        raise ConfigError(f"capacity = {capacity}: allowed an integer in [0, {MAX_CAPACITY}]")
+    capacity = count("capacity", capacity, low=0, high=MAX_CAPACITY)
     return RunSpec(
         method=method,
         dt=dt,
@@ -155,14 +178,29 @@ def run_spec(
 
 
 def initial_state(init: Any, n: int, seed: int, ids: np.ndarray) -> np.ndarray:
-    """Initial states ``(n, 10)`` from ``"random"``, a phase, or arrays."""
+    """Initial states ``(n, 10)`` from a name of :data:`INITS`, a phase, or arrays.
+
+    Phases may be any finite number: the engine reduces them by 2π exactly.
+    """
     y0 = np.zeros((n, 10))
     if isinstance(init, str):
-        if init != "random":
-            raise ConfigError(f"init = {init!r}: allowed 'random', a phase, or an array")
-        y0[:, :4] = _engine.initial_phases(seed, ids)
+        if init not in INITS:
+            raise refuse("init", init, f"{', '.join(map(repr, INITS))}, a phase, or an array")
+        phase = INITS[init]
+        if phase is None:
+            y0[:, :4] = _engine.initial_phases(seed, ids)
+        else:
+            y0[:, :4] = phase
         return y0
-    arr = np.asarray(init, dtype=float)
+    if isinstance(init, (bool, np.bool_)):
+        raise refuse("init", init, "a name, a phase (a number), or an array of numbers")
+    try:
+        arr = np.asarray(init)
+    except (TypeError, ValueError):
+        raise refuse("init", init, "a phase or an array of numbers (4 or 10 per row)") from None
+    if arr.dtype.kind not in "iuf" or arr.size == 0:
+        raise refuse("init", init, "a phase or an array of numbers (4 or 10 per row)")
+    arr = arr.astype(float)
     if arr.ndim == 0:
         y0[:, :4] = float(arr)
     elif arr.shape in ((4,), (10,)):
@@ -175,7 +213,8 @@ def initial_state(init: Any, n: int, seed: int, ids: np.ndarray) -> np.ndarray:
             f"(4 phases, mu_P, mu_T, mu_B, dmu_P, dmu_T, dmu_B), or ({n}, 4) / ({n}, 10)"
         )
     if not np.all(np.isfinite(y0)):
-        raise ConfigError("init: values must be finite")
+        bad = y0[~np.isfinite(y0)][0]
+        raise refuse("init", float(bad), "finite values")
     return y0
 
 
@@ -224,10 +263,44 @@ def _engine_call(
         raise ConfigError(str(exc)) from None
 
 
+def _check_memory(spec: RunSpec, n: int) -> None:
+    """Refuse a call whose results would not fit in the memory this machine has free."""
+    per_run = 64 * spec.capacity + 80 * spec.n_records + 1024
+    need = per_run * n
+    free = _free_memory()
+    if need <= 0.8 * free:
+        return
+    gb = f"about {need / 1e9:.3g} GB; {free / 1e9:.3g} GB is free here"
+    if 80 * spec.n_records > 64 * spec.capacity and spec.n_records > 1:
+        raise refuse("record", spec.record, f"fewer recorded states (these need {gb})")
+    most = max(1, int(0.8 * free // per_run))
+    raise refuse("n", n, f"n <= {most} in one call here (the results need {gb})")
+
+
+def _free_memory() -> float:
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024
+    except OSError:
+        pass
+    return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+
+
 def _broadcast(value: Any, n: int, name: str, conv: Callable[[Any], Any]) -> list[Any]:
+    if isinstance(value, np.ndarray):
+        if value.ndim == 1:
+            value = list(value)  # one per trajectory
+        elif name == "omega" and value.ndim == 2 and value.shape[1] == 2:
+            value = [tuple(row) for row in value]  # knots of one schedule
+        else:
+            raise refuse(name, value, "a 1-D array, one per trajectory")
     if isinstance(value, (list, tuple)) and len(value) > 0 and not _is_knot_list(value, name):
         if len(value) != n:
-            raise ConfigError(f"{name}: got {len(value)} entries for n = {n} trajectories")
+            raise refuse(
+                name, value, f"one {name} for all trajectories, or one per trajectory ({n})"
+            )
         return [conv(v) for v in value]
     return [conv(value)]
 
@@ -310,8 +383,9 @@ def ensemble(
     -------
     Ensemble
     """
-    if not (isinstance(n, (int, np.integer)) and n >= 1):
-        raise ConfigError(f"n = {n!r}: allowed an integer >= 1 (the number of trajectories)")
+    n = count("n", n, low=1, high=MAX_TRAJECTORIES, high_text="2**32")
+    first_id = count("first_id", first_id, low=0, high=MAX_TRAJECTORIES - n)
+    threads = count("threads", threads, low=0, high=max_threads())
     if "coupling" in overrides:
         # `n` names the trajectory count here; the coupling matrix goes by `coupling`.
         overrides["n"] = overrides.pop("coupling")
@@ -333,14 +407,12 @@ def ensemble(
         params=params,
         schedules=schedules,
     )
-    if not (isinstance(first_id, (int, np.integer)) and 0 <= first_id and first_id + n <= 2**32):
-        raise ConfigError(f"first_id = {first_id!r}: ids first_id..first_id+n must fit in 32 bits")
+    _check_memory(spec, n)
     ids = np.arange(first_id, first_id + n, dtype=np.uint64)
     y0 = initial_state(init, n, spec.seed, ids)
     if chunk is None:
         chunk = n if not progress else max(1, min(n, 256))
-    if int(chunk) != chunk or chunk < 1:
-        raise ConfigError(f"chunk = {chunk!r}: allowed an integer >= 1")
+    chunk = count("chunk", chunk, low=1)
     parts: list[dict[str, np.ndarray]] = []
     bar = _progress_bar(progress, n)
     try:

@@ -91,7 +91,7 @@ class SweepSpec(_Strict):
     @classmethod
     def _preset(cls, v: str) -> str:
         if v not in PRESETS:
-            raise ValueError(f"unknown preset (allowed: {', '.join(sorted(PRESETS))})")
+            raise ValueError(f"allowed one of {', '.join(sorted(PRESETS))}")
         return v
 
     @field_validator("params", "grid", mode="before")
@@ -102,7 +102,7 @@ class SweepSpec(_Strict):
             for k, x in v.items():
                 xs = x if isinstance(x, list) else list(x.values()) if isinstance(x, dict) else [x]
                 if any(isinstance(y, bool) for y in xs):
-                    raise ValueError(f"{k}: values must be numbers, not true or false")
+                    raise ValueError(f"{k}: allowed numbers (not true or false)")
         return v
 
     @field_validator("params")
@@ -112,26 +112,26 @@ class SweepSpec(_Strict):
         allowed = (set(Params.field_names()) - {"n"}) | {"omega"}
         for k in v:
             if k not in allowed:
-                raise ValueError(f"{k}: unknown parameter (allowed: {', '.join(sorted(allowed))})")
+                raise ValueError(f"{k}: allowed one of {', '.join(sorted(allowed))}")
         return v
 
     @field_validator("grid")
     @classmethod
     def _grid(cls, v: dict[str, Any]) -> dict[str, Any]:
         if not v:
-            raise ValueError("needs at least one swept parameter")
+            raise ValueError("allowed at least one swept parameter")
         for k, vals in v.items():
             if k not in GRID_KEYS:
-                raise ValueError(f"{k}: cannot be swept (allowed: {', '.join(GRID_KEYS)})")
+                raise ValueError(f"{k}: allowed a key that can be swept: {', '.join(GRID_KEYS)}")
             if isinstance(vals, list) and not vals:
-                raise ValueError(f"{k}: empty list")
+                raise ValueError(f"{k}: allowed a list of at least one value")
             if k == "preset":
                 if not isinstance(vals, list) or any(x not in PRESETS for x in vals):
                     raise ValueError(
-                        f"preset: a list of preset names ({', '.join(sorted(PRESETS))})"
+                        f"preset: allowed a list of preset names ({', '.join(sorted(PRESETS))})"
                     )
             elif isinstance(vals, list) and any(isinstance(x, str) for x in vals):
-                raise ValueError(f"{k}: values must be numbers")
+                raise ValueError(f"{k}: allowed numbers")
         return v
 
     @model_validator(mode="after")
@@ -143,11 +143,17 @@ class SweepSpec(_Strict):
         if "omega" not in self.grid and "omega" not in self.params:
             raise ValueError("omega: neither swept in [grid] nor set in [params]")
         for preset in self._axes.get("preset", [self.preset]):
-            self._params_of(preset, {})
+            try:
+                self._params_of(preset, {})
+            except ConfigError as exc:
+                raise ValueError(f"params.{exc}") from None
             for k, vals in self._axes.items():
                 if k not in ("preset", "omega"):
                     for v in {min(vals), max(vals)}:
-                        self._params_of(preset, {k: v})
+                        try:
+                            self._params_of(preset, {k: v})
+                        except ConfigError as exc:
+                            raise ValueError(f"grid.{exc}") from None
         return self
 
     def _params_of(self, preset: str, swept: dict[str, float]) -> Params:
@@ -239,19 +245,99 @@ class SweepSpec(_Strict):
         return hashlib.sha256(self.model_dump_json().encode()).hexdigest()[:16]
 
 
-def _line_of(text: str, key: str) -> int | None:
+def _line_of(text: str, key: str, table: str | None = None) -> int | None:
+    inside = table is None
     for n, line in enumerate(text.splitlines(), 1):
-        if re.match(rf"\s*{re.escape(str(key))}\s*=", line) or line.strip() == f"[{key}]":
+        if table is not None and line.strip().startswith("["):
+            inside = line.strip() == f"[{table}]"
+        if line.strip() == f"[{key}]" or (inside and re.match(rf"\s*{re.escape(key)}\s*=", line)):
             return n
     return None
+
+
+GRID_ALLOWED = "a list of numbers, a list of preset names, or { start, stop, num }"
+_BOUNDS = (
+    ("greater than or equal to", ">="),
+    ("greater than", ">"),
+    ("less than or equal to", "<="),
+    ("less than", "<"),
+    ("a valid number", "a number"),
+    ("a valid integer", "an integer"),
+    ("a finite number", "a finite number"),
+)
+
+
+def _allowed_of(err: Any) -> str:
+    msg = str(err["msg"]).removeprefix("Value error, ")
+    if err["type"] == "extra_forbidden":
+        return "no such key (see docs/sweeps.md)"
+    if err["type"] == "missing":
+        return "missing (a required key)"
+    if msg.startswith("Input should be "):
+        msg = msg.removeprefix("Input should be ").split(", unable to")[0]
+        for words, op in _BOUNDS:
+            msg = msg.replace(words, op)
+    return msg
+
+
+def _spec_error(exc: ValidationError, data: dict, text: str, where: str) -> str:
+    """One line per key at fault (a union's alternatives folded into one)."""
+    from .checks import show
+
+    lines: dict[str, str] = {}
+    for err in exc.errors():
+        loc = [str(p) for p in err["loc"]]
+        named = re.match(r"^Value error, (\w+): (.*)$", str(err["msg"]))
+        if loc in (["grid"], ["params"]) and named and named[1] in data.get(loc[0], {}):
+            # A table's validator names the key at fault: report it as that key's.
+            loc = [loc[0], named[1]]
+            err = {**err, "msg": f"Value error, {named[2]}"}
+        value = data.get(loc[0], {}).get(loc[1]) if len(loc) >= 2 else None
+        if loc[:1] == ["grid"] and "Linspace" in loc and isinstance(value, dict):
+            # { start, stop, num }: the range's own error, not the union's.
+            rest = loc[loc.index("Linspace") + 1 :]
+            loc = ["grid", loc[1], *rest]
+            key, value, allowed = ".".join(loc), err.get("input"), _allowed_of(err)
+            if err["type"] == "missing":
+                value = None
+        elif loc[:1] in (["grid"], ["params"]) and len(loc) >= 2:
+            key, value = ".".join(loc[:2]), data.get(loc[0], {}).get(loc[1])
+            allowed = GRID_ALLOWED if loc[0] == "grid" else _allowed_of(err)
+            if err["type"] == "value_error" or loc[0] == "params":
+                allowed = _allowed_of(err)
+        else:
+            loc = [p for p in loc if not p.startswith(("list[", "Linspace"))]
+            key, value = ".".join(loc), err.get("input")
+            allowed = _allowed_of(err)
+        if key in lines:
+            continue
+        line = None
+        if text and loc:
+            table = loc[0] if len(loc) > 1 else None
+            line = _line_of(text, loc[1] if len(loc) > 1 else loc[0], table)
+        at = f" ({where}line {line})" if line else (f" ({where.rstrip(', ')})" if where else "")
+        shown = "" if err["type"] == "missing" or value is None else f" = {show(value)}"
+        if allowed.startswith(f"{loc[-1] if loc else ''}: ") and loc:
+            allowed = allowed.split(": ", 1)[1]
+        lines[key] = (
+            (f"{key}{shown}: " if key else "")
+            + (
+                allowed
+                if allowed.startswith(("allowed", "no such", "neither", "missing")) or not key
+                else f"allowed {allowed}"
+            )
+            + at
+        )
+    return "; ".join(lines.values())
 
 
 def load_spec(source: str | Path | dict) -> SweepSpec:
     """A :class:`SweepSpec` from a TOML file, TOML text, or a dict.
 
-    Errors name the key, its line in the file, and what is allowed.
+    Errors name the key, its value, what is allowed and the key's line in the file.
     """
     text = ""
+    where = ""
     if isinstance(source, dict):
         data = source
     else:
@@ -261,27 +347,24 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
             import tomli as tomllib
         is_text = isinstance(source, str) and ("\n" in source or "=" in source)
         path = None if is_text else Path(source)
-        if path is not None and not path.exists():
-            raise ConfigError(f"spec {source}: no such file")
-        text = path.read_text() if path is not None else str(source)
+        if path is not None and not path.is_file():
+            raise ConfigError(f"SPEC = {source}: allowed a sweep spec file (no such file)")
+        try:
+            text = path.read_text(encoding="utf-8") if path is not None else str(source)
+        except UnicodeDecodeError:
+            raise ConfigError(
+                f"SPEC = {source}: allowed a TOML text file (this one is not UTF-8 text)"
+            ) from None
+        where = f"{path.name}, " if path is not None else ""
         try:
             data = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"spec: not valid TOML: {exc}") from None
+            name = f"SPEC = {source}" if path is not None else "SPEC (TOML text)"
+            raise ConfigError(f"{name}: allowed valid TOML ({exc})") from None
     try:
         return SweepSpec(**data)
     except ValidationError as exc:
-        msgs = []
-        for err in exc.errors():
-            loc = [str(p) for p in err["loc"] if not str(p).startswith(("list[", "Linspace"))]
-            key = ".".join(loc)
-            line = _line_of(text, loc[-1]) if text and loc else None
-            where = f" (line {line})" if line else ""
-            msg = err["msg"].removeprefix("Value error, ")
-            if err["type"] == "extra_forbidden":
-                msg = "unknown key"
-            msgs.append(f"{key}{where}: {msg}" if key else msg)
-        raise ConfigError("invalid sweep spec: " + "; ".join(msgs)) from None
+        raise ConfigError(_spec_error(exc, data, text, where)) from None
 
 
 # ---------------------------------------------------------------------------

@@ -67,8 +67,9 @@ impl Method {
     }
 }
 
-/// The largest step for which `method` is stable on the linear body mode
-/// `μ̈ = -γ μ̇ - k μ`, i.e. `|R(λ dt)| ≤ 1` for both eigenvalues λ.
+/// The step limit of `method` on the linear body mode `μ̈ = -γ μ̇ - k μ`:
+/// the mode decays (`|R(λ dt)| < 1` for both eigenvalues λ) for every
+/// `dt` below it, and `dt` at or above it is refused.
 ///
 /// Returns 0 when no step is stable (an undamped mode under Euler or Heun).
 ///
@@ -97,7 +98,7 @@ pub fn mode_step_limit(method: Method, gamma: f64, k: f64) -> f64 {
         if re >= 0.0 && method != Method::Rk4 {
             return 0.0;
         }
-        let unstable = |h: f64| method.amplification(re * h, im * h) > 1.0 + 1e-12;
+        let unstable = |h: f64| method.amplification(re * h, im * h) > 1.0;
         // Every explicit RK region here lies within |z| < 3: scan, then bisect.
         let h_max = 3.0 / mag;
         let scan = 3000;
@@ -120,7 +121,12 @@ pub fn mode_step_limit(method: Method, gamma: f64, k: f64) -> f64 {
                 lo = mid;
             }
         }
-        limit = limit.min(lo);
+        // |R| = 1 on the boundary itself is not decay (Heun at dt = 0.5 on the
+        // pitch mode keeps |R| = 1, and the legs' forcing grows μ_B), and the
+        // bisection finds the boundary only to rounding: the limit is taken a
+        // relative 1e-12 on the safe side, so that a dt at the documented
+        // limit (0.25, 0.5) is refused.
+        limit = limit.min(lo * (1.0 - 1e-12));
     }
     limit
 }
@@ -252,6 +258,34 @@ mod tests {
         for (g, k) in [(2.0, 3.9), (1.8, 4.0), (4.0, 16.0), (0.5, 1.0)] {
             let h = mode_step_limit(Method::Euler, g, k);
             assert!((h - g / k).abs() < 1e-9, "{g} {k}: {h}");
+        }
+    }
+
+    #[test]
+    fn a_step_at_the_limit_is_refused_and_one_just_below_runs() {
+        // The pitch mode (γ_B = 4, k_B = 16) has exact limits 0.25 (Euler,
+        // γ/k) and 0.5 (Heun: z = −1 ± i√3 gives R(z) = −1). |R| = 1 there
+        // is no decay, so dt at the limit is refused, as documented.
+        let p = Params::horse();
+        for (method, exact) in [(Method::Euler, 0.25), (Method::Heun, 0.5)] {
+            let (limit, x) = step_limit(method, &p);
+            assert_eq!(MODE_NAMES[x], "B");
+            assert!(limit < exact && exact - limit < 1e-9, "{method:?}: {limit}");
+            assert!(
+                check_step(method, &p, exact).is_err(),
+                "{method:?} at {exact}"
+            );
+            assert!(check_step(method, &p, exact * (1.0 - 1e-9)).is_ok());
+        }
+        let (limit, _) = step_limit(Method::Rk4, &p);
+        assert!(check_step(Method::Rk4, &p, limit).is_err());
+        assert!(check_step(Method::Rk4, &p, limit * (1.0 - 1e-9)).is_ok());
+        // Below the limit the mode decays: |R| < 1 at both eigenvalues.
+        for method in [Method::Euler, Method::Heun, Method::Rk4] {
+            let (limit, _) = step_limit(method, &p);
+            let h = limit * (1.0 - 1e-9);
+            let r = (4.0f64 * 16.0 - 4.0 * 4.0).sqrt() / 2.0;
+            assert!(method.amplification(-2.0 * h, r * h) < 1.0);
         }
     }
 

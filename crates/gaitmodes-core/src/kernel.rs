@@ -366,6 +366,30 @@ fn odd(h: f64) -> bool {
     (h * 0.5).floor() * 2.0 != h
 }
 
+/// Whole cycles beyond which an initial phase's cycle count starts at 0:
+/// the event thresholds count half-cycles (2m + 1) in doubles, exact below
+/// 2^53.
+const MAX_INIT_CYCLES: f64 = (1u64 << 50) as f64;
+
+/// A finite phase as `(r, m)` with `r` in [0, 2π) and `m` whole cycles:
+/// `r` is the remainder of the phase by 2π, exact for any finite double
+/// (`%` is C's `fmod`), so that a phase of 1e17 starts at once and where it
+/// should; `m` is the nearest whole number of cycles to the rest, and 0
+/// beyond `MAX_INIT_CYCLES` (|phase| > 7e15), where the unwrapped phase
+/// could not be held to one cycle anyway.
+fn wrap_phase(phase: f64) -> (f64, f64) {
+    let mut r = phase % TAU;
+    if r < 0.0 {
+        r += TAU;
+        if r >= TAU {
+            // A remainder within rounding of −0 is the cycle's start.
+            r = 0.0;
+        }
+    }
+    let m = ((phase - r) / TAU).round();
+    (r, if m.abs() <= MAX_INIT_CYCLES { m } else { 0.0 })
+}
+
 /// The rare path's threshold of a phase in its frame of whole cycles: the
 /// next half-cycle level above the highest reached, or 2π if that is lower.
 #[inline(always)]
@@ -473,8 +497,8 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
             y[j][l] = input.init[l][j];
         }
         for i in 0..LEGS {
-            let m = (y[i][l] / TAU).floor();
-            y[i][l] -= m * TAU;
+            let (r, m) = wrap_phase(y[i][l]);
+            y[i][l] = r;
             cycles[i][l] = m;
             h_max[i][l] = 2.0 * m + (y[i][l] / PI).floor();
         }
@@ -798,6 +822,23 @@ mod tests {
         }
         rotate(&mut none.view_mut(), 0, 0, n);
         assert_eq!(n, 2);
+    }
+
+    #[test]
+    fn initial_phases_wrap_exactly() {
+        assert_eq!(wrap_phase(1.0), (1.0, 0.0));
+        assert_eq!(wrap_phase(7.0), (7.0 - TAU, 1.0));
+        assert_eq!(wrap_phase(-1.0), (TAU - 1.0, -1.0));
+        assert_eq!(wrap_phase(TAU), (0.0, 1.0));
+        assert_eq!(wrap_phase(-1e-300), (0.0, 0.0));
+        let (r, m) = wrap_phase(1e15);
+        assert_eq!(r, 1e15 % TAU);
+        assert!(((m * TAU + r) / 1e15 - 1.0).abs() < 1e-15, "{m}");
+        for phase in [1e17, -1e17, 1e19, 1e300, -3.7e250] {
+            let (r, m) = wrap_phase(phase);
+            assert!((0.0..TAU).contains(&r), "{phase}: {r}");
+            assert_eq!(m, 0.0);
+        }
     }
 
     #[test]

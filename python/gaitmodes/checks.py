@@ -1,0 +1,104 @@
+"""Checks of user input, in one voice.
+
+Every refusal is a :class:`~gaitmodes.model.ConfigError` whose message reads
+``NAME = VALUE: allowed …``, with NAME a setting the user can change and
+VALUE echoed in at most :data:`ECHO_LIMIT` characters. The public entry
+points are strict: counts are ints, reals are ints or floats (NumPy scalars
+included), and neither accepts a bool or a string.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from .model import ConfigError
+
+__all__ = ["ECHO_LIMIT", "MissingExtra", "count", "max_threads", "real", "refuse", "show", "trim"]
+
+ECHO_LIMIT = 60
+"""The most characters of a value a message echoes."""
+
+
+class MissingExtra(RuntimeError):
+    """Something the environment lacks (an extra, a browser); the message says how to add it."""
+
+
+def show(value: Any) -> str:
+    """``repr(value)``, cut to :data:`ECHO_LIMIT` characters with its length noted."""
+    try:
+        text = repr(value)
+    except Exception:  # a value whose repr fails is still named
+        text = f"<{type(value).__name__}>"
+    return trim(text)
+
+
+def trim(text: str) -> str:
+    """``text`` on one line, cut to :data:`ECHO_LIMIT` characters with its length noted."""
+    text = " ".join(text.split())
+    if len(text) <= ECHO_LIMIT:
+        return text
+    return f"{text[: ECHO_LIMIT - 20]}… ({len(text)} characters)"
+
+
+def refuse(name: str, value: Any, allowed: str) -> ConfigError:
+    """The error ``NAME = VALUE: allowed ALLOWED`` (raise it)."""
+    return ConfigError(f"{name} = {show(value)}: allowed {allowed}")
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(
+        value, (bool, np.bool_)
+    )
+
+
+def real(
+    name: str,
+    value: Any,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """A finite real in the given range, as a float."""
+    parts = []
+    if low is not None:
+        parts.append(f"{'>' if low_open else '>='} {low:g}")
+    if high is not None:
+        parts.append(f"{'<' if high_open else '<='} {high:g}")
+    allowed = " and ".join(["a finite number", *parts]).replace(" and ", " ", 1)
+    if not _is_real(value):
+        raise refuse(name, value, allowed)
+    v = float(value)
+    if not math.isfinite(v):
+        raise refuse(name, value, allowed)
+    if low is not None and (v < low or (low_open and v == low)):
+        raise refuse(name, value, allowed)
+    if high is not None and (v > high or (high_open and v == high)):
+        raise refuse(name, value, allowed)
+    return v
+
+
+def count(
+    name: str, value: Any, *, low: int = 0, high: int | None = None, high_text: str | None = None
+) -> int:
+    """An integer in ``[low, high]``, as an int (``high_text`` writes the bound)."""
+    if high is None:
+        allowed = f"an integer >= {low}"
+    else:
+        allowed = f"an integer {low} <= {name} <= {high_text or high}"
+    if not isinstance(value, (int, np.integer)) or isinstance(value, (bool, np.bool_)):
+        raise refuse(name, value, allowed)
+    v = int(value)
+    if v < low or (high is not None and v > high):
+        raise refuse(name, value, allowed)
+    return v
+
+
+def max_threads() -> int:
+    """The most worker threads allowed: four per core, at least 64."""
+    return max(64, 4 * (os.cpu_count() or 1))
