@@ -422,10 +422,10 @@ def test_sweep_cli_workers(tmp_path):
 
     spec = tmp_path / "spec.toml"
     spec.write_text(SMALL)
-    codes = gm.sweep(SMALL, tmp_path / "api")["gait_code"].values
+    codes = gm.sweep(SMALL, tmp_path / "api")["gait"].values
     w = cli_json("sweep", spec, "--out", tmp_path / "w", "--workers", 2, "--no-progress")
     assert w["gaits"] == {"walk": 2, "trot": 2, "bound": 2}
-    np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait_code"].values, codes)
+    np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait"].values, codes)
 
 
 def test_sweep_cli_format_scheduler_and_resume(tmp_path):
@@ -436,20 +436,20 @@ def test_sweep_cli_format_scheduler_and_resume(tmp_path):
     spec = tmp_path / "spec.toml"
     spec.write_text(SMALL)
     local = gm.sweep(SMALL, tmp_path / "api")
-    codes = local["gait_code"].values
+    codes = local["gait"].values
 
     d = cli_json("sweep", spec, "--out", tmp_path / "nc", "--format", "netcdf", "--no-progress")
     assert d["out"] == str(tmp_path / "nc" / "sweep.nc")
     import xarray as xr
 
     with xr.open_dataset(tmp_path / "nc" / "sweep.nc", engine="scipy") as nc:
-        np.testing.assert_array_equal(nc["gait_code"].values, codes)
+        np.testing.assert_array_equal(nc["gait"].values, codes)
     assert d["gaits"] == {"walk": 2, "trot": 2, "bound": 2}
     assert d["spec_digest"] == local.attrs["spec_digest"]
 
     w = cli_json("sweep", spec, "--out", tmp_path / "w", "--no-progress", "--threads", 1)
     assert w["gaits"] == d["gaits"]
-    np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait_code"].values, codes)
+    np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait"].values, codes)
 
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False) as cluster:
         s = cli_json(
@@ -467,7 +467,7 @@ def test_sweep_cli_format_scheduler_and_resume(tmp_path):
     again = cli_json("sweep", spec, "--out", tmp_path / "w", "--resume", "--no-progress")
     assert again == {**w}
     r = run("sweep", spec, "--out", tmp_path / "w", "--no-progress")
-    assert r.exit_code == 2 and "already stored there" in r.output
+    assert r.exit_code == 2 and "allowed a new or empty folder (or --resume" in r.output
     other = tmp_path / "other.toml"
     other.write_text(SMALL.replace("seeds = 2", "seeds = 3"))
     r = run("sweep", other, "--out", tmp_path / "w", "--resume", "--no-progress")

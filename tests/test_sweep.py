@@ -33,7 +33,7 @@ window = 200.0
 """
 
 VARS = (
-    "gait_code",
+    "gait",
     "status",
     "duty_factor",
     "phase_lag",
@@ -51,9 +51,9 @@ def assert_same(a, b):
 
 def test_small_sweep_dataset(tmp_path):
     ds = sweep(SMALL, tmp_path)
-    assert dict(ds["gait_code"].sizes) == {"omega": 3, "seed": 2}
+    assert dict(ds["gait"].sizes) == {"omega": 3, "seed": 2}
     assert ds["duty_factor"].dims == ("omega", "seed", "leg")
-    labels = np.array(GAITS)[ds["gait_code"].values]
+    labels = np.array(GAITS)[ds["gait"].values]
     assert labels.tolist() == [["walk"] * 2, ["trot"] * 2, ["bound"] * 2]
     assert (ds["status"].values == 0).all()
     # The paper's walk: "duty factors ... 0.69" (within 0.01; test_paper_gaits
@@ -74,7 +74,7 @@ def test_preset_is_a_grid_dimension(tmp_path):
         "[grid]", '[grid]\npreset = ["horse", "camel"]'
     )
     ds = sweep(text, tmp_path)
-    labels = np.array(GAITS)[ds["gait_code"].sel(omega=1.5).values]
+    labels = np.array(GAITS)[ds["gait"].sel(omega=1.5).values]
     assert labels.tolist() == [["trot", "trot"], ["pace", "pace"]]
     assert list(open_sweep(tmp_path)["preset"].values) == ["horse", "camel"]
     from gaitmodes.plot import gait_map_1d
@@ -199,7 +199,7 @@ def test_broken_specs(text, message):
 
 def test_store_is_not_mixed(tmp_path):
     sweep(SMALL, tmp_path)
-    with pytest.raises(ConfigError, match="already stored"):
+    with pytest.raises(ConfigError, match="allowed a new or empty folder"):
         sweep(SMALL, tmp_path)
     with pytest.raises(ConfigError, match="different spec"):
         sweep(SMALL.replace("seeds = 2", "seeds = 3"), tmp_path, resume=True)
@@ -210,8 +210,8 @@ def test_non_finite_run_is_recorded_and_the_sweep_goes_on(tmp_path):
     ds = sweep(spec, tmp_path)
     assert (ds["status"].sel(g=0.5).values == 0).all()
     assert (ds["status"].sel(g=1e200).values == 1).all()
-    assert (ds["gait_code"].sel(g=1e200).values == -1).all()
-    assert (np.array(GAITS)[ds["gait_code"].sel(g=0.5).values] == "trot").all()
+    assert (ds["gait"].sel(g=1e200).values == -1).all()
+    assert (np.array(GAITS)[ds["gait"].sel(g=0.5).values] == "trot").all()
 
 
 KILL_SPEC = """
@@ -343,9 +343,10 @@ def test_store_schema_and_an_interrupted_sweep(tmp_path):
     with pytest.raises(KeyboardInterrupt):
         sweep(text, tmp_path / "s", progress=stop)
     ds = open_sweep(tmp_path / "s").load()
-    assert json.loads((tmp_path / "s" / "progress.json").read_text())["done"] == [[0, 1]]
+    [[a, b, digest]] = json.loads((tmp_path / "s" / "progress.json").read_text())["done"]
+    assert (a, b) == (0, 1) and len(digest) == 32
     assert (ds["status"].values[0] == 0).all() and (ds["status"].values[1:] == -1).all()
-    assert (ds["gait_code"].values[1:] == -1).all()
+    assert (ds["gait"].values[1:] == -1).all()
     assert np.isnan(ds["duty_factor"].values[1:]).all() and np.isnan(ds["stride_period"][1:]).all()
     spec = load_spec(text)
     assert ds.attrs == {
@@ -354,18 +355,30 @@ def test_store_schema_and_an_interrupted_sweep(tmp_path):
         "spec_digest": spec.digest(),
         "gaitmodes_version": gm.__version__,
         "gait_vocabulary": json.dumps(list(GAITS)),
-        "status_codes": json.dumps({"-1": "not run", "0": "ok", "1": "non-finite"}),
+        "Conventions": "CF-1.10",
     }
-    assert ds["gait_code"].attrs == {"vocabulary": json.dumps(list(GAITS))}
-    assert ds["phase_lag"].attrs == {"units": "fraction of stride"}
-    assert ds["stride_period"].attrs == {"units": "model time"}
+    # CF flags: the codes and their meanings, -1 (the fill value) for missing.
+    gait = ds["gait"].attrs
+    assert gait["flag_values"] == list(range(-1, len(GAITS)))
+    meanings = gait["flag_meanings"].split()
+    assert meanings == ["not_run_or_failed", *(g.replace(" ", "_") for g in GAITS)]
+    assert ds["status"].attrs["flag_values"] == [-1, 0, 1]
+    assert ds["status"].attrs["flag_meanings"] == "not_run ok non-finite"
+    assert ds["gait"].attrs["_FillValue"] == -1
+    for name in VARS:
+        assert ds[name].attrs["long_name"] and ds[name].attrs["units"], name
+    assert ds["phase_lag"].attrs["units"] == "fraction of stride"
+    assert ds["stride_period"].attrs["units"] == "model time"
+    # CF tools decode the fill value as missing, never as a gait.
+    masked = xr.open_zarr(tmp_path / "s" / "sweep.zarr").load()
+    assert np.isnan(masked["gait"].values[1:]).all() and not np.isnan(masked["gait"][0]).any()
     assert ds["omega"].values.tolist() == [0.7, 1.5, 3.0]
     assert ds["seed"].values.tolist() == [0, 1]
     assert ds["leg"].values.tolist() == ["LF", "RF", "LH", "RH"]
     assert ds["mode"].values.tolist() == ["P", "T", "B"]
     types = {v: str(ds[v].dtype) for v in VARS}
     assert types == {
-        "gait_code": "int8",
+        "gait": "int8",
         "status": "int8",
         "duty_factor": "float64",
         "phase_lag": "float64",
@@ -404,7 +417,7 @@ seed = 5
     np.testing.assert_array_equal(
         ds["duty_factor"].values.reshape(6, 4), np.array([g.duty_factor for g in ens.gaits])
     )
-    assert ds["gait_code"].values.ravel().tolist() == [GAITS.index(g) for g in ens.labels]
+    assert ds["gait"].values.ravel().tolist() == [GAITS.index(g) for g in ens.labels]
     with pytest.raises(
         ConfigError, match=r"omega: neither swept in \[grid\] nor set in \[params\]"
     ):
@@ -417,7 +430,7 @@ def test_run_init_and_chunk_defaults():
     out = __import__("gaitmodes.sweeps", fromlist=["run_chunk"]).run_chunk(
         spec.model_dump_json(), 0, 3
     )
-    assert (np.array(GAITS)[out["gait_code"]] == "pronk").all()
+    assert (np.array(GAITS)[out["gait"]] == "pronk").all()
     # Without [run] chunk, a chunk is about 512 runs: 512 // seeds grid points.
     for seeds, points in ((1, 512), (2, 256), (100, 5), (1000, 1)):
         s = load_spec(SMALL.replace("seeds = 2", f"seeds = {seeds}"))
@@ -428,7 +441,7 @@ def test_gait_fractions_leave_out_runs_that_failed_or_did_not_run():
     import xarray as xr
 
     codes = np.array([[2, 2, 3, -1], [-1, -1, -1, -1], [0, 4, 4, 4]], dtype=np.int8)
-    ds = xr.Dataset({"gait_code": (("omega", "seed"), codes)}, coords={"omega": [1.0, 2.0, 3.0]})
+    ds = xr.Dataset({"gait": (("omega", "seed"), codes)}, coords={"omega": [1.0, 2.0, 3.0]})
     f = gait_fractions(ds)
     assert f.dims == ("gait", "omega") and f["gait"].values.tolist() == list(GAITS)
     np.testing.assert_allclose(f.sel(omega=1.0, gait="trot"), 2 / 3)

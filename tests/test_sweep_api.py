@@ -25,7 +25,7 @@ t_end = 300.0
 window = 100.0
 """
 
-VARS = ("gait_code", "status", "duty_factor", "phase_lag", "stride_period", "mode_amplitude")
+VARS = ("gait", "status", "duty_factor", "phase_lag", "stride_period", "mode_amplitude")
 
 
 def assert_same(a, b):
@@ -57,7 +57,7 @@ def test_run_dt_and_method_reach_the_engine(tmp_path):
     np.testing.assert_array_equal(
         ds["duty_factor"].values.reshape(4, 4), np.array([g.duty_factor for g in ens.gaits])
     )
-    assert ds["gait_code"].values.ravel().tolist() == [GAITS.index(g) for g in ens.labels]
+    assert ds["gait"].values.ravel().tolist() == [GAITS.index(g) for g in ens.labels]
     # And not what the defaults (Euler at 0.01) give.
     euler = sweep(TINY, tmp_path / "euler")
     assert not np.array_equal(euler["duty_factor"].values, ds["duty_factor"].values)

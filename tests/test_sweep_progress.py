@@ -42,12 +42,13 @@ def test_progress_counts_runs_and_resumes_from_what_was_stored(tmp_path):
     with pytest.raises(Stop):
         sweep(SPEC, tmp_path / "b", progress=stop_after_two)
     progress = json.loads((tmp_path / "b" / "progress.json").read_text())
-    assert progress == {"done": [[0, 2], [2, 4]], "digest": load_spec(SPEC).digest()}
+    assert progress["digest"] == load_spec(SPEC).digest()
+    assert [e[:2] for e in progress["done"]] == [[0, 2], [2, 4]]
     assert not (tmp_path / "b" / "progress.json.tmp").exists()
     seen = []
     resumed = sweep(SPEC, tmp_path / "b", resume=True, progress=lambda d, t: seen.append((d, t)))
     assert seen == [(8, 12), (12, 12)]
-    for v in ("gait_code", "duty_factor", "stride_period", "mode_amplitude"):
+    for v in ("gait", "duty_factor", "stride_period", "mode_amplitude"):
         np.testing.assert_array_equal(resumed[v].values, ds[v].values, err_msg=v)
 
 
@@ -64,13 +65,13 @@ def test_store_layout(tmp_path):
     assert dict(ds.sizes) == {"omega": 3, "gamma_P": 2, "seed": 2, "leg": 4, "mode": 3}
     root = zarr.open_group(str(tmp_path / "s" / "sweep.zarr"), mode="r")
     # One Zarr chunk per work chunk: blocks of (1, 2) grid points, all seeds.
-    assert root["gait_code"].chunks == (1, 2, 2)
+    assert root["gait"].chunks == (1, 2, 2)
     assert root["phase_lag"].chunks == (1, 2, 2, 4)
     assert root["mode_amplitude"].chunks == (1, 2, 2, 3)
     # Consolidated metadata: plain xarray opens it without listing the store.
     assert (tmp_path / "s" / "sweep.zarr" / ".zmetadata").exists()
     plain = gm.open_sweep(tmp_path / "s" / "sweep.zarr")
-    np.testing.assert_array_equal(plain["gait_code"].values, ds["gait_code"].values)
+    np.testing.assert_array_equal(plain["gait"].values, ds["gait"].values)
 
 
 def test_format_is_checked_before_anything_is_written(tmp_path):

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .gait import GAITS
 from .model import LEGS, MODES
 
 if TYPE_CHECKING:
@@ -45,8 +46,16 @@ def footfall_axes(
         extent=(float(t[0]), float(t[-1]), len(legs) - 0.5, -0.5),
     )
     ax.set_yticks(range(len(legs)), legs)
+    ax.set_ylabel("leg")
     for y in np.arange(0.5, len(legs) - 0.5):
         ax.axhline(y, color="0.6", lw=0.5)
+    from matplotlib.patches import Patch
+
+    key = [
+        Patch(facecolor="black", label="stance"),
+        Patch(facecolor="white", ec="0.5", label="swing"),
+    ]
+    _legend_outside(ax, handles=key)
 
 
 def footfall(
@@ -81,7 +90,7 @@ def footfall(
     fig, axes = plt.subplots(
         nrows,
         1,
-        figsize=(8, 3.4 if not modes else 4.9),
+        figsize=(9, 3.4 if not modes else 4.9),
         sharex=True,
         gridspec_kw={"height_ratios": [1.2, 1][:nrows]},
         squeeze=False,
@@ -103,8 +112,8 @@ def footfall(
         for x, name in enumerate(MODES):
             axm.plot(t, mu[:, x], lw=1, color=MODE_COLORS[name], label=f"μ_{name}")
         axm.set_ylabel("body mode")
-        axm.legend(loc="upper right", fontsize=8, ncol=3)
-    axes[-1, 0].set_xlabel("time")
+        _legend_outside(axm)
+    axes[-1, 0].set_xlabel("time (model units)")
     fig.tight_layout()
     return fig
 
@@ -117,27 +126,21 @@ def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
     plt.close(fig)
 
 
-GAIT_COLORS = {
-    "bound": (0.85, 0.1, 0.1),
-    "trot": (0.1, 0.6, 0.1),
-    "pace": (0.1, 0.2, 0.85),
+GAIT_COLORS: dict[str, tuple[float, float, float]] = {
+    "stand": (0.5, 0.5, 0.5),
+    "walk": (1.0, 0.5, 0.05),
+    "trot": (0.17, 0.63, 0.17),
+    "pace": (0.12, 0.47, 0.71),
+    "bound": (0.84, 0.15, 0.16),
+    "half-bound": (0.58, 0.4, 0.74),
+    "pronk": (0.55, 0.34, 0.29),
+    "transverse-gallop": (0.89, 0.47, 0.76),
+    "rotary-gallop": (0.74, 0.74, 0.13),
+    "irregular": (0.15, 0.15, 0.15),
 }
-"""Stance colours of the sweep strips: fore and hind pairs each in phase (bound) red,
-diagonal pairs in phase (trot) green, left and right pairs in phase (pace) blue;
-every other gait black."""
-
-GAIT_ORDER = (
-    "stand",
-    "walk",
-    "trot",
-    "pace",
-    "half-bound",
-    "bound",
-    "pronk",
-    "transverse-gallop",
-    "rotary-gallop",
-    "irregular",
-)
+"""One colour per gait, in every figure (the gait map, the sweep strips, Hildebrand's plot)."""
+if tuple(GAIT_COLORS) != GAITS:  # pragma: no cover - a new gait needs its colour here
+    raise RuntimeError("GAIT_COLORS: one colour for each gait of gait.GAITS, in its order")
 
 
 def _strip_image(stance: np.ndarray, colors: np.ndarray) -> np.ndarray:
@@ -168,12 +171,12 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
     win_t = sweep.t_mid
     idx = np.clip(np.searchsorted(win_t, t), 0, len(win_t) - 1)
     lab = np.array(sweep.labels, dtype=object)[idx]
-    colors = np.array([GAIT_COLORS.get(x, (0.0, 0.0, 0.0)) for x in lab])
+    colors = np.array([GAIT_COLORS.get(x, (0.0, 0.0, 0.0)) for x in lab])  # "failed": black
     up = t <= sweep.t_turn
     down = ~up
     w_lo, w_hi = float(omega.min()), float(omega.max())
     fig, axes = plt.subplots(
-        4, 1, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.1, 1.1]}
+        4, 1, figsize=(11.5, 7.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.1, 1.1]}
     )
     for ax, sel, name in ((axes[0], up, "ω rising"), (axes[1], down, "ω falling")):
         st, col = stance[sel], colors[sel]
@@ -187,8 +190,16 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
         )
         ax.set_yticks(range(len(LEGS)), LEGS)
         ax.set_ylabel(name, fontsize=9)
+    from matplotlib.patches import Patch
+
+    seen = [g for g in GAITS if g in set(sweep.labels)]
+    _legend_outside(
+        axes[0],
+        title="stance, by gait",
+        handles=[Patch(color=GAIT_COLORS[g], label=g) for g in seen],
+    )
     ax = axes[2]
-    ypos = {g: k for k, g in enumerate(GAIT_ORDER)}
+    ypos = {g: k for k, g in enumerate(GAITS)}
     lab_w = np.array(sweep.labels, dtype=object)
     for direction, marker, dy in (("up", "^", 0.2), ("down", "v", -0.2)):
         sel = sweep.direction == direction
@@ -196,9 +207,9 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
         cs = [GAIT_COLORS.get(g, (0.3, 0.3, 0.3)) for g in lab_w[sel]]
         ax.scatter(sweep.omega_mid[sel], ys, c=cs, marker=marker, s=10, label=f"ω {direction}")
     used = sorted({ypos[g] for g in lab_w})
-    ax.set_yticks(used, [GAIT_ORDER[k] for k in used])
+    ax.set_yticks(used, [GAITS[k] for k in used])
     ax.set_ylabel("gait")
-    ax.legend(loc="lower right", fontsize=8)
+    _legend_outside(ax)
     for tr in sweep.transitions:
         ax.axvline(tr.omega, color="0.7", lw=0.8, ls="-" if tr.direction == "up" else "--")
     ax = axes[3]
@@ -215,7 +226,7 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
             )
     ax.set_ylabel("mode amplitude")
     ax.set_xlabel("ω")
-    ax.legend(fontsize=7, ncol=3, loc="upper left")
+    _legend_outside(ax)
     ax.set_xlim(w_lo, w_hi)
     fig.suptitle(
         title
@@ -248,11 +259,12 @@ def save_figure(fig: Figure, path: str) -> str:
 
 
 def _gait_colors() -> dict[str, Any]:
-    plt = _pyplot()
-    cmap = plt.get_cmap("tab10")
-    from .gait import GAITS
+    return dict(GAIT_COLORS)
 
-    return {g: cmap(i) for i, g in enumerate(GAITS)}
+
+def _legend_outside(ax: Any, **kwargs: Any) -> None:
+    """A legend to the right of the axes, off the data."""
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0, **kwargs)
 
 
 def _fmt_value(v: Any) -> str:
@@ -268,7 +280,7 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
     others = [d for d in frac.dims if d not in ("gait", x)]
     stacked = frac.stack(panel=others) if others else frac.expand_dims(panel=[0])
     n = stacked.sizes["panel"]
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.4 * n + 0.6), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(n, 1, figsize=(9, 2.4 * n + 0.6), sharex=True, squeeze=False)
     colors = _gait_colors()
     for k in range(n):
         ax = axes[k, 0]
@@ -281,10 +293,17 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
         ax.set_title(label, fontsize=9)
         ax.set_ylabel("fraction")
         ax.set_ylim(-0.03, 1.03)
-        ax.legend(fontsize=7, ncol=5, loc="upper center")
+        _legend_outside(ax)
     axes[-1, 0].set_xlabel(x)
     fig.tight_layout()
     return fig
+
+
+def _positions(values: np.ndarray) -> tuple[np.ndarray, list[str] | None]:
+    """Numeric grid values as they are; names (presets) at 0, 1, … with their labels."""
+    if np.issubdtype(values.dtype, np.number):
+        return values.astype(float), None
+    return np.arange(len(values), dtype=float), [str(v) for v in values]
 
 
 def _cell_extent(xs: np.ndarray, ys: np.ndarray) -> tuple[float, float, float, float]:
@@ -316,8 +335,8 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
         for ix in range(best.shape[1]):
             r, g, b, _ = to_rgba(colors[str(gaits[best[iy, ix]])])
             img[iy, ix] = (r, g, b, 0.25 + 0.75 * share[iy, ix])
-    xs, ys = frac[x].values, frac[y].values
-    fig, ax = plt.subplots(figsize=(7, 4.5))
+    (xs, xnames), (ys, ynames) = _positions(frac[x].values), _positions(frac[y].values)
+    fig, ax = plt.subplots(figsize=(8, 4.5))
     ax.imshow(
         img,
         origin="lower",
@@ -325,14 +344,14 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
         interpolation="nearest",
         extent=_cell_extent(xs, ys),
     )
+    if xnames is not None:
+        ax.set_xticks(xs, xnames)
+    if ynames is not None:
+        ax.set_yticks(ys, ynames)
     ax.set_xlabel(x)
     ax.set_ylabel(y)
-    used = sorted({gaits[k] for k in np.unique(best)})
-    ax.legend(
-        handles=[Patch(color=colors[str(g)], label=str(g)) for g in used],
-        fontsize=8,
-        loc="upper left",
-    )
+    used = [g for g in GAITS if g in {gaits[k] for k in np.unique(best)}]
+    _legend_outside(ax, handles=[Patch(color=colors[str(g)], label=str(g)) for g in used])
     ax.set_title("most frequent gait (opacity: its fraction of the starts)", fontsize=9)
     fig.tight_layout()
     return fig
@@ -340,14 +359,12 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
 
 def hildebrand(ds: Any) -> Figure:
     """Hildebrand's plot: mean duty factor against limb phase, one dot per run."""
-    from .gait import GAITS
-
     plt = _pyplot()
-    code = ds["gait_code"].values.ravel()
+    code = ds["gait"].values.ravel()
     duty = ds["duty_factor"].mean("leg").values.ravel()
     limb = ds["limb_phase"].values.ravel()
     colors = _gait_colors()
-    fig, ax = plt.subplots(figsize=(6, 4.5))
+    fig, ax = plt.subplots(figsize=(7.5, 4.5))
     for c, g in enumerate(GAITS):
         sel = code == c
         if sel.any():
@@ -355,6 +372,7 @@ def hildebrand(ds: Any) -> Figure:
     ax.set_xlabel("limb phase (LF touchdown after LH, fraction of stride)")
     ax.set_ylabel("duty factor")
     ax.set_xlim(0, 1)
-    ax.legend(fontsize=8)
+    ax.set_title("Hildebrand's plot: duty factor against limb phase, one dot per run", fontsize=9)
+    _legend_outside(ax)
     fig.tight_layout()
     return fig

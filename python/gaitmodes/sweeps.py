@@ -39,14 +39,26 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
+from .checks import count, max_threads, refuse
 from .gait import GAITS
-from .model import PRESETS, ConfigError, Params
+from .model import LEGS, MODES, PRESETS, ConfigError, Params
 from .simulate import ensemble
 
-__all__ = ["SweepSpec", "gait_fractions", "load_spec", "open_sweep", "run_chunk", "sweep"]
+__all__ = [
+    "SweepSpec",
+    "gait_fractions",
+    "load_spec",
+    "open_sweep",
+    "plan",
+    "run_chunk",
+    "sweep",
+    "verify",
+]
 
 GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
 STORE = "sweep.zarr"
+SCHEDULER_TIMEOUT = 8
+"""Seconds to wait for a dask scheduler to answer."""
 PROGRESS = "progress.json"
 
 
@@ -370,16 +382,25 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
 # ---------------------------------------------------------------------------
 
 
-FIELDS = {
-    "gait_code": ((), np.int8, -1),
-    "status": ((), np.int8, -1),
-    "stride_period": ((), np.float64, np.nan),
-    "limb_phase": ((), np.float64, np.nan),
-    "duty_factor": (("leg",), np.float64, np.nan),
-    "phase_lag": (("leg",), np.float64, np.nan),
-    "lock": (("leg",), np.float64, np.nan),
-    "mode_amplitude": (("mode",), np.float64, np.nan),
+FIELDS: dict[str, tuple[tuple[str, ...], Any, Any, str, str]] = {
+    # name: (extra dimensions, dtype, fill value meaning missing, long_name, units)
+    "gait": ((), np.int8, -1, "gait label (code; see flag_meanings)", "1"),
+    "status": ((), np.int8, -1, "run status (code; see flag_meanings)", "1"),
+    "stride_period": ((), np.float64, np.nan, "mean stride period", "model time"),
+    "limb_phase": (
+        (),
+        np.float64,
+        np.nan,
+        "limb phase (lag of the fore behind the hind legs)",
+        "fraction of stride",
+    ),
+    "duty_factor": (("leg",), np.float64, np.nan, "duty factor", "fraction of stride"),
+    "phase_lag": (("leg",), np.float64, np.nan, "phase lag behind LF", "fraction of stride"),
+    "lock": (("leg",), np.float64, np.nan, "phase locking to LF (1: locked)", "1"),
+    "mode_amplitude": (("mode",), np.float64, np.nan, "body mode amplitude", "model length"),
 }
+"""The stored variables. Every fill value means missing: a chunk that was
+never written, or was lost, reads back as gait −1 and NaN, never as a gait."""
 
 
 def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.ndarray]:
@@ -409,7 +430,7 @@ def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.
     gs = ens.gaits
     shape = (b - a, seeds)
     out = {
-        "gait_code": np.array([code[g.gait] for g in gs], dtype=np.int8).reshape(shape),
+        "gait": np.array([code[g.gait] for g in gs], dtype=np.int8).reshape(shape),
         "status": ens.status.astype(np.int8).reshape(shape),
         "stride_period": np.array([g.stride_period for g in gs]).reshape(shape),
         "limb_phase": np.array([g.limb_phase for g in gs]).reshape(shape),
@@ -419,80 +440,242 @@ def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.
         "mode_amplitude": ens.mode_amplitude.reshape((*shape, 3)),
     }
     # A failed run has no gait; its status says why.
-    out["gait_code"][out["status"] != 0] = -1
+    out["gait"][out["status"] != 0] = -1
     return out
 
 
-def _template(spec: SweepSpec) -> Any:
-    import xarray as xr
+def _flags(codes: dict[int, str]) -> dict[str, Any]:
+    """CF flag attributes for integer codes (names with spaces joined by '_')."""
+    return {
+        "flag_values": list(codes),
+        "flag_meanings": " ".join(v.replace(" ", "_") for v in codes.values()),
+    }
+
+
+def _create_store(out: Path, spec: SweepSpec) -> None:
+    """Create the empty store: metadata only, built aside and renamed into place.
+
+    Nothing is allocated per run (unwritten chunks read as the fill values),
+    and a kill at any moment leaves either no store or a whole one.
+    """
+    import shutil
+
+    import zarr
 
     from . import __version__
+    from .result import STATUS
 
-    axes = spec.axes()
-    dims = (*axes, "seed")
-    shape = (*spec.shape, spec.run.seeds)
-    extra = {"leg": 4, "mode": 3}
-    data = {}
-    for name, (more, dtype, fill) in FIELDS.items():
-        full = shape + tuple(extra[d] for d in more)
-        data[name] = ((*dims, *more), np.full(full, fill, dtype=dtype))
-    ds = xr.Dataset(
-        data,
-        coords={
-            **{k: (k, np.array(v)) for k, v in axes.items()},
-            "seed": np.arange(spec.run.seeds),
-            "leg": ["LF", "RF", "LH", "RH"],
-            "mode": ["P", "T", "B"],
-        },
-        attrs={
+    tmp = out / f".{STORE}.partial"
+    if tmp.exists():
+        shutil.rmtree(tmp)
+    root = zarr.open_group(str(tmp), mode="w", zarr_format=2)
+    root.attrs.update(
+        {
             "title": "gaitmodes sweep",
+            "Conventions": "CF-1.10",
             "spec": spec.model_dump_json(),
             "spec_digest": spec.digest(),
             "gaitmodes_version": __version__,
             "gait_vocabulary": json.dumps(list(GAITS)),
-            "status_codes": json.dumps({"-1": "not run", "0": "ok", "1": "non-finite"}),
-        },
+        }
     )
-    ds["gait_code"].attrs["vocabulary"] = json.dumps(list(GAITS))
-    ds["phase_lag"].attrs["units"] = "fraction of stride"
-    ds["stride_period"].attrs["units"] = "model time"
-    return ds
-
-
-def _encoding(ds: Any, spec: SweepSpec) -> dict[str, Any]:
+    axes = spec.axes()
+    dims = (*axes, "seed")
+    shape = (*spec.shape, spec.run.seeds)
     # One Zarr chunk per work chunk: a chunk's write replaces whole Zarr
     # chunks of its own and touches nothing else.
-    blk = dict(zip(spec.axes(), spec.block(), strict=True))
-    enc = {}
-    for name in FIELDS:
-        v = ds[name]
-        enc[name] = {"chunks": tuple(blk.get(d, v.sizes[d]) for d in v.dims)}
-    return enc
+    blk = {**dict(zip(axes, spec.block(), strict=True)), "seed": spec.run.seeds}
+    extra = {"leg": len(LEGS), "mode": len(MODES)}
+    flags = {
+        "gait": _flags({-1: "not run or failed", **dict(enumerate(GAITS))}),
+        "status": _flags({-1: "not run", **STATUS}),
+    }
+    for name, (more, dtype, fill, long_name, units) in FIELDS.items():
+        full_dims = (*dims, *more)
+        full = shape + tuple(extra[d] for d in more)
+        chunks = tuple(blk.get(d, extra.get(d, 1)) for d in full_dims)
+        arr = root.create_array(name, shape=full, chunks=chunks, dtype=dtype, fill_value=fill)
+        arr.attrs.update(
+            {
+                "_ARRAY_DIMENSIONS": list(full_dims),
+                "long_name": long_name,
+                "units": units,
+                **flags.get(name, {}),
+            }
+        )
+    coords = {
+        **{k: np.array(v) for k, v in axes.items()},
+        "seed": np.arange(spec.run.seeds),
+        "leg": np.array(LEGS),
+        "mode": np.array(MODES),
+    }
+    names = {"seed": "random start", "leg": "leg", "mode": "body mode", "preset": "preset"}
+    for k, v in coords.items():
+        arr = root.create_array(k, shape=v.shape, dtype=v.dtype, fill_value=None)
+        arr[:] = v
+        arr.attrs.update({"_ARRAY_DIMENSIONS": [k], "long_name": names.get(k, k), "units": "1"})
+    zarr.consolidate_metadata(str(tmp))
+    os.replace(tmp, out / STORE)
 
 
-def _write_chunk(store: Path, spec: SweepSpec, a: int, res: dict[str, np.ndarray]) -> None:
+def _block_of(spec: SweepSpec, a: int, b: int) -> tuple[slice, ...]:
+    lo = [int(i) for i in np.unravel_index(a, spec.shape)]
+    size = [min(k, s - x) for k, s, x in zip(spec.block(), spec.shape, lo, strict=True)]
+    if math.prod(size) != b - a:
+        raise RuntimeError(f"chunk {a}..{b} has {b - a} points, its block {size}")
+    return tuple(slice(x, x + k) for x, k in zip(lo, size, strict=True))
+
+
+def chunk_digest(res: dict[str, np.ndarray]) -> str:
+    """A checksum of one chunk's results (every stored variable, in a fixed order)."""
+    h = hashlib.sha256()
+    for name, (_, dtype, *_rest) in FIELDS.items():
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(res[name], dtype=dtype).tobytes())
+    return h.hexdigest()[:32]
+
+
+def _write_chunk(store: Path, spec: SweepSpec, a: int, b: int, res: dict[str, np.ndarray]) -> None:
     import zarr
 
-    root = zarr.open_group(str(store), mode="r+")
-    n = next(iter(res.values())).shape[0]
-    lo = [int(i) for i in np.unravel_index(a, spec.shape)]
-    size = [min(b, s - x) for b, s, x in zip(spec.block(), spec.shape, lo, strict=True)]
-    if math.prod(size) != n:
-        raise RuntimeError(f"chunk at {a} has {n} points, its block {size}")
-    sel = tuple(slice(x, x + k) for x, k in zip(lo, size, strict=True))
+    root = zarr.open_group(str(store), mode="r+", zarr_format=2)
+    sel = _block_of(spec, a, b)
+    size = [s.stop - s.start for s in sel]
     for name, arr in res.items():
         root[name][sel] = arr.reshape(*size, *arr.shape[1:])
 
 
+def _read_chunk(store: Path, spec: SweepSpec, a: int, b: int) -> dict[str, np.ndarray] | None:
+    """A stored chunk as run_chunk returns it, or None where it cannot be read."""
+    import zarr
+
+    try:
+        root = zarr.open_group(str(store), mode="r", zarr_format=2)
+        sel = _block_of(spec, a, b)
+        out = {}
+        for name in FIELDS:
+            arr = np.asarray(root[name][sel])
+            out[name] = arr.reshape(b - a, *arr.shape[len(sel) :])
+        return out
+    except Exception:
+        return None
+
+
 def _read_progress(out: Path) -> dict[str, Any]:
     p = out / PROGRESS
-    return json.loads(p.read_text()) if p.exists() else {"done": []}
+    if not p.exists():
+        return {"done": []}
+    try:
+        prog = json.loads(p.read_text())
+        if not (isinstance(prog, dict) and isinstance(prog.get("done"), list)):
+            raise ValueError("no list 'done'")
+        for entry in prog["done"]:
+            a, b, digest = entry
+            if not (isinstance(a, int) and isinstance(b, int) and isinstance(digest, str)):
+                raise ValueError("bad entry")
+        return prog
+    except (ValueError, TypeError, UnicodeDecodeError):
+        raise ConfigError(
+            f"{p} = (damaged): allowed a progress file written by gaitmodes; delete it and "
+            "run with --resume again: every stored chunk is then recomputed"
+        ) from None
 
 
 def _write_progress(out: Path, progress: dict[str, Any]) -> None:
     tmp = out / (PROGRESS + ".tmp")
     tmp.write_text(json.dumps(progress))
     os.replace(tmp, out / PROGRESS)
+
+
+def verify(out: str | Path) -> dict[str, Any]:
+    """Check every chunk that ``out/progress.json`` marks done against its checksum.
+
+    Returns ``{"chunks", "done", "ok", "damaged", "missing"}``: ``damaged`` lists
+    the chunks ``[a, b]`` whose stored data no longer matches (deleted,
+    truncated or altered), ``missing`` the chunks not yet run. A resume
+    recomputes both.
+    """
+    out = Path(out)
+    spec = _stored_spec(out)
+    prog = _read_progress(out)
+    damaged = _damaged(out / STORE, spec, prog)
+    done = {(a, b) for a, b, _ in prog["done"]}
+    missing = [list(c) for c in spec.chunks() if c not in done]
+    return {
+        "out": str(out),
+        "chunks": len(spec.chunks()),
+        "done": len(done),
+        "ok": len(done) - len(damaged),
+        "damaged": [list(c) for c in damaged],
+        "missing": missing,
+    }
+
+
+def _damaged(store: Path, spec: SweepSpec, prog: dict[str, Any]) -> list[tuple[int, int]]:
+    bad = []
+    for a, b, digest in prog["done"]:
+        res = _read_chunk(store, spec, a, b)
+        if res is None or chunk_digest(res) != digest:
+            bad.append((a, b))
+    return bad
+
+
+def _stored_spec(out: Path) -> SweepSpec:
+    """The spec a stored sweep was written with; one clear line if it cannot be read."""
+    meta = out / STORE / ".zmetadata"
+    if not (out / STORE).is_dir():
+        raise refuse("out", str(out), "a folder that holds a gaitmodes sweep (none is stored here)")
+    try:
+        attrs = json.loads(meta.read_text())["metadata"][".zattrs"]
+        return SweepSpec.model_validate_json(attrs["spec"])
+    except (OSError, ValueError, KeyError, TypeError, ValidationError):
+        raise ConfigError(
+            f"{meta} = (damaged): allowed the store's metadata; the chunks cannot be read "
+            f"without it: move {out} aside and run the sweep again"
+        ) from None
+
+
+MAX_RUNS = 10**7
+"""Sweeps of more runs than this need ``yes=True`` (``--yes``)."""
+MAX_STORE_BYTES = 10 * 10**9
+"""Sweeps whose store would exceed this need ``yes=True`` (``--yes``)."""
+_STEPS_PER_SECOND = 2.0e7
+"""Engine steps per second per core, for the up-front time estimate (benches/RESULTS.md)."""
+
+
+def plan(spec: SweepSpec, threads: int = 0) -> dict[str, Any]:
+    """What a sweep will cost: runs, store size and an estimated time, before it starts."""
+    per_run = sum(
+        np.dtype(dtype).itemsize
+        * math.prod({"leg": len(LEGS), "mode": len(MODES)}[d] for d in more)
+        for more, dtype, *_ in FIELDS.values()
+    )
+    steps = spec.n_runs * round(spec.run.t_end / spec.run.dt)
+    cores = threads or os.cpu_count() or 1
+    return {
+        "n_runs": spec.n_runs,
+        "n_chunks": math.prod(-(-n // b) for n, b in zip(spec.shape, spec.block(), strict=True)),
+        "store_bytes": per_run * spec.n_runs,
+        "estimated_s": steps / (_STEPS_PER_SECOND * cores),
+    }
+
+
+def _check_plan(cost: dict[str, Any], yes: bool) -> None:
+    if yes:
+        return
+    if cost["n_runs"] > MAX_RUNS:
+        raise refuse(
+            "grid",
+            f"{cost['n_runs']:.3g} runs",
+            f"at most {MAX_RUNS:.0e} runs without --yes (about "
+            f"{cost['store_bytes'] / 1e9:.3g} GB and {cost['estimated_s'] / 3600:.3g} h)",
+        )
+    if cost["store_bytes"] > MAX_STORE_BYTES:
+        raise refuse(
+            "grid",
+            f"{cost['store_bytes'] / 1e9:.3g} GB",
+            f"a store of at most {MAX_STORE_BYTES / 1e9:g} GB without --yes",
+        )
 
 
 def sweep(
@@ -505,6 +688,7 @@ def sweep(
     threads: int = 0,
     progress: bool | Callable[[int, int], None] = False,
     format: Literal["zarr", "netcdf"] = "zarr",
+    yes: bool = False,
 ) -> Any:
     """Run a sweep into ``out/sweep.zarr`` and return it as an xarray Dataset.
 
@@ -513,10 +697,12 @@ def sweep(
     spec : SweepSpec, path, TOML text or dict
         What to run.
     out : path
-        Output folder: ``sweep.zarr`` and ``progress.json``.
+        Output folder: ``sweep.zarr`` and ``progress.json``. A new sweep needs
+        a new or empty folder.
     resume : bool
-        Finish a sweep that was stopped; chunks already stored are not recomputed.
-        A store written by a different spec is refused.
+        Finish a sweep that was stopped: every chunk recorded as done is
+        checked against its checksum, and what is missing or damaged is
+        recomputed. A store written by a different spec is refused.
     scheduler : str, optional
         Address of a running dask.distributed scheduler (``tcp://host:8786``).
     workers : int, optional
@@ -528,94 +714,146 @@ def sweep(
     format : {"zarr", "netcdf"}
         ``"netcdf"`` also writes the finished dataset to ``out/sweep.nc``
         (the Zarr store stays, as the resumable working copy).
+    yes : bool
+        Run a sweep of more than :data:`MAX_RUNS` runs or a store over
+        :data:`MAX_STORE_BYTES` (refused otherwise, before anything is written).
 
     Returns
     -------
     xarray.Dataset
         Dimensions: one per swept parameter, ``seed``, ``leg``, ``mode``.
     """
-    import xarray as xr
-
     if format not in ("zarr", "netcdf"):
-        raise ConfigError(f"format = {format!r}: allowed 'zarr', 'netcdf'")
+        raise refuse("format", format, "'zarr', 'netcdf'")
+    threads = count("threads", threads, low=0, high=max_threads())
+    if workers is not None:
+        workers = count("workers", workers, low=1, high=max_threads())
+    if scheduler is not None and not (
+        isinstance(scheduler, str) and re.fullmatch(r"(tcp|tls|inproc|ws|wss)://\S+", scheduler)
+    ):
+        raise refuse("scheduler", scheduler, "an address such as tcp://host:8786")
     spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
+    _check_plan(plan(spec, threads), yes)
     out = Path(out)
     store = out / STORE
-    if store.exists():
-        if not resume:
-            raise ConfigError(
-                f"out = {out}: a sweep is already stored there; pass resume or another out"
-            )
-        have = xr.open_zarr(store).attrs.get("spec_digest")
-        if have != spec.digest():
-            raise ConfigError(
-                f"out = {out}: the store was written by a different spec "
-                f"(digest {have}, this spec {spec.digest()}); refusing to mix them"
-            )
-    else:
+    if resume:
+        if not (store.exists() or (out / f".{STORE}.partial").exists()):
+            raise refuse("out", str(out), "a folder that holds a sweep to resume (none is here)")
+        if store.exists():
+            have = _stored_spec(out).digest()
+            if have != spec.digest():
+                raise refuse(
+                    "out",
+                    str(out),
+                    f"a sweep of this spec (the store there is of a different spec: digest "
+                    f"{have}, this spec {spec.digest()}); refusing to mix them",
+                )
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise refuse(
+            "out", str(out), "a new or empty folder (or --resume to finish the sweep there)"
+        )
+    with _runner(scheduler, workers, threads) as run:  # connected before anything is written
         out.mkdir(parents=True, exist_ok=True)
-        ds = _template(spec)
-        ds.to_zarr(store, mode="w", encoding=_encoding(ds, spec), consolidated=True, zarr_format=2)
-        _write_progress(out, {"done": [], "digest": spec.digest()})
-    prog = _read_progress(out)
-    done = {tuple(x) for x in prog["done"]}
-    todo = [c for c in spec.chunks() if c not in done]
-    total = spec.n_runs
-    finished = sum((b - a) * spec.run.seeds for a, b in done)
-    tick = _bar(progress, total)
-    tick(finished)
-    spec_json = spec.model_dump_json()
-
-    def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
-        nonlocal finished
-        _write_chunk(store, spec, a, res)
-        prog["done"].append([a, b])
-        _write_progress(out, prog)
-        finished += (b - a) * spec.run.seeds
+        if not store.exists():
+            _create_store(out, spec)
+            if (out / PROGRESS).exists():
+                (out / PROGRESS).unlink()  # from a store that never was whole
+        prog = _read_progress(out)
+        damaged = set(_damaged(store, spec, prog)) if prog["done"] else set()
+        prog = {"digest": spec.digest(), **prog}
+        prog["done"] = [e for e in prog["done"] if (e[0], e[1]) not in damaged]
+        done = {(a, b) for a, b, _ in prog["done"]}
+        todo = [c for c in spec.chunks() if c not in done]
+        total = spec.n_runs
+        finished = sum((b - a) * spec.run.seeds for a, b in done)
+        tick = _bar(progress, total)
         tick(finished)
 
-    try:
-        if scheduler or workers:
-            _run_dask(spec_json, todo, record, scheduler, workers)
-        else:
-            for a, b in todo:
-                record(a, b, run_chunk(spec_json, a, b, threads))
-    finally:
-        tick(None)
-    # Read back without dask: its task graph cost 4× the reading itself.
-    ds = xr.open_zarr(store, chunks=None).load()
+        def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
+            nonlocal finished
+            _write_chunk(store, spec, a, b, res)
+            prog["done"].append([a, b, chunk_digest(res)])
+            _write_progress(out, prog)  # after the data: a chunk marked done is stored
+            finished += (b - a) * spec.run.seeds
+            tick(finished)
+
+        try:
+            run(spec, todo, record)
+        finally:
+            tick(None)
+    ds = _open(store).load()
     if format == "netcdf":
         ds.to_netcdf(out / "sweep.nc", engine="scipy")
     return ds
 
 
-def _run_dask(
-    spec_json: str,
-    todo: list[tuple[int, int]],
-    record: Callable[[int, int, dict[str, np.ndarray]], None],
-    scheduler: str | None,
-    workers: int | None,
-) -> None:
-    from distributed import Client, LocalCluster, as_completed
+def _open(store: Path) -> Any:
+    # Without dask (its task graph cost 4× the reading itself), and without
+    # CF masking, so that codes stay integers (−1: missing).
+    import xarray as xr
 
-    cluster = None
-    if scheduler:
-        client = Client(scheduler)
-    else:
-        cluster = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True)
-        client = Client(cluster)
-    try:
+    return xr.open_zarr(store, chunks=None, mask_and_scale=False)
+
+
+class _runner:
+    """Runs chunks locally or on Dask; the connection is made on entry."""
+
+    def __init__(self, scheduler: str | None, workers: int | None, threads: int) -> None:
+        self.scheduler, self.workers, self.threads = scheduler, workers, threads
+        self.client: Any = None
+        self.cluster: Any = None
+
+    def __enter__(self) -> Callable[..., None]:
+        if not (self.scheduler or self.workers):
+            return self._local
+        from distributed import Client, LocalCluster
+
+        if self.scheduler:
+            try:
+                self.client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
+            except (OSError, TimeoutError) as exc:
+                raise refuse(
+                    "scheduler",
+                    self.scheduler,
+                    f"the address of a running dask scheduler (none answered within "
+                    f"{SCHEDULER_TIMEOUT} s: {type(exc).__name__})",
+                ) from None
+        else:
+            self.cluster = LocalCluster(
+                n_workers=self.workers, threads_per_worker=1, processes=True
+            )
+            self.client = Client(self.cluster)
+        return self._dask
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def _local(self, spec: SweepSpec, todo: list, record: Callable) -> None:
+        spec_json = spec.model_dump_json()
+        for a, b in todo:
+            record(a, b, run_chunk(spec_json, a, b, self.threads))
+
+    def _dask(self, spec: SweepSpec, todo: list, record: Callable) -> None:
+        from distributed import as_completed
+
+        spec_json = spec.model_dump_json()
         futures = {
-            client.submit(run_chunk, spec_json, a, b, 1, pure=False, key=f"chunk-{a}-{b}"): (a, b)
+            self.client.submit(run_chunk, spec_json, a, b, 1, pure=False, key=f"chunk-{a}-{b}"): (
+                a,
+                b,
+            )
             for a, b in todo
         }
-        for fut in as_completed(futures):
-            a, b = futures[fut]
-            record(a, b, fut.result())
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
+        try:
+            for fut in as_completed(futures):
+                a, b = futures[fut]
+                record(a, b, fut.result())
+        except BaseException:
+            self.client.cancel(list(futures))
+            raise
 
 
 def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
@@ -668,16 +906,15 @@ def open_sweep(out: str | Path) -> Any:
     p = Path(out)
     if (p / STORE).exists():
         p = p / STORE
-    return xr.open_zarr(p)
+    return xr.open_zarr(p, mask_and_scale=False)
 
 
 def gait_fractions(ds: Any) -> Any:
     """Fraction of runs in each gait per grid point: a DataArray with a ``gait`` dimension."""
     import xarray as xr
 
-    codes = ds["gait_code"]
+    codes = ds["gait"]
     ok = codes >= 0
     n = ok.sum("seed")
-    return xr.concat(
-        [((codes == c) & ok).sum("seed") / n for c in range(len(GAITS))], dim="gait"
-    ).assign_coords(gait=list(GAITS))
+    frac = xr.concat([((codes == c) & ok).sum("seed") / n for c in range(len(GAITS))], dim="gait")
+    return frac.rename("fraction").assign_coords(gait=list(GAITS))
