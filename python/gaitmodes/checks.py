@@ -63,14 +63,16 @@ def real(
     high: float | None = None,
     low_open: bool = False,
     high_open: bool = False,
+    why: str = "",
 ) -> float:
-    """A finite real in the given range, as a float."""
+    """A finite real in the given range, as a float (``why`` explains the range)."""
     parts = []
     if low is not None:
         parts.append(f"{'>' if low_open else '>='} {low:g}")
     if high is not None:
         parts.append(f"{'<' if high_open else '<='} {high:g}")
     allowed = " and ".join(["a finite number", *parts]).replace(" and ", " ", 1)
+    allowed += f" ({why})" if why else ""
     if not _is_real(value):
         raise refuse(name, value, allowed)
     v = float(value)

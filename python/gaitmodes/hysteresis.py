@@ -224,7 +224,12 @@ def hysteresis(
     # Every footfall of the sweep is kept: at most MAX_CAPACITY per leg.
     footfalls = 2 * (omega_max - omega_min) * (omega_max + 2.0) / (2 * math.pi) * 1.2
     slowest = footfalls / (MAX_CAPACITY - 64)
-    rate = real("rate", rate, low=slowest)
+    rate = real(
+        "rate",
+        rate,
+        low=slowest,
+        why=f"a slower sweep has more than {MAX_CAPACITY} footfalls per leg to keep",
+    )
     sched = Schedule.up_down(omega_min, omega_max, rate)
     t_turn = float(sched.times[1])
     t_end = float(sched.times[-1])

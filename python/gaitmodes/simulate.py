@@ -537,6 +537,7 @@ def simulate(
     """
     if "coupling" in overrides:
         overrides["n"] = overrides.pop("coupling")
+    trajectory_id = count("trajectory_id", trajectory_id, low=0, high=MAX_TRAJECTORIES - 1)
     ens = ensemble(
         as_params(model, overrides),
         omega,
