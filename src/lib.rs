@@ -1,7 +1,10 @@
 //! PyO3 binding of `gaitmodes-core`: array conversion, GIL release, errors.
 //! No numerics live here.
 
-use gaitmodes_core::engine::{run_batch_threads, Batch, Record, RunConfig, Simd, Stats};
+use gaitmodes_core::engine::{
+    clear_interrupt, interrupt, run_batch_threads, steps_done, Batch, Record, RunConfig, Simd,
+    Stats,
+};
 use gaitmodes_core::integrate::{mode_step_limit, Method};
 use gaitmodes_core::model::{ModelError, Params, LEGS, MODES};
 use gaitmodes_core::noise;
@@ -10,9 +13,69 @@ use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonl
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use std::sync::mpsc;
+use std::time::Duration;
 
 /// Number of columns of the parameter table: g, γ_P, γ_T, γ_B, k_P, k_T, k_B, σ.
 const PARAM_COLS: usize = 8;
+
+/// Runs of fewer trajectory-steps than this (a few ms) are not watched for Ctrl-C.
+const WATCH_ABOVE: u64 = 1 << 21;
+/// How often a watched run looks for a signal (Ctrl-C stops it within this
+/// and one look of the kernel at the flag, a few thousand steps).
+const WATCH_EVERY: Duration = Duration::from_millis(50);
+
+/// Run `work` on a thread of its own while this thread, the caller's, looks
+/// for signals every [`WATCH_EVERY`] with the GIL taken for that moment only.
+/// On Ctrl-C (any signal whose Python handler raises) the engine is asked to
+/// stop, its partial results are dropped, and the handler's exception
+/// (KeyboardInterrupt) is raised. `on_steps(n)` is called at each look with
+/// the trajectory-steps integrated since the start (an exception it raises
+/// stops the run the same way).
+fn watched<T: Send>(
+    py: Python<'_>,
+    work: impl FnOnce() -> Result<T, ModelError> + Send,
+    on_steps: Option<&Py<PyAny>>,
+) -> PyResult<T> {
+    let mut raised: Option<PyErr> = None;
+    let start = steps_done();
+    let result = py.detach(|| {
+        std::thread::scope(|scope| {
+            let (tx, rx) = mpsc::channel();
+            scope.spawn(move || {
+                let _ = tx.send(work());
+            });
+            loop {
+                match rx.recv_timeout(WATCH_EVERY) {
+                    Ok(result) => return result,
+                    Err(mpsc::RecvTimeoutError::Timeout) => {
+                        if raised.is_none() {
+                            let looked = Python::attach(|py| {
+                                py.check_signals()?;
+                                match on_steps {
+                                    Some(f) => f.call1(py, (steps_done() - start,)).map(|_| ()),
+                                    None => Ok(()),
+                                }
+                            });
+                            if let Err(e) = looked {
+                                raised = Some(e);
+                                interrupt();
+                            }
+                        }
+                    }
+                    Err(mpsc::RecvTimeoutError::Disconnected) => {
+                        return Err(ModelError::Shape("the engine's thread ended early".into()))
+                    }
+                }
+            }
+        })
+    });
+    if let Some(e) = raised {
+        clear_interrupt();
+        return Err(e);
+    }
+    result.map_err(value_error)
+}
 
 fn value_error(e: ModelError) -> PyErr {
     PyValueError::new_err(e.to_string())
@@ -85,7 +148,8 @@ fn schedules(
 /// Integrate a batch; see `gaitmodes/_engine.pyi` for the full contract.
 #[pyfunction]
 #[pyo3(signature = (params, n, knot_t, knot_w, knot_count, init, ids, *, method, dt, n_steps, seed,
-                    record_start=None, record_every=1, stats_start=None, capacity=0, threads=0))]
+                    record_start=None, record_every=1, stats_start=None, capacity=0, threads=0,
+                    on_steps=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch<'py>(
     py: Python<'py>,
@@ -105,6 +169,7 @@ fn run_batch<'py>(
     stats_start: Option<u64>,
     capacity: usize,
     threads: usize,
+    on_steps: Option<Py<PyAny>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let rows = params_rows(&params, &n)?;
     let scheds = schedules(&knot_t, &knot_w, &knot_count)?;
@@ -127,9 +192,17 @@ fn run_batch<'py>(
         init,
         ids,
     };
-    let out = py
-        .detach(|| run_batch_threads(&batch, &cfg, threads))
-        .map_err(value_error)?;
+    let work = n_steps.saturating_mul(ids.len() as u64);
+    let out = if work < WATCH_ABOVE {
+        py.detach(|| run_batch_threads(&batch, &cfg, threads))
+            .map_err(value_error)?
+    } else {
+        watched(
+            py,
+            || run_batch_threads(&batch, &cfg, threads),
+            on_steps.as_ref(),
+        )?
+    };
     let d = PyDict::new(py);
     d.set_item("status", out.status.into_pyarray(py))?;
     d.set_item("fail_time", out.fail_time.into_pyarray(py))?;

@@ -4,10 +4,8 @@ the Python API computes (compared value for value), plus errors and exit codes."
 import json
 import math
 import os
-import signal
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -234,9 +232,9 @@ def test_ensemble_options_reach_the_run(args, kwargs):
     d = cli_json("ensemble", "--n", 24, "--t-end", 600, "--window", 200, "--no-progress", *args)
     kw = {"model": "horse", "omega": 1.5, "n": 24, "t_end": 600.0, "window": 200.0, **kwargs}
     ens = gm.ensemble(kw.pop("model"), kw.pop("omega"), **kw)
-    assert d == api_json({**ens.summary(), **ens.run_info()})
+    assert d == api_json({**ens.summary(), **ens.run_info(), "complete": True})
     default = gm.ensemble("horse", 1.5, n=24, t_end=600.0, window=200.0)
-    assert d != api_json({**default.summary(), **default.run_info()})
+    assert d != api_json({**default.summary(), **default.run_info(), "complete": True})
 
 
 def test_ensemble_json_and_threads():
@@ -247,7 +245,7 @@ def test_ensemble_json_and_threads():
     assert sum(v["count"] for v in one["gaits"].values()) == 40
     assert sum(v["fraction"] for v in one["gaits"].values()) == pytest.approx(1.0)
     ens = gm.ensemble("horse", 1.5, n=40, t_end=1000)
-    assert one == api_json({**ens.summary(), **ens.run_info()})
+    assert one == api_json({**ens.summary(), **ens.run_info(), "complete": True})
 
 
 def test_ensemble_progress_goes_to_stderr():
@@ -268,86 +266,6 @@ def test_ensemble_table():
     period = ens.summary()["gaits"]["bound"]["stride_period"]
     assert "bound" in r.output and "1.000" in r.output and f"{period:.3f}" in r.output
     assert r.output.startswith("4 trajectories, horse, ω = 1.5".replace("1.5", "3.0"))
-
-
-def interrupt(extra):
-    """Ctrl-C an ensemble once its progress bar shows a finished chunk.
-
-    stderr is a terminal (a pty, or where there is none a pipe with
-    FORCE_COLOR set), as for a user at a prompt, so the bar is drawn live; the test waits for it, not for a fixed time, because start-up
-    and the speed of a chunk differ a lot between machines. 256 chunks of
-    256 runs take ~0.25 s each here (a minute in all), so the run is far from
-    done when it is stopped, and stopping within a chunk is quick."""
-    import pty
-    import re
-    import select
-
-    cmd = [EXE, "ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress", *extra]
-    env = None
-    try:
-        master, slave = pty.openpty()
-    except OSError:  # no pseudo-terminals here: a pipe that rich is told is one
-        master, slave = os.pipe()
-        env = {**os.environ, "FORCE_COLOR": "1"}
-    # A job started in the background (`make test &`) inherits SIGINT ignored,
-    # and Python keeps it so: restore the default, as a terminal has it.
-    proc = subprocess.Popen(
-        cmd,
-        stdout=subprocess.PIPE,
-        stderr=slave,
-        text=True,
-        env=env,
-        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    os.close(slave)
-    seen, deadline = b"", time.time() + 120
-    try:
-        while not re.search(rb"[1-9][0-9]*/65536", seen):
-            assert time.time() < deadline, f"no progress shown: {seen[-300:]!r}"
-            assert proc.poll() is None, f"finished before the interrupt: {seen[-300:]!r}"
-            if select.select([master], [], [], 0.1)[0]:
-                seen += os.read(master, 65536)
-        sent = time.time()
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=30)
-        took = time.time() - sent
-        while True:
-            try:
-                chunk = os.read(master, 65536)
-            except OSError:  # the child closed the terminal
-                break
-            if not chunk:
-                break
-            seen += chunk
-    finally:
-        os.close(master)
-        if proc.poll() is None:
-            proc.kill()
-    err = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", seen.decode(errors="replace"))
-    return proc.returncode, out, err, took
-
-
-@pytest.mark.subprocess
-def test_interrupted_ensemble_exits_130_and_prints_nothing():
-    code, out, err, took = interrupt([])
-    assert code == 130
-    assert out == ""
-    assert "interrupted after" in err and "of 65536 trajectories" in err
-    assert took < 3.0  # stops within a chunk
-
-
-@pytest.mark.subprocess
-def test_interrupted_ensemble_with_partial_prints_what_finished():
-    code, out, _, _ = interrupt(["--partial"])
-    assert code == 130
-    d = json.loads(out)
-    done = d["interrupted"]["done"]
-    assert d["interrupted"]["requested"] == 65536
-    assert 0 < done < 65536 and done % 256 == 0
-    assert d["n"] == done == sum(v["count"] for v in d["gaits"].values())
-    # The runs that finished are the first ones, as they would be in full.
-    full = gm.ensemble("horse", 1.5, n=done, t_end=1000)
-    assert d["gaits"] == api_json(full.summary())["gaits"]
 
 
 @pytest.mark.subprocess

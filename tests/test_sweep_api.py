@@ -5,6 +5,7 @@ text without a key, and the Dask arguments (in this process, so that the
 code under test is the code that runs). Found by mutation testing: each test
 failed on a mutant that the rest of the suite let through."""
 
+import logging
 import re
 
 import numpy as np
@@ -126,7 +127,9 @@ def test_workers_start_a_local_cluster_of_that_many_single_threaded_workers(tmp_
 
     monkeypatch.setattr(distributed, "LocalCluster", InProcess)
     ds = sweep(TINY, tmp_path / "dask", workers=2)
-    assert made == [{"n_workers": 2, "threads_per_worker": 1, "processes": True}]
+    assert made == [
+        {"n_workers": 2, "threads_per_worker": 1, "processes": True, "silence_logs": logging.ERROR}
+    ]
     assert_same(ds, sweep(TINY, tmp_path / "local"))
 
 

@@ -4,6 +4,8 @@ Arrays are float64 unless stated; ``B`` is the number of trajectories, ``R``
 the number of recorded states, ``K`` the event capacity per leg.
 """
 
+from collections.abc import Callable
+
 import numpy as np
 import numpy.typing as npt
 
@@ -28,8 +30,14 @@ def run_batch(
     stats_start: int | None = None,
     capacity: int = 0,
     threads: int = 0,
+    on_steps: Callable[[int], object] | None = None,
 ) -> dict[str, np.ndarray]:
     """Integrate a batch with the GIL released.
+
+    A long batch is watched: every 50 ms the caller's thread takes the GIL,
+    runs pending signal handlers (Ctrl-C stops the run and raises
+    KeyboardInterrupt) and calls ``on_steps(steps)`` with the
+    trajectory-steps integrated so far.
 
     ``params`` is ``(B or 1, 8)``, ``n`` ``(B or 1, 4, 3)``; ``knot_t``/``knot_w``
     ``(B or 1, K)`` with ``knot_count`` valid knots per row; ``init`` ``(B, 10)``;

@@ -299,6 +299,7 @@ def _overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
 @click.option(
     "--plot-span", type=REAL, default=30.0, show_default=True, help="time span drawn, at the end"
 )
+@click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
 def simulate(
     preset: str,
     omega: str,
@@ -313,6 +314,7 @@ def simulate(
     as_json: bool,
     plot: str | None,
     plot_span: float,
+    progress: bool | None,
 ) -> None:
     """Integrate one run and report its gait over the last WINDOW time units."""
     from .simulate import simulate as run
@@ -328,6 +330,7 @@ def simulate(
         method=method,
         init=parse_init(init),
         record="window" if plot else "none",
+        progress=sys.stderr.isatty() if progress is None else progress,
         **_overrides(sigma, sets),
     )
     d = sim.to_dict()
@@ -417,6 +420,8 @@ def ensemble(
             init=parse_init(init),
             threads=threads,
             progress=show,
+            # With --partial, whole chunks of 256 finish and are kept.
+            chunk=min(n, 256) if partial else None,
             **_overrides(sigma, sets),
         )
     except Interrupted as exc:
@@ -427,7 +432,7 @@ def ensemble(
         ens = exc.partial
     interrupted = len(ens) < n
     summary = ens.summary()
-    out = {**summary, **ens.run_info()}
+    out = {**summary, **ens.run_info(), "complete": not interrupted}
     if interrupted:
         out["interrupted"] = {"done": len(ens), "requested": n}
     if as_json:
@@ -473,6 +478,7 @@ def ensemble(
 @click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option("--plot", type=click.Path(dir_okay=False), help="sweep figure (.png/.svg/.pdf)")
+@click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
 def hysteresis(
     preset: str,
     sigma: float | None,
@@ -488,6 +494,7 @@ def hysteresis(
     sets: tuple[str, ...],
     as_json: bool,
     plot: str | None,
+    progress: bool | None,
 ) -> None:
     """One up-and-down ω sweep: the gait along it and where it changes."""
     from .hysteresis import hysteresis as run
@@ -510,6 +517,7 @@ def hysteresis(
         step=step,
         init=parse_init(init),
         record_every=10 if plot else None,
+        progress=sys.stderr.isatty() if progress is None else progress,
         **over,
     )
     d = {**sweep.to_dict(), "dt": dt, "method": method, "rate": rate}

@@ -236,6 +236,7 @@ def _engine_call(
     ids: np.ndarray,
     spec: RunSpec,
     threads: int,
+    on_steps: Callable[[int], None] | None = None,
 ) -> dict[str, np.ndarray]:
     table = np.array([p.row() for p in params])
     coupling = np.array([p.coupling for p in params])
@@ -258,6 +259,7 @@ def _engine_call(
             stats_start=spec.window_start_step,
             capacity=spec.capacity,
             threads=threads,
+            on_steps=on_steps,
         )
     except ValueError as exc:
         raise ConfigError(str(exc)) from None
@@ -419,6 +421,11 @@ def ensemble(
         for a in range(0, n, int(chunk)):
             b = min(n, a + int(chunk))
             sl = slice(a, b)
+
+            def within(steps: int, a: int = a, b: int = b) -> None:
+                # Trajectories done, counting the running chunk's steps.
+                bar(a + min(b - a, steps / spec.n_steps), n)
+
             parts.append(
                 _engine_call(
                     params if len(params) == 1 else params[sl],
@@ -427,6 +434,7 @@ def ensemble(
                     ids[sl],
                     spec,
                     threads,
+                    within if progress is True else None,  # a callable sees chunks only
                 )
             )
             bar(b, n)
@@ -519,6 +527,7 @@ def simulate(
     capacity: int | None = None,
     trajectory_id: int = 0,
     throw: bool = True,
+    progress: bool = False,
     **overrides: Any,
 ) -> Simulation:
     """Integrate one trajectory, record its states and analyse its gait.
@@ -526,7 +535,8 @@ def simulate(
     Same arguments as :func:`ensemble` for one run (``trajectory_id`` keys the
     noise as ``first_id`` does there); by default the analysis window is also
     recorded at every step. Raises :class:`~gaitmodes.result.IntegrationError`
-    if the state goes non-finite, unless ``throw=False``.
+    if the state goes non-finite, unless ``throw=False``. ``progress=True``
+    draws a bar of the run's steps on stderr.
 
     Examples
     --------
@@ -554,5 +564,6 @@ def simulate(
         first_id=trajectory_id,
         threads=1,
         throw=throw,
+        progress=bool(progress),
     )
     return ens[0]

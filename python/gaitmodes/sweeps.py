@@ -819,13 +819,23 @@ class _runner:
                     f"{SCHEDULER_TIMEOUT} s: {type(exc).__name__})",
                 ) from None
         else:
+            import logging
+
             self.cluster = LocalCluster(
-                n_workers=self.workers, threads_per_worker=1, processes=True
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
             )
             self.client = Client(self.cluster)
         return self._dask
 
-    def __exit__(self, *exc: Any) -> None:
+    def __exit__(self, kind: Any, *exc: Any) -> None:
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            # Stopping the cluster mid-task: its cancelled tasks are expected.
+            import logging
+
+            logging.getLogger("distributed").setLevel(logging.ERROR)
         if self.client is not None:
             self.client.close()
         if self.cluster is not None:
@@ -847,13 +857,11 @@ class _runner:
             )
             for a, b in todo
         }
-        try:
-            for fut in as_completed(futures):
-                a, b = futures[fut]
-                record(a, b, fut.result())
-        except BaseException:
-            self.client.cancel(list(futures))
-            raise
+        # On Ctrl-C, leaving the context closes the client and the cluster,
+        # which stops the tasks in flight; their chunks are never recorded.
+        for fut in as_completed(futures):
+            a, b = futures[fut]
+            record(a, b, fut.result())
 
 
 def _bar(progress: Any, total: int) -> Callable[[int | None], None]:

@@ -2,6 +2,7 @@
 //! online gait events with memory independent of the number of steps.
 
 use std::mem::MaybeUninit;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewMut3, Axis};
 use rayon::prelude::*;
@@ -355,6 +356,9 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
             liftoff.assume_init(),
         )
     };
+    if interrupted() {
+        return Err(ModelError::Interrupted);
+    }
     let summaries = ndarray::Array1::from(summaries);
     let out = BatchOutput {
         status: summaries.mapv(|s| s.status),
@@ -434,6 +438,40 @@ fn stack<T: Copy + Default, const N: usize>(
         row.iter_mut().zip(field(s)).for_each(|(a, v)| *a = v);
     }
     out
+}
+
+static INTERRUPT: AtomicBool = AtomicBool::new(false);
+static STEPS: AtomicU64 = AtomicU64::new(0);
+
+/// Trajectory-steps integrated in this process so far, counted by every
+/// block every few thousand steps: a caller reads it before and during a
+/// run to show the run's progress.
+pub fn steps_done() -> u64 {
+    STEPS.load(Ordering::Relaxed)
+}
+
+#[inline(always)]
+pub(crate) fn count_steps(n: u64) {
+    STEPS.fetch_add(n, Ordering::Relaxed);
+}
+
+/// Ask every run in progress in this process to stop: each block looks at
+/// the flag every few thousand steps, and [`run_batch`] then returns
+/// [`ModelError::Interrupted`]. The flag stays set until
+/// [`clear_interrupt`]; runs started meanwhile stop at once.
+pub fn interrupt() {
+    INTERRUPT.store(true, Ordering::Relaxed);
+}
+
+/// Clear the flag of [`interrupt`] (the caller that set it, once its run returned).
+pub fn clear_interrupt() {
+    INTERRUPT.store(false, Ordering::Relaxed);
+}
+
+/// Whether [`interrupt`] was called and not cleared.
+#[inline(always)]
+pub fn interrupted() -> bool {
+    INTERRUPT.load(Ordering::Relaxed)
 }
 
 /// [`run_batch`] on a dedicated pool of `threads` threads (0: rayon's default).

@@ -21,6 +21,8 @@ type Lanes<const L: usize> = [f64; L];
 
 /// Steps between two flushes of subnormal-bound body-mode values.
 const FLUSH_EVERY: u64 = 16;
+/// Steps between two looks at the interrupt flag (a relaxed atomic load).
+const INTERRUPT_EVERY: u64 = 4096;
 
 /// More half-cycles than this in one step count as a failed (diverged) trajectory.
 const MAX_HALF_CYCLES_PER_STEP: f64 = 1000.0;
@@ -575,6 +577,12 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
         // Subnormals only appear after hundreds of steps of decay, so a flush
         // every few steps keeps them out.
         let flush = n.is_multiple_of(FLUSH_EVERY);
+        if n.is_multiple_of(INTERRUPT_EVERY) && n > 0 {
+            crate::engine::count_steps(INTERRUPT_EVERY * L as u64);
+            if crate::engine::interrupted() {
+                break; // the engine discards this block's results
+            }
+        }
         let (y_ref, o_ref, m_ref) = (&mut y, &mut old, &mut modes);
         let flags = match cfg.method {
             Method::Euler => {

@@ -155,6 +155,9 @@ pub enum ModelError {
     },
     /// Inputs of inconsistent shape.
     Shape(String),
+    /// The run was stopped by [`crate::engine::interrupt`] (Ctrl-C); its
+    /// partial results were discarded.
+    Interrupted,
 }
 
 impl fmt::Display for ModelError {
@@ -166,6 +169,7 @@ impl fmt::Display for ModelError {
                 allowed,
             } => write!(f, "{name} = {value}: allowed {allowed}"),
             ModelError::Shape(s) => write!(f, "{s}"),
+            ModelError::Interrupted => write!(f, "interrupted"),
         }
     }
 }

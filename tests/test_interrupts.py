@@ -1,0 +1,198 @@
+"""Ctrl-C: every command stops within a second (5 s under Dask), exits 130,
+prints one line, and keeps what was stored; a partial ensemble is printed
+only with --partial, marked incomplete.
+
+Each test runs the installed command with stderr on a terminal (a pty, or
+where there is none a pipe with FORCE_COLOR set), as a user at a prompt, and
+sends SIGINT once the progress bar shows the work under way: start-up and
+speed differ a lot between machines, so it waits for the bar, never a fixed
+time. The runs are far longer than the test, so they are stopped mid-run.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+import gaitmodes as gm
+
+EXE = Path(sys.executable).parent / "gaitmodes"
+pytestmark = pytest.mark.subprocess
+
+
+def interrupt(args, started=rb"\d+:\d\d:\d\d", *, extra_wait=0.0):
+    """Run ``gaitmodes ARGS``, Ctrl-C it once stderr matches ``started``.
+
+    Returns (exit code, stdout, stderr without terminal codes, seconds from
+    the signal to the exit)."""
+    import pty
+    import select
+
+    env = None
+    try:
+        master, slave = pty.openpty()
+    except OSError:  # no pseudo-terminals here: a pipe that rich is told is one
+        master, slave = os.pipe()
+        env = {**os.environ, "FORCE_COLOR": "1"}
+    # A job started in the background (`make test &`) inherits SIGINT ignored,
+    # and Python keeps it so: restore the default, as a terminal has it.
+    proc = subprocess.Popen(
+        [str(EXE), *map(str, args)],
+        stdout=subprocess.PIPE,
+        stderr=slave,
+        text=True,
+        env=env,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    os.close(slave)
+    seen, deadline = b"", time.time() + 120
+    try:
+        while not re.search(started, seen):
+            assert time.time() < deadline, f"no progress shown: {seen[-300:]!r}"
+            assert proc.poll() is None, f"finished before the interrupt: {seen[-300:]!r}"
+            if select.select([master], [], [], 0.1)[0]:
+                seen += os.read(master, 65536)
+        time.sleep(extra_wait)
+        sent = time.time()
+        proc.send_signal(signal.SIGINT)
+        out, _ = proc.communicate(timeout=60)
+        took = time.time() - sent
+        while True:
+            try:
+                chunk = os.read(master, 65536)
+            except OSError:  # the child closed the terminal
+                break
+            if not chunk:
+                break
+            seen += chunk
+    finally:
+        os.close(master)
+        if proc.poll() is None:
+            proc.kill()
+    err = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", seen.decode(errors="replace"))
+    return proc.returncode, out, err, took
+
+
+def last_line(err):
+    """The last line, without what is left of a progress bar drawn on it."""
+    line = [x for x in err.replace("\r", "\n").splitlines() if x.strip()][-1]
+    return re.sub(r"^.*(?:-:--:--|\d:\d\d:\d\d)\s*(?=\S)", "", line)
+
+
+def test_a_long_simulation_stops_within_a_second():
+    # One trajectory of 10^9 steps: a single engine call, stopped mid-run.
+    code, out, err, took = interrupt(["simulate", "--t-end", "1e7", "--json", "--progress"])
+    assert code == 130 and out == ""
+    assert last_line(err) == "interrupted"
+    assert took < 1.0
+
+
+def test_an_ensemble_without_a_bar_stops_within_a_second():
+    # The whole ensemble is one engine call (no chunks) and no bar is drawn:
+    # wait for it to be computing (its CPU time), then stop it.
+    proc = subprocess.Popen(
+        [str(EXE), "ensemble", "--n", "4096", "--t-end", "1e5", "--json", "--no-progress"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+    stat = Path(f"/proc/{proc.pid}/stat")
+    deadline = time.time() + 60
+    while True:  # user + system CPU time beyond start-up's
+        fields = stat.read_text().rsplit(")", 1)[1].split()
+        if (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK") > 3.0:
+            break
+        assert time.time() < deadline and proc.poll() is None
+        time.sleep(0.1)
+    sent = time.time()
+    proc.send_signal(signal.SIGINT)
+    out, err = proc.communicate(timeout=30)
+    assert time.time() - sent < 1.0
+    assert proc.returncode == 130 and out == ""
+    assert err == "interrupted after 0 of 4096 trajectories\n"
+
+
+def test_interrupted_ensemble_exits_130_and_prints_nothing():
+    args = ["ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress"]
+    code, out, err, took = interrupt(args, rb"[1-9][0-9]*/65536")
+    assert code == 130
+    assert out == ""
+    assert "interrupted after" in err and "of 65536 trajectories" in err
+    assert took < 1.0
+
+
+def test_interrupted_ensemble_with_partial_prints_what_finished():
+    args = ["ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress", "--partial"]
+    # The bar counts the steps of the chunk in flight too: wait for 300, past
+    # the first chunk of 256.
+    code, out, _, _ = interrupt(args, rb"\b(?:[3-9]\d\d|\d{4,})/65536")
+    assert code == 130
+    d = json.loads(out)
+    done = d["interrupted"]["done"]
+    assert d["complete"] is False
+    assert d["interrupted"]["requested"] == 65536
+    assert 0 < done < 65536 and done % 256 == 0
+    assert d["n"] == done == sum(v["count"] for v in d["gaits"].values())
+    # The runs that finished are the first ones, as they would be in full.
+    full = gm.ensemble("horse", 1.5, n=done, t_end=1000)
+    expect = json.loads(json.dumps(full.summary()))
+    assert d["gaits"] == expect["gaits"]
+
+
+def test_hysteresis_shows_progress_and_stops():
+    code, out, err, took = interrupt(["hysteresis", "--rate", "1e-5", "--dt", "0.001", "--json"])
+    assert "trajectories" in err  # the bar, on a terminal
+    assert code == 130 and out == "", err
+    assert last_line(err) == "interrupted"
+    assert took < 1.0
+
+
+def test_an_interrupted_sweep_says_how_to_resume_and_resumes(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        "[params]\nsigma = 0.0\n[grid]\nomega = { start = 0.4, stop = 3.0, num = 64 }\n"
+        "[run]\nseeds = 16\nt_end = 20000.0\nwindow = 300.0\nchunk = 1\n"
+    )
+    out_dir = tmp_path / "out"
+    code, out, err, took = interrupt(
+        ["sweep", spec, "--out", out_dir, "--progress"], rb"[1-9][0-9]*/1024"
+    )
+    assert code == 130 and out == ""
+    assert took < 1.0
+    assert last_line(err) == (
+        f"interrupted: the finished chunks are stored in {out_dir}; "
+        f"'gaitmodes sweep {spec} --out {out_dir} --resume' finishes the sweep"
+    )
+    assert "Task was destroyed" not in err and "Traceback" not in err
+    report = gm.sweeps.verify(out_dir)
+    assert report["done"] >= 1 and report["damaged"] == [] and report["missing"]
+
+
+@pytest.mark.slow
+def test_an_interrupted_dask_sweep_closes_its_cluster_within_5_s(tmp_path):
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        "[params]\nsigma = 0.0\n[grid]\nomega = { start = 0.4, stop = 3.0, num = 16 }\n"
+        "[run]\nseeds = 64\nt_end = 30000.0\nwindow = 300.0\nchunk = 1\n"
+    )
+    out_dir = tmp_path / "out"
+    code, out, err, took = interrupt(
+        ["sweep", spec, "--out", out_dir, "--workers", "2", "--progress"],
+        rb"runs",
+        extra_wait=3.0,
+    )
+    assert code == 130 and out == ""
+    assert took < 5.0
+    assert last_line(err).startswith("interrupted: the finished chunks are stored in")
+    assert "Task was destroyed" not in err and "CancelledError" not in err
+    assert "Traceback" not in err
+    assert gm.sweeps.verify(out_dir)["damaged"] == []
