@@ -34,6 +34,33 @@ def test_online_stance_time_matches_recorded_stance():
     np.testing.assert_allclose(sim.stance_fraction, recorded, atol=3e-3)
 
 
+def test_a_leg_that_slides_back_into_stance_is_in_stance():
+    # At ω = 0 a leg started in swing (θ = 0.3) slides back past 0 to rest at
+    # 3π/2, in stance, with no touchdown: before the window here.
+    sim = gm.simulate("horse", 0.0, t_end=300, init=0.3, window=100)
+    np.testing.assert_allclose(sim.theta[-1] % (2 * np.pi), 1.5 * np.pi, atol=1e-6)
+    np.testing.assert_array_equal(sim.stance_fraction, [1.0, 1.0, 1.0, 1.0])
+    assert sim.to_xarray()["stance_time"].values.tolist() == [100.0] * 4
+
+
+@pytest.mark.parametrize(
+    ("omega", "init", "sigma"), [(0.0, 0.3, 0.0), (0.2, 1.0, 0.0), (0.3, "random", 0.8)]
+)
+def test_online_stance_time_is_the_time_with_sin_theta_at_most_0(omega, init, sigma):
+    # Legs that slide back inside the window, and (strong noise near a stand)
+    # cross π and 2π back and forth: stance is where the leg is (sin θ ≤ 0),
+    # as the recorded states say, event or no event.
+    sim = gm.simulate("horse", omega, t_end=200, window=200, init=init, seed=3, sigma=sigma)
+    recorded = sim.stance[:-1].sum(axis=0) * sim.spec.dt / sim.spec.window
+    crossings = np.abs(np.diff(sim.stance.astype(int), axis=0)).sum()
+    # Each crossing is off by less than one step in the sampled count.
+    np.testing.assert_allclose(
+        sim.stance_fraction, recorded, atol=max(1, crossings) * sim.spec.dt / 200
+    )
+    if sigma:
+        assert crossings > 20  # back and forth, not only forward
+
+
 @pytest.mark.parametrize(
     ("preset", "omega", "mode"), [("horse", 1.5, 1), ("camel", 1.5, 0), ("horse", 3.0, 2)]
 )

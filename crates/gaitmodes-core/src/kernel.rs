@@ -269,7 +269,7 @@ fn step<V: Vector, const L: usize, const M: u8>(
     dt: f64,
     noise: Noise<'_, L>,
     y: &mut State<L>,
-    thr: &[Lanes<L>; LEGS],
+    thr: &Bounds<L>,
     old: &mut [Lanes<L>; LEGS],
     modes: &mut ModeStats<L>,
     sample: bool,
@@ -343,7 +343,7 @@ fn step<V: Vector, const L: usize, const M: u8>(
             }
         }
         // A phase that is not finite is due (±∞ by the threshold tests, NaN
-        // by `!(θ ≥ 0)`), so only the body modes need this test (6 values,
+        // by `!(θ ≥ low)`), so only the body modes need this test (6 values,
         // not 10: 4 operations a vector fewer); the rare path catches the rest.
         let mut acc = s[LEGS];
         for v in &s[LEGS + 1..] {
@@ -351,8 +351,8 @@ fn step<V: Vector, const L: usize, const M: u8>(
         }
         bad |= !V::all(acc.abs().lt(splat(f64::INFINITY)));
         for i in 0..LEGS {
-            let t = V::load(&thr[i][at..]);
-            due[i] |= V::lanes(s[i].ge(t) | s[i].nge(splat(0.0))) << at;
+            let (lo, hi) = (V::load(&thr.low[i][at..]), V::load(&thr.high[i][at..]));
+            due[i] |= V::lanes(s[i].ge(hi) | s[i].nge(lo)) << at;
         }
         for j in 0..DIM {
             s[j].store(&mut y[j][at..]);
@@ -392,11 +392,31 @@ fn wrap_phase(phase: f64) -> (f64, f64) {
     (r, if m.abs() <= MAX_INIT_CYCLES { m } else { 0.0 })
 }
 
-/// The rare path's threshold of a phase in its frame of whole cycles: the
-/// next half-cycle level above the highest reached, or 2π if that is lower.
+/// The half-cycle a wrapped phase (in [0, 2π)) is in, as the bounds whose
+/// crossing sends its lane down the rare path: `[0, π)` in swing, `[π, 2π)`
+/// in stance. Forward past the upper bound is a touchdown or a lift-off when
+/// the phase passes its highest half-cycle yet; any other crossing (a leg
+/// that slides back, or comes forward again after it did) only changes
+/// whether the leg is in stance.
 #[inline(always)]
-fn threshold(h_max: f64, cycles: f64) -> f64 {
-    ((h_max + 1.0 - 2.0 * cycles) * PI).min(TAU)
+fn bounds(y: f64) -> (f64, f64) {
+    if y >= PI {
+        (PI, TAU)
+    } else {
+        (0.0, PI)
+    }
+}
+
+/// Per leg and lane, the bounds of [`bounds`].
+struct Bounds<const L: usize> {
+    low: [Lanes<L>; LEGS],
+    high: [Lanes<L>; LEGS],
+}
+
+impl<const L: usize> Bounds<L> {
+    fn set(&mut self, i: usize, l: usize, y: f64) {
+        (self.low[i][l], self.high[i][l]) = bounds(y);
+    }
 }
 
 /// ω of every lane at `t`: once for a shared schedule, lane by lane otherwise.
@@ -542,10 +562,13 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     let mut given = [[0.0; L]; LEGS];
     let mut block_noise = BlockNoise::<L>::new();
     let mut old = [[0.0; L]; LEGS];
-    let mut thr = [[0.0; L]; LEGS];
+    let mut thr = Bounds {
+        low: [[0.0; L]; LEGS],
+        high: [[0.0; L]; LEGS],
+    };
     for i in 0..LEGS {
         for l in 0..L {
-            thr[i][l] = threshold(h_max[i][l], cycles[i][l]);
+            thr.set(i, l, y[i][l]);
         }
     }
     for n in 0..cfg.n_steps {
@@ -555,7 +578,8 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
         if n == w0 {
             for i in 0..LEGS {
                 for l in 0..L {
-                    in_stance[i][l] = odd(h_max[i][l]);
+                    // Where the leg is, not where it last went forward to.
+                    in_stance[i][l] = y[i][l] >= PI;
                     stance_since[i][l] = t;
                 }
             }
@@ -665,7 +689,25 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
                 };
                 y[i][l] = raw - m * TAU;
                 cycles[i][l] = frame + m;
-                thr[i][l] = threshold(h_max[i][l], cycles[i][l]);
+                thr.set(i, l, y[i][l]);
+                // Stance is where the leg is (sin θ ≤ 0): a leg that slid back
+                // across a bound, or came forward again below its highest
+                // half-cycle, changes stance here without an event.
+                let now = y[i][l] >= PI;
+                if n >= w0 && now != in_stance[i][l] {
+                    let level = if raw > prev {
+                        (raw / PI).floor() * PI
+                    } else {
+                        (raw / PI).ceil() * PI
+                    };
+                    let te = t + ((level - prev) / (raw - prev)).clamp(0.0, 1.0) * dt;
+                    if now {
+                        stance_since[i][l] = te;
+                    } else {
+                        stance_time[i][l] += te - stance_since[i][l];
+                    }
+                    in_stance[i][l] = now;
+                }
             }
         }
     }
@@ -850,15 +892,12 @@ mod tests {
     }
 
     #[test]
-    fn thresholds_and_half_cycles() {
-        // The next half-cycle level above the highest reached, in the frame
-        // of whole cycles, capped at 2π (the wrap).
-        assert_eq!(threshold(0.0, 0.0), PI);
-        assert_eq!(threshold(1.0, 0.0), TAU);
-        assert_eq!(threshold(2.0, 1.0), PI);
-        assert_eq!(threshold(7.0, 3.0), TAU);
-        // A leg that slipped back a cycle: its next level is still 2π.
-        assert_eq!(threshold(4.0, 1.0), TAU);
+    fn bounds_and_half_cycles() {
+        // The half-cycle a wrapped phase is in: swing [0, π), stance [π, 2π).
+        assert_eq!(bounds(0.0), (0.0, PI));
+        assert_eq!(bounds(3.0), (0.0, PI));
+        assert_eq!(bounds(PI), (PI, TAU));
+        assert_eq!(bounds(6.0), (PI, TAU));
         assert!(odd(1.0) && odd(-1.0) && odd(7.0) && !odd(0.0) && !odd(-2.0) && !odd(8.0));
     }
 }

@@ -237,7 +237,8 @@ pub fn run(p: &RefParams, knots: &[(f64, f64)], y0: &State, id: u32, cfg: &RefCo
         let in_window = n >= cfg.window_start;
         if n == cfg.window_start {
             for i in 0..4 {
-                stance_since[i] = (top[i] % 2 != 0).then_some(t);
+                // In stance where sin θ ≤ 0: the wrapped phase is in [π, 2π).
+                stance_since[i] = (y[i] >= PI).then_some(t);
             }
         }
         if in_window {
@@ -276,11 +277,28 @@ pub fn run(p: &RefParams, knots: &[(f64, f64)], y0: &State, id: u32, cfg: &RefCo
                 }
             }
         }
+        let prev = y;
         y = new;
         for i in 0..4 {
             let m = (y[i] / TAU).floor();
             y[i] -= m * TAU;
             cycles[i] += m;
+            // A change of stance without an event (a leg that slid back, or
+            // came forward again below its highest half-cycle).
+            let now = y[i] >= PI;
+            if in_window && now != stance_since[i].is_some() {
+                let (a, b) = (prev[i], new[i]);
+                let level = if b > a {
+                    (b / PI).floor()
+                } else {
+                    (b / PI).ceil()
+                } * PI;
+                let te = t + ((level - a) / (b - a)).clamp(0.0, 1.0) * dt;
+                match stance_since[i].take() {
+                    Some(since) => out.stance[i] += te - since,
+                    None => stance_since[i] = Some(te),
+                }
+            }
         }
     }
     let t_end = cfg.n_steps as f64 * dt;
