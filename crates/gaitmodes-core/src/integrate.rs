@@ -4,8 +4,7 @@
 //! Stratonovich readings coincide. Euler–Maruyama has deterministic order 1,
 //! Heun order 2 (strong order 1 with noise), RK4 order 4 (σ = 0 only).
 
-use crate::model::{ModelError, Params, DIM, LEGS, MODES, MODE_NAMES};
-use crate::schedule::{Cursor, Schedule};
+use crate::model::{ModelError, Params, MODES, MODE_NAMES};
 
 /// An integration method.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -189,69 +188,11 @@ pub fn check_step(method: Method, p: &Params, dt: f64) -> Result<(), ModelError>
     Ok(())
 }
 
-#[inline(always)]
-fn axpy(y: &[f64; DIM], h: f64, k: &[f64; DIM]) -> [f64; DIM] {
-    let mut out = [0.0; DIM];
-    for j in 0..DIM {
-        out[j] = y[j] + h * k[j];
-    }
-    out
-}
-
-/// One step from `t` to `t + dt` in place. `dw` is the phase noise increment
-/// `σ √dt · z` of this step (zeros for σ = 0).
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn step(
-    method: Method,
-    p: &Params,
-    s: &Schedule,
-    cur: &mut Cursor,
-    t: f64,
-    dt: f64,
-    y: &mut [f64; DIM],
-    dw: &[f64; LEGS],
-) {
-    let mut k1 = [0.0; DIM];
-    match method {
-        Method::Euler => {
-            p.drift(cur.at(s, t), y, &mut k1);
-            for j in 0..DIM {
-                y[j] += dt * k1[j];
-            }
-        }
-        Method::Heun => {
-            let mut k2 = [0.0; DIM];
-            p.drift(cur.at(s, t), y, &mut k1);
-            let mut pred = axpy(y, dt, &k1);
-            for i in 0..LEGS {
-                pred[i] += dw[i];
-            }
-            p.drift(cur.at(s, t + dt), &pred, &mut k2);
-            for j in 0..DIM {
-                y[j] += 0.5 * dt * (k1[j] + k2[j]);
-            }
-        }
-        Method::Rk4 => {
-            let (mut k2, mut k3, mut k4) = ([0.0; DIM], [0.0; DIM], [0.0; DIM]);
-            p.drift(cur.at(s, t), y, &mut k1);
-            let w_half = cur.at(s, t + 0.5 * dt);
-            p.drift(w_half, &axpy(y, 0.5 * dt, &k1), &mut k2);
-            p.drift(w_half, &axpy(y, 0.5 * dt, &k2), &mut k3);
-            p.drift(cur.at(s, t + dt), &axpy(y, dt, &k3), &mut k4);
-            for j in 0..DIM {
-                y[j] += dt / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
-            }
-        }
-    }
-    for i in 0..LEGS {
-        y[i] += dw[i];
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::DIM;
+    use crate::schedule::Schedule;
 
     #[test]
     fn euler_limit_is_gamma_over_k_when_underdamped() {
@@ -369,22 +310,27 @@ mod tests {
         let p = Params::camel();
         let s = Schedule::new(vec![0.0, 2.0], vec![0.8, 2.4]).unwrap();
         let y0 = [0.3, 2.0, 4.1, 5.9, 0.1, -0.2, 0.05, 0.0, 0.3, -0.1];
+        // Through the engine (its kernel is the only stepper), one trajectory.
         let run = |method: Method, h: f64| {
-            let mut y = y0;
-            let mut cur = Cursor::default();
-            let n = (2.0 / h).round() as u64;
-            for k in 0..n {
-                step(
-                    method,
-                    &p,
-                    &s,
-                    &mut cur,
-                    k as f64 * h,
-                    h,
-                    &mut y,
-                    &[0.0; LEGS],
-                );
-            }
+            use crate::engine::{run_batch, Batch, RunConfig};
+            let init = ndarray::Array2::from_shape_vec((1, DIM), y0.to_vec()).unwrap();
+            let (params, schedules) = ([p], [s.clone()]);
+            let batch = Batch {
+                params: &params,
+                schedules: &schedules,
+                init: init.view(),
+                ids: &[0],
+            };
+            let cfg = RunConfig {
+                method,
+                dt: h,
+                n_steps: (2.0 / h).round() as u64,
+                seed: 0,
+                record: None,
+                stats: None,
+            };
+            let out = run_batch(&batch, &cfg).unwrap();
+            let y: [f64; DIM] = std::array::from_fn(|j| out.state[[0, j]]);
             y
         };
         let exact = run(Method::Rk4, 0.05 / 64.0);

@@ -123,6 +123,20 @@ fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM]) -> [V; DIM] {
     dy
 }
 
+/// The drift of one trajectory: [`drift`] on `f64`, the model's one
+/// right-hand side (behind [`Params::drift`](crate::model::Params::drift)).
+#[inline(always)]
+pub(crate) fn drift_one(p: &crate::model::Params, omega: f64, y: &[f64; DIM]) -> [f64; DIM] {
+    let vp = VecParams::<f64> {
+        g: p.g,
+        gamma: p.gamma,
+        k: p.k,
+        n: p.n,
+        noise: 0.0,
+    };
+    drift::<f64>(&vp, omega, y)
+}
+
 /// `y + h·k`.
 #[inline(always)]
 fn axpy<V: Vector>(y: &[V; DIM], h: f64, k: &[V; DIM]) -> [V; DIM] {

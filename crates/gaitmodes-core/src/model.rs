@@ -113,25 +113,11 @@ impl Params {
         Ok(())
     }
 
-    /// The drift `f(y)` of the model at frequency `omega`, written into `dy`.
+    /// The drift `f(y)` of the model at frequency `omega`, written into `dy`:
+    /// the kernel's own right-hand side, on one trajectory.
     #[inline(always)]
     pub fn drift(&self, omega: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) {
-        let mu = [y[4], y[5], y[6]];
-        let mut force = [0.0; MODES];
-        for i in 0..LEGS {
-            let (s, c) = y[i].sin_cos();
-            let n = &self.n[i];
-            let normal = -self.g + n[0] * mu[0] + n[1] * mu[1] + n[2] * mu[2];
-            dy[i] = omega + normal * c;
-            force[0] += n[0] * s;
-            force[1] += n[1] * s;
-            force[2] += n[2] * s;
-        }
-        for x in 0..MODES {
-            let v = y[LEGS + MODES + x];
-            dy[LEGS + x] = v;
-            dy[LEGS + MODES + x] = -self.gamma[x] * v - self.k[x] * mu[x] + force[x];
-        }
+        *dy = crate::kernel::drift_one(self, omega, y);
     }
 }
 

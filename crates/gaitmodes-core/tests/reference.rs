@@ -8,8 +8,8 @@ mod common;
 
 use common::{RefConfig, RefParams, RefRun, Rng, State};
 use gaitmodes_core::engine::{run_batch_on, Batch, BatchOutput, Record, RunConfig, Simd, Stats};
-use gaitmodes_core::integrate::{check_step, mode_step_limit, step, Method};
-use gaitmodes_core::schedule::{Cursor, Schedule};
+use gaitmodes_core::integrate::{check_step, mode_step_limit, Method};
+use gaitmodes_core::schedule::Schedule;
 use gaitmodes_core::{Params, DIM};
 use ndarray::{s, Array2};
 
@@ -465,35 +465,6 @@ fn the_coupling_signs_set_the_sign_of_each_modes_push() {
             assert_eq!(dy[i], 1.5 - 0.5 + common::PAPER_N[i][x], "leg {i} mode {x}");
         }
         assert_eq!(dy[7 + x], -p.k[x], "restoring force of mode {x}");
-    }
-}
-
-#[test]
-fn integrate_step_matches_the_reference() {
-    // The public scalar stepper, for every method, along a ramp.
-    let knots = [(0.0, 0.5), (6.0, 2.9)];
-    let sched = Schedule::new(vec![0.0, 6.0], vec![0.5, 2.9]).unwrap();
-    for method in [Method::Euler, Method::Heun, Method::Rk4] {
-        let p = common::camel();
-        let engine = p.to_engine();
-        let mut cur = Cursor::default();
-        let mut y: State = [0.3, 2.0, 4.1, 5.9, 0.1, -0.2, 0.05, 0.0, 0.3, -0.1];
-        let mut want = y;
-        let w = |t: f64| common::interp(&knots, t);
-        let mut r = Rng(11);
-        for n in 0..800 {
-            let t = n as f64 * DT;
-            let dw: [f64; 4] = if method == Method::Rk4 {
-                [0.0; 4]
-            } else {
-                std::array::from_fn(|_| r.uniform(-0.01, 0.01))
-            };
-            step(method, &engine, &sched, &mut cur, t, DT, &mut y, &dw);
-            want = common::step(method.name(), &p, &w, t, DT, &want, &dw);
-        }
-        for k in 0..DIM {
-            assert!(close(y[k], want[k], 1e-11), "{}: {k}", method.name());
-        }
     }
 }
 
