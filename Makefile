@@ -31,6 +31,8 @@ test-python: install
 lint: install
 	$(BIN)/ruff format --check python tests benches tools
 	$(BIN)/ruff check python tests benches tools
+	$(BIN)/mypy
+	$(BIN)/python -m mypy.stubtest gaitmodes._engine
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets --quiet -- -D warnings
 

@@ -2,8 +2,8 @@
 //! No numerics live here.
 
 use gaitmodes_core::engine::{
-    clear_interrupt, interrupt, run_batch_threads, steps_done, Batch, Record, RunConfig, Simd,
-    Stats,
+    clear_interrupt, interrupt, on_threads, run_batch_threads, steps_done, Batch, Record,
+    RunConfig, Simd, Stats,
 };
 use gaitmodes_core::integrate::{mode_step_limit, Method};
 use gaitmodes_core::model::{ModelError, Params, LEGS, MODES};
@@ -249,14 +249,17 @@ fn step_limit(method: &str, gamma: f64, k: f64) -> PyResult<f64> {
 }
 
 /// Gait measures of each trajectory's analysis window from its events
-/// (`touchdown`, `liftoff`: `(B, 4, K)`, NaN where none; `t0`, `t1`: `(B,)`).
+/// (`touchdown`, `liftoff`: `(B, 4, K)`, NaN where none; `t0`, `t1`: `(B,)`),
+/// on `threads` threads as for `run_batch`.
 #[pyfunction]
+#[pyo3(signature = (touchdown, liftoff, t0, t1, *, threads=0))]
 fn measure_windows<'py>(
     py: Python<'py>,
     touchdown: PyReadonlyArray3<'py, f64>,
     liftoff: PyReadonlyArray3<'py, f64>,
     t0: PyReadonlyArray1<'py, f64>,
     t1: PyReadonlyArray1<'py, f64>,
+    threads: usize,
 ) -> PyResult<Bound<'py, PyDict>> {
     let (td, lo) = (touchdown.as_array(), liftoff.as_array());
     let (a, z) = (t0.as_array(), t1.as_array());
@@ -271,7 +274,13 @@ fn measure_windows<'py>(
             z.len()
         )));
     }
-    let m = py.detach(|| gaitmodes_core::window::measure_batch(td, lo, a, z));
+    let m = py
+        .detach(|| {
+            on_threads(threads, || {
+                gaitmodes_core::window::measure_batch(td, lo, a, z)
+            })
+        })
+        .map_err(value_error)?;
     let d = PyDict::new(py);
     d.set_item("stride_period", m.stride_period.into_pyarray(py))?;
     d.set_item("duty_factor", m.duty_factor.into_pyarray(py))?;

@@ -7,6 +7,7 @@ failed on a mutant that the rest of the suite let through."""
 
 import re
 
+import numpy as np
 import pytest
 
 import gaitmodes as gm
@@ -90,3 +91,20 @@ def test_the_bar_on_a_terminal(capsys, monkeypatch):
     assert re.fullmatch(r"trajectories ━+ +0/600 \d+:\d\d:\d\d -:--:--", frames[0]), frames
     assert re.fullmatch(r"trajectories ━+ 600/600 \d+:\d\d:\d\d \d+:\d\d:\d\d", frames[-1]), frames
     assert err.endswith("\x1b[2K")  # and then cleared (transient)
+
+
+def test_threads_govern_the_gait_measures_too():
+    # One owner of threads: the Ensemble keeps the run's setting and its gait
+    # measures (measure_windows) run on it, with the same numbers.
+    from gaitmodes import _engine
+
+    one = gm.ensemble("horse", 1.5, n=8, t_end=200, window=100, threads=1)
+    assert one.threads == 1
+    every = gm.ensemble("horse", 1.5, n=8, t_end=200, window=100)
+    assert every.threads == 0
+    assert [g.to_dict() for g in one.gaits] == [g.to_dict() for g in every.gaits]
+    t0, t1 = one.analysis_windows()
+    a = _engine.measure_windows(one.raw["touchdown"], one.raw["liftoff"], t0, t1, threads=1)
+    b = _engine.measure_windows(one.raw["touchdown"], one.raw["liftoff"], t0, t1, threads=3)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k])

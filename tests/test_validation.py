@@ -192,7 +192,7 @@ def test_non_finite_in_ensemble_is_a_status():
             "first_id = -1: allowed an integer 0 <= first_id <= 4294967294",
         ),
         (("horse", 1.5), {"n": 2, "chunk": 0}, "chunk = 0: allowed an integer >= 1"),
-        ((3.0, 1.5), {"n": 2}, "model = 3.0: expected a preset name or a Params"),
+        ((3.0, 1.5), {"n": 2}, "model = 3.0: allowed a preset name, a Params, or a list of them"),
         (("zebra", 1.5), {"n": 2}, "preset = 'zebra': unknown (allowed: camel, horse)"),
     ],
 )

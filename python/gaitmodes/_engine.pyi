@@ -9,6 +9,18 @@ from collections.abc import Callable
 import numpy as np
 import numpy.typing as npt
 
+__all__ = [
+    "PARAM_COLS",
+    "initial_phases",
+    "measure_windows",
+    "normals4",
+    "philox4x32_10",
+    "run_batch",
+    "simd_level",
+    "simd_levels",
+    "step_limit",
+]
+
 PARAM_COLS: int
 """Columns of the parameter table: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma."""
 
@@ -76,8 +88,12 @@ def measure_windows(
     liftoff: npt.NDArray[np.float64],
     t0: npt.NDArray[np.float64],
     t1: npt.NDArray[np.float64],
+    *,
+    threads: int = 0,
 ) -> dict[str, np.ndarray]:
     """Gait measures of each trajectory's window ``[t0, t1]`` from its events.
+
+    On ``threads`` threads (0: all cores), as for :func:`run_batch`.
 
     ``touchdown``/``liftoff`` are ``(B, 4, K)`` (NaN where none), ``t0``/``t1``
     ``(B,)``. Returns ``stride_period``, ``duty_factor``, ``phase_lag``,

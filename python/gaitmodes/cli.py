@@ -31,7 +31,7 @@ MAX_SET_CHARS = 10_000
 PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
-class _Choice(click.Choice):
+class _Choice(click.Choice[str]):
     """A choice whose refusal reads ``VALUE: allowed A, B, C``."""
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
@@ -40,7 +40,7 @@ class _Choice(click.Choice):
         self.fail(f"{show(value)}: allowed {', '.join(map(repr, self.choices))}", param, ctx)
 
 
-class _Number(click.ParamType):
+class _Number(click.ParamType[Any]):
     """A float (``real``) or an int (``count``) whose refusal reads ``VALUE: allowed …``."""
 
     def __init__(self, kind: type) -> None:
@@ -213,7 +213,7 @@ class _Main(click.Group):
 
     command_class = _Command
 
-    def main(self, *args: Any, **kwargs: Any) -> Any:  # type: ignore[override]
+    def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
         try:
             rv = super().main(*args, **kwargs)
@@ -659,7 +659,7 @@ def sweep(
             workers=workers,
             threads=threads,
             progress=show,
-            format=fmt,
+            format="netcdf" if fmt == "netcdf" else "zarr",
             yes=yes,
         )
     except KeyboardInterrupt:
@@ -671,7 +671,7 @@ def sweep(
         sys.exit(130)
     status = ds["status"].values.ravel()
     codes = Counter(int(c) for c in ds["gait"].values.ravel()[status == 0])
-    summary = {
+    summary: dict[str, Any] = {
         "out": str(Path(out) / ("sweep.nc" if fmt == "netcdf" else "sweep.zarr")),
         "dims": {k: len(v) for k, v in spec.axes().items()} | {"seed": spec.run.seeds},
         "n_runs": spec.n_runs,

@@ -355,10 +355,10 @@ def analyse_events(
 
 
 def summarise(
-    periods: Sequence[float],
-    duty: Sequence[float],
-    lags: Sequence[float],
-    locks: Sequence[float],
+    periods: Sequence[float] | np.ndarray,
+    duty: Sequence[float] | np.ndarray,
+    lags: Sequence[float] | np.ndarray,
+    locks: Sequence[float] | np.ndarray,
     n_touchdowns: Sequence[int],
     window: tuple[float, float],
     *,

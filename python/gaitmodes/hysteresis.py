@@ -132,7 +132,7 @@ def find_transitions(
     for direction, sel in (("up", t_mid <= t_turn), ("down", t_mid > t_turn)):
         idx = np.flatnonzero(sel)
         runs: list[tuple[str, int, int]] = []  # label, first, last window index
-        for j in idx:
+        for j in idx.tolist():
             lab = labels[j]
             if runs and runs[-1][0] == lab and runs[-1][2] == j - 1:
                 runs[-1] = (lab, runs[-1][1], j)

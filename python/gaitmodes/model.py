@@ -35,7 +35,11 @@ LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
 MODES: tuple[str, ...] = ("P", "T", "B")
 """Body modes: P roll (pace mode), T spine twist (trot mode), B pitch (bound mode)."""
 
-PAPER_COUPLING: tuple[tuple[float, float, float], ...] = (
+Row = tuple[float, float, float]
+Coupling = tuple[Row, Row, Row, Row]
+"""A coupling matrix: rows LF, RF, LH, RH; columns P, T, B."""
+
+PAPER_COUPLING: Coupling = (
     (-1.0, -1.0, -1.0),
     (1.0, 1.0, -1.0),
     (-1.0, 1.0, 1.0),

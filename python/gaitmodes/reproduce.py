@@ -228,7 +228,7 @@ def stage_sweeps(plan: Plan, figdir: Path) -> dict[str, Any]:
     from .hysteresis import hysteresis
     from .plot import save, sweep_figure
 
-    common = {
+    common: dict[str, Any] = {
         "rate": plan.sweep_rate,
         "seed": plan.seed,
         "dt": plan.dt,
@@ -385,7 +385,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
     scan = [0.1, 0.2, 0.3, 0.35, 0.4, 0.5]
     cases_s = [(Params.preset(p), w) for p in ("horse", "camel") for w in scan]
     ens, groups = _grid(plan, cases_s, n, t_end=plan.scan_t_end)
-    rows = []
+    rows: list[dict[str, Any]] = []
     for (p, w), g in zip(cases_s, groups, strict=True):
         rows.append(
             {"preset": p.label(), "omega": w, "fractions": _fractions([ens.labels[j] for j in g])}
@@ -479,7 +479,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
     omegas = [round(x, 2) for x in np.linspace(0.4, 3.2, 8 if plan.quick else 15)]
     cases_h = [(Params.preset(p), w) for p in ("horse", "camel") for w in omegas]
     ens, groups = _grid(plan, cases_h, n, t_end=plan.scan_t_end)
-    per = {"horse": Counter(), "camel": Counter()}
+    per: dict[str, Counter[str]] = {"horse": Counter(), "camel": Counter()}
     for (p, _), g in zip(cases_h, groups, strict=True):
         per[p.label()].update(ens.labels[j] for j in g)
     add(
@@ -554,7 +554,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
 def stage_sensitivity(plan: Plan) -> dict[str, Any]:
     """How the gaits depend on what the paper leaves open: dt, integrator, σ."""
     cases = [(Params.preset(p), w) for p, w, _, _ in CONFIGS]
-    variants = [
+    variants: list[tuple[str, dict[str, Any]]] = [
         ("dt = 0.01 (euler, σ = 0)", {"dt": 0.01}),
         ("dt = 0.001 (euler, σ = 0)", {"dt": 0.001}),
         ("heun (dt = 0.01, σ = 0)", {"method": "heun"}),
@@ -621,7 +621,7 @@ def _fmt_frac(f: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:.0%}" for k, v in f.items())
 
 
-def _fmt_count(c: Counter) -> str:
+def _fmt_count(c: Counter[str]) -> str:
     total = sum(c.values())
     return ", ".join(f"{k} {v / total:.0%}" for k, v in c.most_common())
 

@@ -50,8 +50,11 @@ class Ensemble:
         spec: RunSpec,
         ids: np.ndarray,
         init: np.ndarray,
+        threads: int = 0,
     ) -> None:
         self.raw = raw
+        self.threads = threads
+        """Engine threads of the run, also used for its gait measures (0: all cores)."""
         self.params = params
         self.schedules = schedules
         self.spec = spec
@@ -137,7 +140,9 @@ class Ensemble:
         compare it with.
         """
         t0, t1 = self.analysis_windows()
-        m = _engine.measure_windows(self.raw["touchdown"], self.raw["liftoff"], t0, t1)
+        m = _engine.measure_windows(
+            self.raw["touchdown"], self.raw["liftoff"], t0, t1, threads=self.threads
+        )
         rows = zip(
             *(m[k].tolist() for k in ("stride_period", "duty_factor", "phase_lag", "lock")),
             m["n_touchdowns"].tolist(),

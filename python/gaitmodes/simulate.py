@@ -394,8 +394,10 @@ def ensemble(
     n = int(n)
     if isinstance(model, (list, tuple)):
         params = _broadcast(list(model), n, "model", lambda m: as_params(m, overrides))
-    else:
+    elif isinstance(model, (Params, str)):
         params = [as_params(model, overrides)]
+    else:
+        raise refuse("model", model, "a preset name, a Params, or a list of them")
     schedules = _broadcast(omega, n, "omega", as_schedule)
     spec = run_spec(
         method=method,
@@ -440,11 +442,15 @@ def ensemble(
             bar(b, n)
     except KeyboardInterrupt:
         done = sum(len(p["status"]) for p in parts)
-        partial = _assemble(parts, params, schedules, spec, ids[:done], y0[:done]) if done else None
+        partial = (
+            _assemble(parts, params, schedules, spec, ids[:done], y0[:done], threads)
+            if done
+            else None
+        )
         raise Interrupted(partial) from None
     finally:
         bar(None, n)
-    result = _assemble(parts, params, schedules, spec, ids, y0)
+    result = _assemble(parts, params, schedules, spec, ids, y0, threads)
     if throw:
         result.raise_on_failure()
     return result
@@ -457,6 +463,7 @@ def _assemble(
     spec: RunSpec,
     ids: np.ndarray,
     y0: np.ndarray,
+    threads: int,
 ) -> Ensemble:
     n = len(ids)
     if len(parts) == 1:
@@ -473,12 +480,16 @@ def _assemble(
         spec=spec,
         ids=ids,
         init=y0,
+        threads=threads,
     )
 
 
-def _progress_bar(progress: bool | Callable[[int, int], None], total: int) -> Callable:
+def _progress_bar(
+    progress: bool | Callable[[int, int], None], total: int
+) -> Callable[[float | None, int], None]:
     if callable(progress):
-        return lambda done, total: None if done is None else progress(done, total)
+        # A callable sees whole chunks: ints.
+        return lambda done, total: None if done is None else progress(int(done), total)
     if not progress:
         return lambda done, total: None
     from rich.console import Console
@@ -503,7 +514,7 @@ def _progress_bar(progress: bool | Callable[[int, int], None], total: int) -> Ca
     task = bar.add_task("run", total=total)
     bar.start()
 
-    def update(done: int | None, total: int) -> None:
+    def update(done: float | None, total: int) -> None:
         if done is None:
             bar.stop()
         else:

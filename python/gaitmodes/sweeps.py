@@ -31,6 +31,7 @@ import json
 import math
 import os
 import re
+import sys
 from collections.abc import Callable
 from functools import cached_property
 from pathlib import Path
@@ -56,6 +57,8 @@ __all__ = [
 ]
 
 GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
+Record = Callable[[int, int, dict[str, np.ndarray]], None]
+"""Stores one finished chunk ``(a, b, results)``."""
 STORE = "sweep.zarr"
 SCHEDULER_TIMEOUT = 8
 """Seconds to wait for a dask scheduler to answer."""
@@ -174,7 +177,7 @@ class SweepSpec(_Strict):
         return Params.preset(preset, **{**fixed, **swept})
 
     @cached_property
-    def _axes(self) -> dict[str, list]:
+    def _axes(self) -> dict[str, list[Any]]:
         # Computed once: point() runs for every grid point, and rebuilding a
         # long axis there made a sweep quadratic in its number of points.
         return {
@@ -292,7 +295,7 @@ def _allowed_of(err: Any) -> str:
     return msg
 
 
-def _spec_error(exc: ValidationError, data: dict, text: str, where: str) -> str:
+def _spec_error(exc: ValidationError, data: dict[str, Any], text: str, where: str) -> str:
     """One line per key at fault (a union's alternatives folded into one)."""
     from .checks import show
 
@@ -343,7 +346,7 @@ def _spec_error(exc: ValidationError, data: dict, text: str, where: str) -> str:
     return "; ".join(lines.values())
 
 
-def load_spec(source: str | Path | dict) -> SweepSpec:
+def load_spec(source: str | Path | dict[str, Any]) -> SweepSpec:
     """A :class:`SweepSpec` from a TOML file, TOML text, or a dict.
 
     Errors name the key, its value, what is allowed and the key's line in the file.
@@ -353,9 +356,9 @@ def load_spec(source: str | Path | dict) -> SweepSpec:
     if isinstance(source, dict):
         data = source
     else:
-        try:
+        if sys.version_info >= (3, 11):
             import tomllib
-        except ModuleNotFoundError:  # pragma: no cover - Python 3.10
+        else:  # pragma: no cover - Python 3.10
             import tomli as tomllib
         is_text = isinstance(source, str) and ("\n" in source or "=" in source)
         path = None if is_text else Path(source)
@@ -542,7 +545,17 @@ def _write_chunk(store: Path, spec: SweepSpec, a: int, b: int, res: dict[str, np
     sel = _block_of(spec, a, b)
     size = [s.stop - s.start for s in sel]
     for name, arr in res.items():
-        root[name][sel] = arr.reshape(*size, *arr.shape[1:])
+        _array(root, name)[sel] = arr.reshape(*size, *arr.shape[1:])
+
+
+def _array(root: Any, name: str) -> Any:
+    """The Zarr array ``name`` of a group (a damaged store may hold something else)."""
+    import zarr
+
+    arr = root[name]
+    if not isinstance(arr, zarr.Array):
+        raise ValueError(f"{name}: not an array")
+    return arr
 
 
 def _read_chunk(store: Path, spec: SweepSpec, a: int, b: int) -> dict[str, np.ndarray] | None:
@@ -554,7 +567,7 @@ def _read_chunk(store: Path, spec: SweepSpec, a: int, b: int) -> dict[str, np.nd
         sel = _block_of(spec, a, b)
         out = {}
         for name in FIELDS:
-            arr = np.asarray(root[name][sel])
+            arr = np.asarray(_array(root, name)[sel])
             out[name] = arr.reshape(b - a, *arr.shape[len(sel) :])
         return out
     except Exception:
@@ -679,7 +692,7 @@ def _check_plan(cost: dict[str, Any], yes: bool) -> None:
 
 
 def sweep(
-    spec: SweepSpec | str | Path | dict,
+    spec: SweepSpec | str | Path | dict[str, Any],
     out: str | Path = "sweep",
     *,
     resume: bool = False,
@@ -841,12 +854,12 @@ class _runner:
         if self.cluster is not None:
             self.cluster.close()
 
-    def _local(self, spec: SweepSpec, todo: list, record: Callable) -> None:
+    def _local(self, spec: SweepSpec, todo: list[tuple[int, int]], record: Record) -> None:
         spec_json = spec.model_dump_json()
         for a, b in todo:
             record(a, b, run_chunk(spec_json, a, b, self.threads))
 
-    def _dask(self, spec: SweepSpec, todo: list, record: Callable) -> None:
+    def _dask(self, spec: SweepSpec, todo: list[tuple[int, int]], record: Record) -> None:
         from distributed import as_completed
 
         spec_json = spec.model_dump_json()

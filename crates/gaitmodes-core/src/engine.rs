@@ -474,20 +474,30 @@ pub fn interrupted() -> bool {
     INTERRUPT.load(Ordering::Relaxed)
 }
 
-/// [`run_batch`] on a dedicated pool of `threads` threads (0: rayon's default).
-pub fn run_batch_threads(
-    batch: &Batch,
-    cfg: &RunConfig,
+/// `work` on a pool of `threads` threads (0: rayon's global pool, all cores
+/// or `RAYON_NUM_THREADS`): the one place where the number of threads of
+/// engine work is decided, for the integration and the gait measures alike.
+pub fn on_threads<T: Send>(
     threads: usize,
-) -> Result<BatchOutput, ModelError> {
+    work: impl FnOnce() -> T + Send,
+) -> Result<T, ModelError> {
     if threads == 0 {
-        return run_batch(batch, cfg);
+        return Ok(work());
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| ModelError::Shape(format!("could not start {threads} threads: {e}")))?;
-    pool.install(|| run_batch(batch, cfg))
+    Ok(pool.install(work))
+}
+
+/// [`run_batch`] on `threads` threads ([`on_threads`]).
+pub fn run_batch_threads(
+    batch: &Batch,
+    cfg: &RunConfig,
+    threads: usize,
+) -> Result<BatchOutput, ModelError> {
+    on_threads(threads, || run_batch(batch, cfg))?
 }
 
 /// The instruction set the kernel runs on; every choice gives the same bits.
