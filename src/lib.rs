@@ -318,6 +318,11 @@ fn simd_levels() -> Vec<&'static str> {
 
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // The vocabularies, defined once in the core.
+    m.add("METHODS", Method::ALL.map(Method::name).to_vec())?;
+    m.add("STATUS", gaitmodes_core::engine::status::NAMES.to_vec())?;
+    m.add("LEGS", gaitmodes_core::model::LEG_NAMES.to_vec())?;
+    m.add("MODES", gaitmodes_core::model::MODE_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(initial_phases, m)?)?;
     m.add_function(wrap_pyfunction!(step_limit, m)?)?;

@@ -108,3 +108,17 @@ def test_threads_govern_the_gait_measures_too():
     b = _engine.measure_windows(one.raw["touchdown"], one.raw["liftoff"], t0, t1, threads=3)
     for k in a:
         np.testing.assert_array_equal(a[k], b[k])
+
+
+def test_the_vocabularies_come_from_the_core():
+    # One definition each, in the Rust core; the package and the stored
+    # datasets read theirs from the binding.
+    from gaitmodes import _engine
+    from gaitmodes.model import LEGS, MODES
+    from gaitmodes.result import STATUS
+    from gaitmodes.simulate import METHODS
+
+    assert METHODS == tuple(_engine.METHODS) == ("euler", "heun", "rk4")
+    assert STATUS == dict(_engine.STATUS) == {0: "ok", 1: "non-finite"}
+    assert LEGS == tuple(_engine.LEGS) == ("LF", "RF", "LH", "RH")
+    assert MODES == tuple(_engine.MODES) == ("P", "T", "B")

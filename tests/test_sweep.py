@@ -2,6 +2,7 @@
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -20,6 +21,7 @@ from gaitmodes.cli import main
 from gaitmodes.gait import GAITS
 from gaitmodes.sweeps import gait_fractions, load_spec, open_sweep, sweep
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 SMALL = """
 preset = "horse"
 [params]
@@ -502,3 +504,34 @@ def test_spec_sources_and_digest(tmp_path):
         ConfigError, match=r"grid.k_P = \[\]: allowed a list of at least one value \(line 7\)"
     ):
         load_spec(SMALL.replace("omega = [0.7, 1.5, 3.0]", "omega = [1.5]\nk_P = []"))
+
+
+@pytest.mark.parametrize("example", sorted(p.name for p in EXAMPLES.glob("*.toml")))
+def test_every_shipped_example_runs_with_every_plot_flag(tmp_path, example):
+    # Shortened (t_end and window only), so that each runs in seconds; the
+    # grid, its axes (a preset axis included) and the plots are the example's.
+    text = (EXAMPLES / example).read_text()
+    text = re.sub(r"(?m)^t_end = .*$", "t_end = 200.0", text)
+    text = re.sub(r"(?m)^window = .*$", "window = 100.0", text)
+    spec = tmp_path / example
+    spec.write_text(text)
+    r = CliRunner().invoke(
+        main,
+        [
+            "sweep",
+            str(spec),
+            "--out",
+            str(tmp_path / "out"),
+            "--no-progress",
+            "--json",
+            "--plot",
+            str(tmp_path / "map.svg"),
+            "--hildebrand",
+            str(tmp_path / "h.png"),
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["plot"] == str(tmp_path / "map.svg") and d["hildebrand"] == str(tmp_path / "h.png")
+    assert b"<svg" in (tmp_path / "map.svg").read_bytes()[:500]
+    assert (tmp_path / "h.png").read_bytes()[:4] == b"\x89PNG"

@@ -10,7 +10,11 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "LEGS",
+    "METHODS",
+    "MODES",
     "PARAM_COLS",
+    "STATUS",
     "initial_phases",
     "measure_windows",
     "normals4",
@@ -21,6 +25,14 @@ __all__ = [
     "step_limit",
 ]
 
+METHODS: list[str]
+"""The integration methods, the default first."""
+STATUS: list[tuple[int, str]]
+"""Status codes of a run with their names."""
+LEGS: list[str]
+"""Leg names in state order."""
+MODES: list[str]
+"""Body mode names in state order."""
 PARAM_COLS: int
 """Columns of the parameter table: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma."""
 

@@ -20,6 +20,8 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
+from . import _engine
+
 __all__ = [
     "LEGS",
     "MODES",
@@ -30,9 +32,9 @@ __all__ = [
     "preset",
 ]
 
-LEGS: tuple[str, ...] = ("LF", "RF", "LH", "RH")
+LEGS: tuple[str, ...] = tuple(_engine.LEGS)
 """Leg names in state order: left fore, right fore, left hind, right hind."""
-MODES: tuple[str, ...] = ("P", "T", "B")
+MODES: tuple[str, ...] = tuple(_engine.MODES)
 """Body modes: P roll (pace mode), T spine twist (trot mode), B pitch (bound mode)."""
 
 Row = tuple[float, float, float]

@@ -21,7 +21,7 @@ if TYPE_CHECKING:
 
 __all__ = ["STATUS", "Ensemble", "IntegrationError", "Simulation"]
 
-STATUS = {0: "ok", 1: "non-finite"}
+STATUS: dict[int, str] = dict(_engine.STATUS)
 """Engine status codes."""
 
 

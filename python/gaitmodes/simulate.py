@@ -22,7 +22,8 @@ from .schedule import Schedule, as_schedule
 
 __all__ = ["INITS", "METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulate"]
 
-METHODS = ("euler", "heun", "rk4")
+METHODS: tuple[str, ...] = tuple(_engine.METHODS)
+"""The integration methods (from the engine), the default first."""
 INITS: dict[str, float | None] = {"random": None, "stance": 1.5 * math.pi}
 """Named initial states: random phases from (seed, id), or every leg at 3π/2."""
 MAX_OMEGA_DT = 0.5

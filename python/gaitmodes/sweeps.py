@@ -88,10 +88,19 @@ class RunSpec(_Strict):
     t_end: float = Field(gt=0)
     window: float = Field(gt=0)
     dt: float = Field(0.01, gt=0)
-    method: Literal["euler", "heun", "rk4"] = "euler"
+    method: str = "euler"
     seed: int = Field(0, ge=0, lt=2**64, description="seed of the noise and initial phases")
     init: Literal["random"] | float = "random"
     chunk: int | None = Field(None, ge=1, description="most grid points per engine call")
+
+    @field_validator("method")
+    @classmethod
+    def _method(cls, v: str) -> str:
+        from .simulate import METHODS
+
+        if v not in METHODS:
+            raise ValueError(f"allowed {', '.join(map(repr, METHODS))}")
+        return v
 
 
 class SweepSpec(_Strict):

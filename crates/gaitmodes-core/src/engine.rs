@@ -106,6 +106,9 @@ pub mod status {
     pub const OK: i32 = 0;
     /// The state became non-finite; integration stopped.
     pub const NON_FINITE: i32 = 1;
+    /// Every code with its name as users read it (the one list: the Python
+    /// package and the stored datasets take theirs from here).
+    pub const NAMES: [(i32, &str); 2] = [(OK, "ok"), (NON_FINITE, "non-finite")];
 }
 
 /// Per-trajectory scalars of a run.

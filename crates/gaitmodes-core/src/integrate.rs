@@ -18,6 +18,9 @@ pub enum Method {
 }
 
 impl Method {
+    /// Every method, in the order users see them (the first is the default).
+    pub const ALL: [Method; 3] = [Method::Euler, Method::Heun, Method::Rk4];
+
     /// Parse `"euler" | "heun" | "rk4"`.
     pub fn parse(name: &str) -> Result<Self, ModelError> {
         match name {
