@@ -54,6 +54,7 @@ bench: install
 	cargo bench -p gaitmodes-core
 	$(BIN)/python benches/run.py --write benches/RESULTS.md
 	$(BIN)/python benches/memory.py
+	$(BIN)/python benches/memory_cli.py
 	$(BIN)/python benches/sweep.py
 	$(BIN)/python benches/analysis.py
 

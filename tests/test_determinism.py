@@ -125,3 +125,19 @@ def test_the_best_level_runs_by_default():
     assert levels[0] == "generic" and set(levels) <= {"generic", "avx2", "avx512"}
     if "GAITMODES_SIMD" not in os.environ:
         assert gm._engine.simd_level() == levels[-1]
+
+
+@pytest.mark.parametrize("chunk", [None, 7, 64])
+def test_a_streamed_ensemble_summary_is_the_full_ones(chunk):
+    # keep="summary" streams the batch in chunks and keeps 41 bytes a
+    # trajectory: the same labels and the same summary as the full ensemble.
+    kw = dict(n=150, t_end=300.0, window=100.0, sigma=0.02, seed=5)
+    full = gm.ensemble("horse", [0.7, 1.5, 3.0] * 50, **kw)
+    tally = gm.ensemble("horse", [0.7, 1.5, 3.0] * 50, keep="summary", chunk=chunk, **kw)
+    assert isinstance(tally, gm.result.Tally)
+    assert list(tally.labels) == list(full.labels)
+    assert tally.summary() == full.summary()
+    assert tally.run_info() == full.run_info()
+    assert tally.codes.nbytes + tally.duty_factor.nbytes + tally.stride_period.nbytes == 150 * 41
+    with pytest.raises(gm.ConfigError, match="keep = 'events': allowed 'all' or 'summary'"):
+        gm.ensemble("horse", 1.5, n=2, t_end=10.0, keep="events")

@@ -420,8 +420,10 @@ def ensemble(
             init=parse_init(init),
             threads=threads,
             progress=show,
-            # With --partial, whole chunks of 256 finish and are kept.
-            chunk=min(n, 256) if partial else None,
+            # Streamed: each trajectory's gait is kept, its events dropped
+            # (memory bounded whatever n). With --partial, chunks of 256.
+            keep="summary",
+            chunk=min(n, 256) if partial or show else None,
             **_overrides(sigma, sets),
         )
     except Interrupted as exc:

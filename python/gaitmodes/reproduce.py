@@ -335,7 +335,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
             f"duty-{gait}",
             f"duty factor of the {gait} (horse, ω = {omega:g})",
             f"{PAPER_DUTY[gait]:.2f}",
-            f"{d['mean']:.3f} ± {d['sd']:.3f} (range {d['min']:.3f}–{d['max']:.3f})",
+            _spread(d),
             d["n"],
             ok,
             tolerance=DUTY_TOL,
@@ -405,8 +405,11 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
         "stop-small-omega",
         "for very small ω the legs stop",
         "legs stop",
-        "all seeds stand for ω ≤ "
-        + ", ".join(f"{k}: {v:g}" if v is not None else f"{k}: never" for k, v in stop_max.items())
+        "every seed stands "
+        + " and ".join(
+            f"up to ω = {v:g} ({k})" if v is not None else f"at no ω scanned ({k})"
+            for k, v in stop_max.items()
+        )
         + "; "
         + "; ".join(
             f"{r['preset']} ω={r['omega']:g}: {_fmt_frac(r['fractions'])}"
@@ -507,7 +510,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
         "hysteresis",
         "gait transitions along the up-and-down sweep show hysteresis",
         "hysteresis",
-        "; ".join(f"{p} {k}: width {v['mean']:.3f} ± {v['sd']:.3f} in ω" for p, k, v in loops)
+        "; ".join(f"{p} {k}: width {_pm(v['mean'], v['sd'])} in ω" for p, k, v in loops)
         + f" (σ = {sweeps['sigma']:g}, rate {sweeps['rate']:g})",
         sweeps["presets"]["horse"]["n_sweeps"],
         ok,
@@ -522,7 +525,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
         "the walk's diagonality (fore–hind phase lag) is about 0.2",
         "≈ 0.2",
         "; ".join(
-            f"{p}: {d['mean']:.3f} ± {d['sd']:.3f}"
+            f"{p}: {_pm(d['mean'], d['sd'])}"
             for p, d in zip(("horse", "camel"), diag, strict=True)
             if d["mean"] is not None
         )
@@ -615,6 +618,29 @@ def stage_sensitivity(plan: Plan) -> dict[str, Any]:
         "rows": rows,
         "sweeps": sweep_rows,
     }
+
+
+def _pm(mean: float, sd: float) -> str:
+    """``mean ± sd``, or the mean alone where every run gave the same number."""
+    return f"{mean:.3f}" if sd == 0 else f"{mean:.3f} ± {sd:.3f}"
+
+
+def _spread(d: dict[str, Any]) -> str:
+    """Mean, spread and range of a statistic; one number where there is no spread."""
+    if d["min"] == d["max"]:
+        return f"{d['mean']:.3f} (every run)"
+    return f"{_pm(d['mean'], d['sd'])} (range {d['min']:.3f}–{d['max']:.3f})"
+
+
+def _slug(title: str) -> str:
+    """An HTML anchor for a heading."""
+    return re.sub(r"[^0-9a-z]+", "-", title.lower()).strip("-")
+
+
+def _contents(parts: list[str]) -> list[str]:
+    """A table of contents of the report's ``##`` headings."""
+    heads = [p[3:] for p in parts if p.startswith("## ")]
+    return ["## Contents", "", *(f"- [{h}](#{_slug(h)})" for h in heads), ""]
 
 
 def _fmt_frac(f: dict[str, float]) -> str:
@@ -933,7 +959,9 @@ def render_markdown(d: dict[str, Any]) -> str:
         "its text attributes to the initial value or noise.",
         "",
     ]
-    return "\n".join(parts)
+    # The contents after the title and the opening paragraphs.
+    at = parts.index("## Settings")
+    return "\n".join([*parts[:at], *_contents(parts), *parts[at:]])
 
 
 def _verdict(v: str) -> str:
@@ -954,6 +982,12 @@ def render_html(md: str, out: Path) -> str:
         return f'src="data:image/png;base64,{data}"'
 
     body = re.sub(r'src="(figures/[^"]+\.png)"', embed, body)
+    # Anchors for the table of contents.
+    body = re.sub(
+        r"<h([23])>(.*?)</h\1>",
+        lambda m: f'<h{m[1]} id="{_slug(re.sub("<[^>]+>", "", m[2]))}">{m[2]}</h{m[1]}>',
+        body,
+    )
     style = (
         "body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;"
         "line-height:1.45;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}"

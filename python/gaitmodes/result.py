@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from collections import Counter
 from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
@@ -19,7 +18,7 @@ if TYPE_CHECKING:
     from .schedule import Schedule
     from .simulate import RunSpec
 
-__all__ = ["STATUS", "Ensemble", "IntegrationError", "Simulation"]
+__all__ = ["LABELS", "STATUS", "Ensemble", "IntegrationError", "Simulation", "Tally"]
 
 STATUS: dict[int, str] = dict(_engine.STATUS)
 """Engine status codes."""
@@ -160,23 +159,7 @@ class Ensemble:
 
     def summary(self) -> dict[str, Any]:
         """Fraction of trajectories in each gait, with mean duty factor and stride period."""
-        labels = self.labels
-        counts = Counter(labels)
-        total = len(self)
-        per_gait = {}
-        for gait in [*GAITS, "failed"]:
-            if not counts.get(gait):
-                continue
-            idx = np.flatnonzero(labels == gait)
-            duty = np.array([self.gaits[j].duty_factor for j in idx], dtype=float)
-            period = np.array([self.gaits[j].stride_period for j in idx], dtype=float)
-            per_gait[gait] = {
-                "count": len(idx),
-                "fraction": len(idx) / total,
-                "duty_factor": _nanmean_list(duty),
-                "stride_period": _nanmean(period),
-            }
-        return {"n": total, "n_failed": int(self.failed.sum()), "gaits": per_gait}
+        return tally(self).summary()
 
     def run_info(self) -> dict[str, Any]:
         """The settings of the call, JSON-ready."""
@@ -269,6 +252,91 @@ def _nanmean(x: np.ndarray) -> float | None:
 
 def _nanmean_list(x: np.ndarray) -> list[float | None]:
     return [_nanmean(x[:, i]) for i in range(x.shape[1])] if len(x) else []
+
+
+LABELS: tuple[str, ...] = (*GAITS, "failed")
+"""A tally's label codes: the gaits in code order, then ``failed``."""
+
+
+class Tally:
+    """What an ensemble's summary needs, per trajectory, and nothing else.
+
+    The label code (index into :data:`LABELS`), the four duty factors and the
+    stride period: 41 bytes a trajectory. ``ensemble(..., keep="summary")``
+    streams its batch through the engine in chunks and keeps only this, so
+    that its memory grows by these bytes per trajectory and not with the
+    number of steps or the event rings.
+    """
+
+    def __init__(
+        self,
+        *,
+        codes: np.ndarray,
+        duty_factor: np.ndarray,
+        stride_period: np.ndarray,
+        params: list[Params],
+        schedules: list[Schedule],
+        spec: RunSpec,
+    ) -> None:
+        self.codes = codes
+        self.duty_factor = duty_factor
+        self.stride_period = stride_period
+        self.params = params
+        self.schedules = schedules
+        self.spec = spec
+
+    def __len__(self) -> int:
+        return len(self.codes)
+
+    @property
+    def labels(self) -> np.ndarray:
+        """Gait label per trajectory (``"failed"`` where the run went non-finite)."""
+        return np.array(LABELS, dtype=object)[self.codes]
+
+    def summary(self) -> dict[str, Any]:
+        """Fraction of trajectories in each gait, with mean duty factor and stride period."""
+        total = len(self)
+        counts = np.bincount(self.codes, minlength=len(LABELS))
+        per_gait = {}
+        for c, gait in enumerate(LABELS):
+            if not counts[c]:
+                continue
+            sel = self.codes == c
+            per_gait[gait] = {
+                "count": int(counts[c]),
+                "fraction": int(counts[c]) / total,
+                "duty_factor": _nanmean_list(self.duty_factor[sel]),
+                "stride_period": _nanmean(self.stride_period[sel]),
+            }
+        return {"n": total, "n_failed": int(counts[-1]), "gaits": per_gait}
+
+    run_info = Ensemble.run_info
+
+
+def tally(ens: Ensemble) -> Tally:
+    """The :class:`Tally` of an ensemble (its gaits measured and classified)."""
+    code = {g: c for c, g in enumerate(LABELS)}
+    return Tally(
+        codes=np.array([code[x] for x in ens.labels], dtype=np.int8),
+        duty_factor=np.array([g.duty_factor for g in ens.gaits], dtype=float).reshape(-1, 4),
+        stride_period=np.array([g.stride_period for g in ens.gaits], dtype=float),
+        params=ens.params,
+        schedules=ens.schedules,
+        spec=ens.spec,
+    )
+
+
+def concat_tallies(parts: list[Tally]) -> Tally:
+    """Tallies of consecutive chunks as one."""
+    first = parts[0]
+    return Tally(
+        codes=np.concatenate([p.codes for p in parts]),
+        duty_factor=np.concatenate([p.duty_factor for p in parts]),
+        stride_period=np.concatenate([p.stride_period for p in parts]),
+        params=first.params,
+        schedules=first.schedules,
+        spec=first.spec,
+    )
 
 
 class Simulation:

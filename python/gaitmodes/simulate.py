@@ -17,7 +17,7 @@ import numpy as np
 from . import _engine
 from .checks import count, max_threads, real, refuse
 from .model import ConfigError, Params, as_params
-from .result import Ensemble, Simulation
+from .result import Ensemble, Simulation, Tally, concat_tallies, tally
 from .schedule import Schedule, as_schedule
 
 __all__ = ["INITS", "METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulate"]
@@ -38,7 +38,7 @@ DEFAULT_WINDOW = 300.0
 class Interrupted(KeyboardInterrupt):
     """Raised when an ensemble is interrupted; ``.partial`` holds what finished."""
 
-    def __init__(self, partial: Ensemble | None) -> None:
+    def __init__(self, partial: Ensemble | Tally | None) -> None:
         super().__init__("interrupted")
         self.partial = partial
 
@@ -266,10 +266,12 @@ def _engine_call(
         raise ConfigError(str(exc)) from None
 
 
-def _check_memory(spec: RunSpec, n: int) -> None:
+def _check_memory(spec: RunSpec, n: int, streamed: bool = False) -> None:
     """Refuse a call whose results would not fit in the memory this machine has free."""
     per_run = 64 * spec.capacity + 80 * spec.n_records + 1024
     need = per_run * n
+    if streamed:  # a chunk's full results, and a tally row per trajectory
+        per_run, need = 64, per_run * min(n, STREAM_CHUNK) + 64 * n
     free = _free_memory()
     if need <= 0.8 * free:
         return
@@ -339,8 +341,9 @@ def ensemble(
     chunk: int | None = None,
     progress: bool | Callable[[int, int], None] = False,
     throw: bool = False,
+    keep: str = "all",
     **overrides: Any,
-) -> Ensemble:
+) -> Any:
     """Integrate ``n`` trajectories in parallel and analyse each one's gait.
 
     Parameters
@@ -378,13 +381,19 @@ def ensemble(
         Show a progress bar, or call ``progress(done, total)`` after each chunk.
     throw : bool
         Raise on the first trajectory that goes non-finite instead of recording its status.
+    keep : {"all", "summary"}
+        ``"summary"`` streams the batch through the engine in chunks
+        (``chunk``, default 4096 trajectories) and keeps of each trajectory
+        only its gait label, duty factors and stride period: a
+        :class:`~gaitmodes.result.Tally` (``.summary()``, ``.labels``), in
+        memory that grows by 41 bytes a trajectory and not with the steps.
     **overrides
         Model parameters to override (``gamma_P=1.9``); the coupling matrix as
         ``coupling=`` (``n`` is the trajectory count here).
 
     Returns
     -------
-    Ensemble
+    Ensemble, or Tally with ``keep="summary"``
     """
     n = count("n", n, low=1, high=MAX_TRAJECTORIES, high_text="2**32")
     first_id = count("first_id", first_id, low=0, high=MAX_TRAJECTORIES - n)
@@ -412,14 +421,30 @@ def ensemble(
         params=params,
         schedules=schedules,
     )
-    _check_memory(spec, n)
+    if keep not in ("all", "summary"):
+        raise refuse("keep", keep, "'all' or 'summary'")
+    streamed = keep == "summary"
+    _check_memory(spec, n, streamed)
     ids = np.arange(first_id, first_id + n, dtype=np.uint64)
-    y0 = initial_state(init, n, spec.seed, ids)
+    if streamed:
+        # Checked before any work (a shared init on no rows, per-trajectory
+        # rows whole), then built chunk by chunk.
+        rows = _rows(init, n)
+        if rows is None:
+            initial_state(init, 0, spec.seed, ids[:0])
+        else:
+            initial_state(rows, n, spec.seed, ids)
+        y0 = None
+    else:
+        y0 = initial_state(init, n, spec.seed, ids)
     if chunk is None:
-        chunk = n if not progress else max(1, min(n, 256))
+        chunk = STREAM_CHUNK if streamed else n if not progress else max(1, min(n, 256))
+        chunk = min(n, chunk)
     chunk = count("chunk", chunk, low=1)
     parts: list[dict[str, np.ndarray]] = []
+    tallies: list[Tally] = []
     bar = _progress_bar(progress, n)
+    done = 0
     try:
         for a in range(0, n, int(chunk)):
             b = min(n, a + int(chunk))
@@ -429,32 +454,68 @@ def ensemble(
                 # Trajectories done, counting the running chunk's steps.
                 bar(a + min(b - a, steps / spec.n_steps), n)
 
-            parts.append(
-                _engine_call(
-                    params if len(params) == 1 else params[sl],
-                    schedules if len(schedules) == 1 else schedules[sl],
-                    y0[sl],
-                    ids[sl],
-                    spec,
-                    threads,
-                    within if progress is True else None,  # a callable sees chunks only
-                )
+            p_sl = params if len(params) == 1 else params[sl]
+            s_sl = schedules if len(schedules) == 1 else schedules[sl]
+            y_sl = y0[sl] if y0 is not None else _chunk_state(init, n, spec.seed, ids, sl)
+            raw = _engine_call(
+                p_sl,
+                s_sl,
+                y_sl,
+                ids[sl],
+                spec,
+                threads,
+                within if progress is True else None,  # a callable sees chunks only
             )
+            if streamed:
+                part = _assemble([raw], p_sl, s_sl, spec, ids[sl], y_sl, threads)
+                if throw:
+                    part.raise_on_failure()
+                tallies.append(tally(part))
+            else:
+                parts.append(raw)
+            done = b
             bar(b, n)
     except KeyboardInterrupt:
-        done = sum(len(p["status"]) for p in parts)
-        partial = (
-            _assemble(parts, params, schedules, spec, ids[:done], y0[:done], threads)
-            if done
-            else None
-        )
+        partial: Ensemble | Tally | None = None
+        if done and streamed:
+            partial = _whole_tally(tallies, params, schedules, spec)
+        elif done and y0 is not None:
+            partial = _assemble(parts, params, schedules, spec, ids[:done], y0[:done], threads)
         raise Interrupted(partial) from None
     finally:
         bar(None, n)
+    if streamed or y0 is None:
+        return _whole_tally(tallies, params, schedules, spec)
     result = _assemble(parts, params, schedules, spec, ids, y0, threads)
     if throw:
         result.raise_on_failure()
     return result
+
+
+STREAM_CHUNK = 4096
+"""Trajectories per engine call of ``keep="summary"`` (their events, ~70 MB, are dropped after)."""
+
+
+def _rows(init: Any, n: int) -> np.ndarray | None:
+    """``init`` as an array of one row per trajectory, or None if it is shared."""
+    if isinstance(init, str) or np.ndim(init) != 2:
+        return None
+    arr = np.asarray(init)
+    return arr if arr.shape[0] == n else None
+
+
+def _chunk_state(init: Any, n: int, seed: int, ids: np.ndarray, sl: slice) -> np.ndarray:
+    rows = _rows(init, n)
+    part = rows[sl] if rows is not None else init
+    return initial_state(part, len(ids[sl]), seed, ids[sl])
+
+
+def _whole_tally(
+    parts: list[Tally], params: list[Params], schedules: list[Schedule], spec: RunSpec
+) -> Tally:
+    whole = concat_tallies(parts)
+    whole.params, whole.schedules = params, schedules
+    return whole
 
 
 def _assemble(
