@@ -287,6 +287,8 @@ fn measure_windows<'py>(
     d.set_item("phase_lag", m.phase_lag.into_pyarray(py))?;
     d.set_item("lock", m.lock.into_pyarray(py))?;
     d.set_item("n_touchdowns", m.n_touchdowns.into_pyarray(py))?;
+    d.set_item("pair_lag", m.pair_lag.into_pyarray(py))?;
+    d.set_item("pair_lock", m.pair_lock.into_pyarray(py))?;
     Ok(d)
 }
 
@@ -323,6 +325,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("STATUS", gaitmodes_core::engine::status::NAMES.to_vec())?;
     m.add("LEGS", gaitmodes_core::model::LEG_NAMES.to_vec())?;
     m.add("MODES", gaitmodes_core::model::MODE_NAMES.to_vec())?;
+    m.add("PAIRS", gaitmodes_core::window::PAIR_NAMES.to_vec())?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(initial_phases, m)?)?;
     m.add_function(wrap_pyfunction!(step_limit, m)?)?;

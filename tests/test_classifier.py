@@ -14,6 +14,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+import gaitmodes as gm
 from gaitmodes.gait import analyse_events, classify, gait_along, limb_phase, summarise
 
 GAITS_WITH_LAGS = {
@@ -295,3 +296,51 @@ def test_limb_phase_is_the_midpoint_of_the_two_sides():
     assert limb_phase([0.0, 0.5, 0.05, 0.45]) in (pytest.approx(0.0, abs=1e-15), pytest.approx(1.0))
     assert limb_phase([0.0, math.nan, 0.8, 0.2]) == pytest.approx(0.2)
     assert math.isnan(limb_phase([0.0, 0.5, math.nan, math.nan]))
+
+
+def test_the_state_near_omega_2_2_is_two_unlocked_pairs():
+    # Horse and camel at ω = 2.2: the forelegs in phase at one stride period,
+    # the hind legs alternating at another (ratio ≈ 0.76), the pairs drifting
+    # against each other. Each pair is locked within itself; the sides are not.
+    for preset in ("horse", "camel"):
+        sim = gm.simulate(preset, 2.2, t_end=5000, window=300, seed=1)
+        g = sim.gait
+        assert g.gait == "fore-hind-unlocked", preset
+        p = g.pairs
+        assert p["fore"]["lock"] > 0.99 and min(p["fore"]["lag"], 1 - p["fore"]["lag"]) < 0.01
+        assert p["hind"]["lock"] > 0.98 and abs(p["hind"]["lag"] - 0.5) < 0.01
+        assert p["left"]["lock"] < 0.3 and p["right"]["lock"] < 0.3
+        assert p["left"]["period_ratio"] == pytest.approx(0.763, abs=0.005)
+        # The engine's batch measures and the Python reference agree.
+        ref = gm.gait.analyse_events(sim.touchdowns, sim.liftoffs, g.window)
+        np.testing.assert_allclose(ref.pair_lag, g.pair_lag, atol=1e-9)
+        np.testing.assert_allclose(ref.pair_lock, g.pair_lock, atol=1e-9)
+        assert ref.gait == g.gait
+
+
+def test_classify_pairs_names_each_structure():
+    from gaitmodes.gait import classify_pairs
+
+    same = [3.0, 3.0, 3.0, 3.0]
+    two = [3.0, 3.0, 3.9, 3.9]
+    assert classify_pairs([1.0, 1.0, 0.1, 0.1], two) == "fore-hind-unlocked"
+    assert classify_pairs([0.1, 0.1, 1.0, 1.0], [3.0, 3.9, 3.0, 3.9]) == "left-right-unlocked"
+    # Locked sides (a gait), a pair whose legs run at different periods, or
+    # a pair that itself drifts: not these states.
+    assert classify_pairs([1.0, 1.0, 1.0, 1.0], same) is None
+    assert classify_pairs([1.0, 1.0, 0.1, 0.1], [3.0, 3.3, 3.9, 3.9]) is None
+    assert classify_pairs([1.0, 0.5, 0.1, 0.1], two) is None
+    # The new labels come after the old ones: stored codes keep their meaning.
+    assert gm.GAITS[:10] == (
+        "stand",
+        "walk",
+        "trot",
+        "pace",
+        "bound",
+        "half-bound",
+        "pronk",
+        "transverse-gallop",
+        "rotary-gallop",
+        "irregular",
+    )
+    assert gm.GAITS[10:] == ("fore-hind-unlocked", "left-right-unlocked")

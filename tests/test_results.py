@@ -108,6 +108,16 @@ SCHEMA = {
         {"units": "fraction of stride", "description": "touchdown lag behind LF"},
     ),
     "lock": (("trajectory", "leg"), "float64", {}),
+    "pair_lag": (
+        ("trajectory", "pair"),
+        "float64",
+        {"units": "fraction of stride", "long_name": "lag of a pair's second leg"},
+    ),
+    "pair_lock": (
+        ("trajectory", "pair"),
+        "float64",
+        {"units": "1", "long_name": "lock of a pair's lag"},
+    ),
     "stride_period": (("trajectory",), "float64", {"units": "model time"}),
     "limb_phase": (("trajectory",), "float64", {}),
     "stance_time": (("trajectory", "leg"), "float64", {}),
@@ -138,7 +148,14 @@ def test_ensemble_to_xarray_schema_and_values():
         first_id=5,
     )
     ds = e.to_xarray()
-    assert dict(ds.sizes) == {"trajectory": 2, "leg": 4, "mode": 3, "state": 10, "time": 1001}
+    assert dict(ds.sizes) == {
+        "trajectory": 2,
+        "leg": 4,
+        "mode": 3,
+        "pair": 4,
+        "state": 10,
+        "time": 1001,
+    }
     assert set(ds.data_vars) == set(SCHEMA)
     for name, (dims, dtype, attrs) in SCHEMA.items():
         assert (ds[name].dims, str(ds[name].dtype), ds[name].attrs) == (dims, dtype, attrs), name
@@ -241,6 +258,9 @@ def test_simulation_json_document():
             "stride_periods",
             "n_touchdowns",
             "window",
+            "pair_lag",
+            "pair_lock",
+            "pairs",
             "legs",
             "status",
             "mode_amplitude",

@@ -61,8 +61,9 @@ def test_the_progress_bar_reaches_the_total(tmp_path, capsys):
 
 def test_store_layout(tmp_path):
     ds = sweep(SPEC, tmp_path / "s", threads=1)
-    assert sorted(ds.coords) == ["gamma_P", "leg", "mode", "omega", "seed"]
-    assert dict(ds.sizes) == {"omega": 3, "gamma_P": 2, "seed": 2, "leg": 4, "mode": 3}
+    assert sorted(ds.coords) == ["gamma_P", "leg", "mode", "omega", "pair", "seed"]
+    assert dict(ds.sizes) == {"omega": 3, "gamma_P": 2, "seed": 2, "leg": 4, "mode": 3, "pair": 4}
+    assert ds["pair"].values.tolist() == ["fore", "hind", "left", "right"]
     root = zarr.open_group(str(tmp_path / "s" / "sweep.zarr"), mode="r")
     # One Zarr chunk per work chunk: blocks of (1, 2) grid points, all seeds.
     assert root["gait"].chunks == (1, 2, 2)

@@ -13,6 +13,7 @@ __all__ = [
     "LEGS",
     "METHODS",
     "MODES",
+    "PAIRS",
     "PARAM_COLS",
     "STATUS",
     "initial_phases",
@@ -33,6 +34,8 @@ LEGS: list[str]
 """Leg names in state order."""
 MODES: list[str]
 """Body mode names in state order."""
+PAIRS: list[str]
+"""Leg pairs of ``pair_lag``: fore (LF, RF), hind (LH, RH), left (LF, LH), right (RF, RH)."""
 PARAM_COLS: int
 """Columns of the parameter table: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma."""
 
@@ -109,6 +112,7 @@ def measure_windows(
 
     ``touchdown``/``liftoff`` are ``(B, 4, K)`` (NaN where none), ``t0``/``t1``
     ``(B,)``. Returns ``stride_period``, ``duty_factor``, ``phase_lag``,
-    ``lock`` ``(B, 4)`` and ``n_touchdowns`` ``(B, 4) uint64``, with the
-    definitions of :func:`gaitmodes.gait.analyse_events`.
+    ``lock`` ``(B, 4)``, ``n_touchdowns`` ``(B, 4) uint64`` and per leg pair of
+    ``PAIRS`` ``pair_lag``/``pair_lock`` ``(B, 4)``, with the definitions of
+    :func:`gaitmodes.gait.analyse_events`.
     """

@@ -39,6 +39,15 @@ lock ``lock_min``, default 0.9; stride periods of all legs within
     7. Otherwise an asymmetric gait with both pairs split: a ``gallop``, with
        the lead of each pair (the leg that lands second); leads on the same
        side give ``transverse-gallop``, on opposite sides ``rotary-gallop``.
+    8. A state that step 2 calls irregular but whose legs make two locked
+       pairs that are not locked to each other (:func:`classify_pairs`):
+       ``fore-hind-unlocked`` (the fore pair and the hind pair each locked,
+       e.g. forelegs in phase at one stride period and hind legs alternating
+       at another, as near ω ≈ 2.2) or ``left-right-unlocked``.
+
+Each leg pair (fore, hind, left, right) is also measured on its own: the
+second leg's lag behind the first, its lock, and the ratio of the two
+stride periods (``GaitSummary.pairs``).
 
 The duty factor is reported beside the label but does not change it (the
 vocabulary has no "running walk").
@@ -53,6 +62,7 @@ from typing import Any
 
 import numpy as np
 
+from . import _engine
 from .model import LEGS
 
 __all__ = [
@@ -60,6 +70,7 @@ __all__ = [
     "GaitSummary",
     "analyse_events",
     "classify",
+    "classify_pairs",
     "events_from_phases",
     "gait_along",
     "limb_phase",
@@ -77,8 +88,16 @@ GAITS: tuple[str, ...] = (
     "transverse-gallop",
     "rotary-gallop",
     "irregular",
+    "fore-hind-unlocked",
+    "left-right-unlocked",
 )
-"""The fixed vocabulary of gait labels, in code order."""
+"""The fixed vocabulary of gait labels, in code order. Stored datasets hold
+codes: a new label is appended, never inserted."""
+
+PAIRS: tuple[str, ...] = tuple(_engine.PAIRS)
+"""Leg pairs: fore (LF, RF), hind (LH, RH), left (LF, LH), right (RF, RH)."""
+PAIR_LEGS: tuple[tuple[int, int], ...] = ((0, 1), (2, 3), (0, 2), (1, 3))
+"""The (first, second) legs of each pair of :data:`PAIRS` (as the engine's)."""
 
 PHASE_TOL = 0.1
 LOCK_MIN = 0.9
@@ -124,7 +143,26 @@ class GaitSummary:
     stride_periods: tuple[float, ...]
     n_touchdowns: tuple[int, ...]
     window: tuple[float, float]
+    pair_lag: tuple[float, ...] = (math.nan,) * 4
+    pair_lock: tuple[float, ...] = (0.0,) * 4
     details: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def pairs(self) -> dict[str, dict[str, float]]:
+        """Per leg pair of :data:`PAIRS`: lag, lock and period ratio.
+
+        The second leg's lag behind the first, its lock, and the ratio of the
+        two stride periods (first / second).
+        """
+        sp = self.stride_periods
+        return {
+            name: {
+                "lag": self.pair_lag[k],
+                "lock": self.pair_lock[k],
+                "period_ratio": sp[a] / sp[b] if math.isfinite(sp[a] / sp[b]) else math.nan,
+            }
+            for k, (name, (a, b)) in enumerate(zip(PAIRS, PAIR_LEGS, strict=True))
+        }
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN becomes None)."""
@@ -138,7 +176,7 @@ class GaitSummary:
                 return {k: clean(x) for k, x in v.items()}
             return v
 
-        return clean(asdict(self))
+        return clean({**asdict(self), "pairs": self.pairs})
 
 
 def events_from_phases(
@@ -182,6 +220,22 @@ def _circ_mean(x: np.ndarray) -> tuple[float, float]:
     """Circular mean in [0, 1) and resultant length of fractions ``x`` (not empty)."""
     z = np.exp(2j * np.pi * np.asarray(x)).mean()
     return float(np.angle(z) / (2 * np.pi) % 1.0), float(abs(z))
+
+
+def _lag_behind(ref: np.ndarray, x: np.ndarray) -> tuple[float, float]:
+    """Circular mean lag of touchdowns ``x`` behind the strides of ``ref``, and its lock.
+
+    Each touchdown's fraction of the enclosing ``ref`` stride; ``(nan, 0)``
+    where none falls inside one.
+    """
+    if len(ref) < 2:
+        return math.nan, 0.0
+    k = np.searchsorted(ref, x, side="right") - 1
+    ok = (k >= 0) & (k < len(ref) - 1)
+    if ok.sum() == 0:
+        return math.nan, 0.0
+    k = k[ok]
+    return _circ_mean((x[ok] - ref[k]) / (ref[k + 1] - ref[k]))
 
 
 def _d0(x: float) -> float:
@@ -287,6 +341,42 @@ def classify(
     return ("transverse-gallop" if fore_lead == hind_lead else "rotary-gallop"), None
 
 
+def classify_pairs(
+    pair_lock: Sequence[float],
+    stride_periods: Sequence[float],
+    *,
+    lock_min: float = LOCK_MIN,
+    period_tol: float = PERIOD_TOL,
+) -> str | None:
+    """The label of a state that is not one gait but two locked pairs, or None.
+
+    A pair is *locked* when its second leg's lag behind the first has a lock
+    of at least ``lock_min`` and the two stride periods agree within
+    ``period_tol``; it *drifts* when its lock is below ``lock_min``.
+    ``fore-hind-unlocked``: the fore pair and the hind pair are each locked
+    and the left and right pairs both drift (the fore legs run at one rhythm,
+    the hind legs at another). ``left-right-unlocked``: likewise with the
+    sides.
+    """
+    sp = [float(x) for x in stride_periods]
+
+    def locked(k: int) -> bool:
+        a, b = PAIR_LEGS[k]
+        if not (math.isfinite(sp[a]) and math.isfinite(sp[b])):
+            return False
+        same = abs(sp[a] - sp[b]) <= period_tol * (sp[a] + sp[b]) / 2
+        return same and float(pair_lock[k]) >= lock_min
+
+    def drifts(k: int) -> bool:
+        return float(pair_lock[k]) < lock_min
+
+    if locked(0) and locked(1) and drifts(2) and drifts(3):
+        return "fore-hind-unlocked"
+    if locked(2) and locked(3) and drifts(0) and drifts(1):
+        return "left-right-unlocked"
+    return None
+
+
 def analyse_events(
     touchdowns: Sequence[np.ndarray],
     liftoffs: Sequence[np.ndarray],
@@ -329,18 +419,11 @@ def analyse_events(
             duty[i] = float(stance.sum() / span)
     lags = np.full(n_legs, np.nan)
     locks = np.zeros(n_legs)
-    ref = td[0]
-    if len(ref) >= 2:
+    if len(td[0]) >= 2:
         lags[0], locks[0] = 0.0, 1.0
         for i in range(1, n_legs):
-            x = td[i]
-            k = np.searchsorted(ref, x, side="right") - 1
-            ok = (k >= 0) & (k < len(ref) - 1)
-            if ok.sum() == 0:
-                continue
-            k = k[ok]
-            frac = (x[ok] - ref[k]) / (ref[k + 1] - ref[k])
-            lags[i], locks[i] = _circ_mean(frac)
+            lags[i], locks[i] = _lag_behind(td[0], td[i])
+    pairs = [_lag_behind(td[a], td[b]) for a, b in PAIR_LEGS]
     return summarise(
         periods,
         duty,
@@ -348,6 +431,8 @@ def analyse_events(
         locks,
         [len(x) for x in td],
         (t0, t1),
+        [p[0] for p in pairs],
+        [p[1] for p in pairs],
         tol=tol,
         lock_min=lock_min,
         period_tol=period_tol,
@@ -361,6 +446,8 @@ def summarise(
     locks: Sequence[float] | np.ndarray,
     n_touchdowns: Sequence[int],
     window: tuple[float, float],
+    pair_lag: Sequence[float] | np.ndarray = (math.nan,) * 4,
+    pair_lock: Sequence[float] | np.ndarray = (0.0,) * 4,
     *,
     tol: float = PHASE_TOL,
     lock_min: float = LOCK_MIN,
@@ -376,9 +463,13 @@ def summarise(
     periods = tuple(float(x) for x in periods)
     lags = tuple(float(x) for x in lags)
     locks = tuple(float(x) for x in locks)
+    pair_lag = tuple(float(x) for x in pair_lag)
+    pair_lock = tuple(float(x) for x in pair_lock)
     gait, seq = classify(
         lags, lock=locks, stride_periods=periods, tol=tol, lock_min=lock_min, period_tol=period_tol
     )
+    if gait == "irregular":
+        gait = classify_pairs(pair_lock, periods, lock_min=lock_min, period_tol=period_tol) or gait
     moving = [x for x in periods if math.isfinite(x)]
     return GaitSummary(
         gait=gait,
@@ -391,6 +482,8 @@ def summarise(
         stride_periods=periods,
         n_touchdowns=tuple(int(x) for x in n_touchdowns),
         window=(float(window[0]), float(window[1])),
+        pair_lag=pair_lag,
+        pair_lock=pair_lock,
     )
 
 

@@ -137,6 +137,8 @@ GAIT_COLORS: dict[str, tuple[float, float, float]] = {
     "transverse-gallop": (0.89, 0.47, 0.76),
     "rotary-gallop": (0.74, 0.74, 0.13),
     "irregular": (0.15, 0.15, 0.15),
+    "fore-hind-unlocked": (0.09, 0.75, 0.81),
+    "left-right-unlocked": (0.0, 0.4, 0.4),
 }
 """One colour per gait, in every figure (the gait map, the sweep strips, Hildebrand's plot)."""
 if tuple(GAIT_COLORS) != GAITS:  # pragma: no cover - a new gait needs its colour here

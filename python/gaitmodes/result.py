@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _engine
-from .gait import GAITS, GaitSummary, analyse_events, events_from_phases, summarise
+from .gait import GAITS, PAIRS, GaitSummary, analyse_events, events_from_phases, summarise
 from .model import LEGS, MODES, Params
 
 if TYPE_CHECKING:
@@ -146,6 +146,8 @@ class Ensemble:
             *(m[k].tolist() for k in ("stride_period", "duty_factor", "phase_lag", "lock")),
             m["n_touchdowns"].tolist(),
             zip(t0.tolist(), t1.tolist(), strict=True),
+            m["pair_lag"].tolist(),
+            m["pair_lock"].tolist(),
             strict=True,
         )
         return [summarise(*r) for r in rows]
@@ -205,6 +207,16 @@ class Ensemble:
                     {"units": "fraction of stride", "description": "touchdown lag behind LF"},
                 ),
                 "lock": (("trajectory", "leg"), np.array([x.lock for x in g])),
+                "pair_lag": (
+                    ("trajectory", "pair"),
+                    np.array([x.pair_lag for x in g]).reshape(-1, len(PAIRS)),
+                    {"units": "fraction of stride", "long_name": "lag of a pair's second leg"},
+                ),
+                "pair_lock": (
+                    ("trajectory", "pair"),
+                    np.array([x.pair_lock for x in g]).reshape(-1, len(PAIRS)),
+                    {"units": "1", "long_name": "lock of a pair's lag"},
+                ),
                 "stride_period": (
                     ("trajectory",),
                     np.array([x.stride_period for x in g]),
@@ -220,6 +232,7 @@ class Ensemble:
                 "trajectory": self.ids.astype(np.int64),
                 "leg": list(LEGS),
                 "mode": list(MODES),
+                "pair": list(PAIRS),
                 "state": [f"theta_{x}" for x in LEGS]
                 + [f"mu_{x}" for x in MODES]
                 + [f"dmu_{x}" for x in MODES],

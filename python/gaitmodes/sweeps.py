@@ -41,7 +41,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from .checks import count, max_threads, refuse
-from .gait import GAITS
+from .gait import GAITS, PAIRS
 from .model import LEGS, MODES, PRESETS, ConfigError, Params
 from .simulate import ensemble
 
@@ -410,9 +410,19 @@ FIELDS: dict[str, tuple[tuple[str, ...], Any, Any, str, str]] = {
     "phase_lag": (("leg",), np.float64, np.nan, "phase lag behind LF", "fraction of stride"),
     "lock": (("leg",), np.float64, np.nan, "phase locking to LF (1: locked)", "1"),
     "mode_amplitude": (("mode",), np.float64, np.nan, "body mode amplitude", "model length"),
+    "pair_lag": (
+        ("pair",),
+        np.float64,
+        np.nan,
+        "lag of a leg pair's second leg behind its first",
+        "fraction of stride",
+    ),
+    "pair_lock": (("pair",), np.float64, np.nan, "lock of a leg pair's lag (1: locked)", "1"),
 }
 """The stored variables. Every fill value means missing: a chunk that was
 never written, or was lost, reads back as gait −1 and NaN, never as a gait."""
+EXTRA_DIMS = {"leg": len(LEGS), "mode": len(MODES), "pair": len(PAIRS)}
+"""Sizes of the dimensions a stored variable may have beyond the grid and seed."""
 
 
 def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.ndarray]:
@@ -450,6 +460,8 @@ def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.
         "phase_lag": np.array([g.phase_lag for g in gs]).reshape((*shape, 4)),
         "lock": np.array([g.lock for g in gs]).reshape((*shape, 4)),
         "mode_amplitude": ens.mode_amplitude.reshape((*shape, 3)),
+        "pair_lag": np.array([g.pair_lag for g in gs]).reshape((*shape, len(PAIRS))),
+        "pair_lock": np.array([g.pair_lock for g in gs]).reshape((*shape, len(PAIRS))),
     }
     # A failed run has no gait; its status says why.
     out["gait"][out["status"] != 0] = -1
@@ -497,7 +509,7 @@ def _create_store(out: Path, spec: SweepSpec) -> None:
     # One Zarr chunk per work chunk: a chunk's write replaces whole Zarr
     # chunks of its own and touches nothing else.
     blk = {**dict(zip(axes, spec.block(), strict=True)), "seed": spec.run.seeds}
-    extra = {"leg": len(LEGS), "mode": len(MODES)}
+    extra = EXTRA_DIMS
     flags = {
         "gait": _flags({-1: "not run or failed", **dict(enumerate(GAITS))}),
         "status": _flags({-1: "not run", **STATUS}),
@@ -520,8 +532,9 @@ def _create_store(out: Path, spec: SweepSpec) -> None:
         "seed": np.arange(spec.run.seeds),
         "leg": np.array(LEGS),
         "mode": np.array(MODES),
+        "pair": np.array(PAIRS),
     }
-    names = {"seed": "random start", "leg": "leg", "mode": "body mode", "preset": "preset"}
+    names = {"seed": "random start", "leg": "leg", "mode": "body mode", "pair": "leg pair"}
     for k, v in coords.items():
         arr = root.create_array(k, shape=v.shape, dtype=v.dtype, fill_value=None)
         arr[:] = v
@@ -668,8 +681,7 @@ _STEPS_PER_SECOND = 2.0e7
 def plan(spec: SweepSpec, threads: int = 0) -> dict[str, Any]:
     """What a sweep will cost: runs, store size and an estimated time, before it starts."""
     per_run = sum(
-        np.dtype(dtype).itemsize
-        * math.prod({"leg": len(LEGS), "mode": len(MODES)}[d] for d in more)
+        np.dtype(dtype).itemsize * math.prod(EXTRA_DIMS[d] for d in more)
         for more, dtype, *_ in FIELDS.values()
     )
     steps = spec.n_runs * round(spec.run.t_end / spec.run.dt)

@@ -31,6 +31,43 @@ pub struct WindowMeasures {
     pub lock: [f64; LEGS],
     /// Touchdowns in the window.
     pub n_touchdowns: [u64; LEGS],
+    /// Per leg pair of [`PAIRS`] (fore, hind, left, right): the second leg's
+    /// touchdown lag behind the first, as `phase_lag` is behind LF.
+    pub pair_lag: [f64; 4],
+    /// The resultant length of each pair's lag (1 = the pair is locked).
+    pub pair_lock: [f64; 4],
+}
+
+/// The leg pairs, as (first, second) legs: fore (LF, RF), hind (LH, RH),
+/// left (LF, LH), right (RF, RH).
+pub const PAIRS: [(usize, usize); 4] = [(0, 1), (2, 3), (0, 2), (1, 3)];
+/// Names of [`PAIRS`].
+pub const PAIR_NAMES: [&str; 4] = ["fore", "hind", "left", "right"];
+
+/// The circular mean lag of touchdowns `x` behind the strides of `reference`
+/// (each touchdown's fraction of the enclosing stride) and its resultant
+/// length; None where no touchdown falls inside a stride.
+fn lag_behind(reference: &[f64], x: &[f64]) -> Option<(f64, f64)> {
+    let (mut re, mut im, mut count) = (0.0, 0.0, 0usize);
+    if reference.len() < 2 {
+        return None;
+    }
+    for &t in x {
+        let k = reference.partition_point(|&r| r <= t);
+        if k == 0 || k >= reference.len() {
+            continue;
+        }
+        let (a, b) = (reference[k - 1], reference[k]);
+        let (s, c) = (TAU * ((t - a) / (b - a))).sin_cos();
+        re += c;
+        im += s;
+        count += 1;
+    }
+    if count == 0 {
+        return None;
+    }
+    let (re, im) = (re / count as f64, im / count as f64);
+    Some(((im.atan2(re) / TAU).rem_euclid(1.0), re.hypot(im)))
 }
 
 /// The finite events of `x` inside `[t0, t1]`, sorted.
@@ -60,6 +97,8 @@ pub fn measure(
         phase_lag: [f64::NAN; LEGS],
         lock: [0.0; LEGS],
         n_touchdowns: [0; LEGS],
+        pair_lag: [f64::NAN; 4],
+        pair_lock: [0.0; 4],
     };
     for i in 0..LEGS {
         let (t, l) = (&td[i], &lo[i]);
@@ -79,28 +118,18 @@ pub fn measure(
         }
         m.duty_factor[i] = stance / span;
     }
-    let reference = &td[0];
-    if reference.len() >= 2 {
+    if td[0].len() >= 2 {
         m.phase_lag[0] = 0.0;
         m.lock[0] = 1.0;
         for i in 1..LEGS {
-            let (mut re, mut im, mut count) = (0.0, 0.0, 0usize);
-            for &x in &td[i] {
-                let k = reference.partition_point(|&r| r <= x);
-                if k == 0 || k >= reference.len() {
-                    continue;
-                }
-                let (a, b) = (reference[k - 1], reference[k]);
-                let (s, c) = (TAU * ((x - a) / (b - a))).sin_cos();
-                re += c;
-                im += s;
-                count += 1;
+            if let Some(found) = lag_behind(&td[0], &td[i]) {
+                (m.phase_lag[i], m.lock[i]) = found;
             }
-            if count > 0 {
-                let (re, im) = (re / count as f64, im / count as f64);
-                m.phase_lag[i] = (im.atan2(re) / TAU).rem_euclid(1.0);
-                m.lock[i] = re.hypot(im);
-            }
+        }
+    }
+    for (p, &(a, b)) in PAIRS.iter().enumerate() {
+        if let Some(found) = lag_behind(&td[a], &td[b]) {
+            (m.pair_lag[p], m.pair_lock[p]) = found;
         }
     }
     m
@@ -119,6 +148,10 @@ pub struct BatchMeasures {
     pub lock: Array2<f64>,
     /// See [`WindowMeasures::n_touchdowns`].
     pub n_touchdowns: Array2<u64>,
+    /// `(B, 4)`: see [`WindowMeasures::pair_lag`].
+    pub pair_lag: Array2<f64>,
+    /// `(B, 4)`: see [`WindowMeasures::pair_lock`].
+    pub pair_lock: Array2<f64>,
 }
 
 /// [`measure`] over a batch (rayon over trajectories).
@@ -149,6 +182,8 @@ pub fn measure_batch(
         phase_lag: field(&|m| m.phase_lag),
         lock: field(&|m| m.lock),
         n_touchdowns: Array2::from_shape_fn((b, LEGS), |(j, i)| rows[j].n_touchdowns[i]),
+        pair_lag: field(&|m| m.pair_lag),
+        pair_lock: field(&|m| m.pair_lock),
     }
 }
 
