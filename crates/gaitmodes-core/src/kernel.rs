@@ -11,9 +11,9 @@ use std::f64::consts::{PI, TAU};
 
 use ndarray::ArrayViewMut3;
 
-use crate::engine::{status, RunConfig, Summary, FLUSH_BELOW};
 use crate::integrate::Method;
 use crate::model::{Params, DIM, LEGS, MODES};
+use crate::run::{status, RunConfig, Summary, FLUSH_BELOW};
 use crate::schedule::{Cursor, Schedule};
 use crate::simd::Vector;
 
@@ -616,8 +616,8 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
         // every few steps keeps them out.
         let flush = n.is_multiple_of(FLUSH_EVERY);
         if n.is_multiple_of(INTERRUPT_EVERY) && n > 0 {
-            crate::engine::count_steps(INTERRUPT_EVERY * L as u64);
-            if crate::engine::interrupted() {
+            crate::run::count_steps(INTERRUPT_EVERY * L as u64);
+            if crate::run::interrupted() {
                 break; // the engine discards this block's results
             }
         }
