@@ -217,7 +217,38 @@ fn run_batch<'py>(
     d.set_item("mode_min", out.mode_min.into_pyarray(py))?;
     d.set_item("mode_max", out.mode_max.into_pyarray(py))?;
     d.set_item("mode_rms", out.mode_rms.into_pyarray(py))?;
+    d.set_item("window_t0", out.window_t0.into_pyarray(py))?;
+    d.set_item("window_t1", out.window_t1.into_pyarray(py))?;
+    if let Some(m) = out.measures {
+        set_measures(&d, m, "gait_")?;
+    }
     Ok(d)
+}
+
+/// The gait measures into `d`, each key prefixed with `prefix`.
+fn set_measures(
+    d: &Bound<'_, PyDict>,
+    m: gaitmodes_core::window::BatchMeasures,
+    prefix: &str,
+) -> PyResult<()> {
+    let py = d.py();
+    d.set_item(
+        format!("{prefix}stride_period"),
+        m.stride_period.into_pyarray(py),
+    )?;
+    d.set_item(
+        format!("{prefix}duty_factor"),
+        m.duty_factor.into_pyarray(py),
+    )?;
+    d.set_item(format!("{prefix}phase_lag"), m.phase_lag.into_pyarray(py))?;
+    d.set_item(format!("{prefix}lock"), m.lock.into_pyarray(py))?;
+    d.set_item(
+        format!("{prefix}n_touchdowns"),
+        m.n_touchdowns.into_pyarray(py),
+    )?;
+    d.set_item(format!("{prefix}pair_lag"), m.pair_lag.into_pyarray(py))?;
+    d.set_item(format!("{prefix}pair_lock"), m.pair_lock.into_pyarray(py))?;
+    Ok(())
 }
 
 /// Initial phases in [0, 2π) drawn from `(seed, id)`, shape `(len(ids), 4)`.
@@ -282,13 +313,7 @@ fn measure_windows<'py>(
         })
         .map_err(value_error)?;
     let d = PyDict::new(py);
-    d.set_item("stride_period", m.stride_period.into_pyarray(py))?;
-    d.set_item("duty_factor", m.duty_factor.into_pyarray(py))?;
-    d.set_item("phase_lag", m.phase_lag.into_pyarray(py))?;
-    d.set_item("lock", m.lock.into_pyarray(py))?;
-    d.set_item("n_touchdowns", m.n_touchdowns.into_pyarray(py))?;
-    d.set_item("pair_lag", m.pair_lag.into_pyarray(py))?;
-    d.set_item("pair_lock", m.pair_lock.into_pyarray(py))?;
+    set_measures(&d, m, "")?;
     Ok(d)
 }
 

@@ -119,3 +119,18 @@ def test_params_as_dict_holds_the_coupling_as_lists():
     assert d["n"] == [list(row) for row in gm.PAPER_COUPLING]
     assert isinstance(d["n"][0], list) and d["k_B"] == 15.0 and d["gamma_P"] == 1.8
     assert set(d) == set(gm.Params.field_names())
+
+
+def test_a_failed_runs_window_ends_at_its_failure_and_the_measures_come_with_the_run():
+    # The engine returns each trajectory's analysed window and its gait
+    # measures with the run (no second call): a failed run's window ends
+    # where it went non-finite.
+    huge = gm.Params.preset("horse", n=[[1e200] * 3] * 4)
+    ens = gm.ensemble([gm.Params(), huge], 1.5, n=2, t_end=20.0, window=10.0)
+    t0, t1 = ens.analysis_windows()
+    assert t0.tolist() == [10.0, 10.0]
+    assert t1[0] == 20.0 and t1[1] == ens.raw["fail_time"][1] < 20.0
+    assert {"gait_stride_period", "gait_pair_lock", "window_t0"} <= set(ens.raw)
+    m = gm._engine.measure_windows(ens.raw["touchdown"], ens.raw["liftoff"], t0, t1)
+    for k, v in m.items():
+        np.testing.assert_array_equal(ens.raw["gait_" + k], v)

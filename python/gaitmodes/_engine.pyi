@@ -72,7 +72,10 @@ def run_batch(
     ``fail_time (B,)``, ``state (B, 10)``, ``record_time (R,)``,
     ``records (B, R, 10)``, ``touchdown``/``liftoff (B, 4, K)`` (oldest first,
     NaN-padded), ``n_touchdown``/``n_liftoff (B, 4) uint64``,
-    ``stance_time (B, 4)``, ``mode_min``/``mode_max``/``mode_rms (B, 3)``.
+    ``stance_time (B, 4)``, ``mode_min``/``mode_max``/``mode_rms (B, 3)``,
+    the analysed windows ``window_t0``/``window_t1 (B,)`` (empty without
+    statistics) and, with statistics, the gait measures of those windows as
+    :func:`measure_windows` gives them, each key prefixed ``gait_``.
     Raises ValueError naming the parameter and its allowed range.
     """
 

@@ -111,19 +111,14 @@ class Ensemble:
         return [r[np.isfinite(r)] for r in td], [r[np.isfinite(r)] for r in lo]
 
     def analysis_windows(self, idx: Any = slice(None)) -> tuple[np.ndarray, np.ndarray]:
-        """:meth:`analysis_window` of trajectories ``idx`` (all), as arrays ``t0``, ``t1``."""
-        failed = self.failed[idx]
-        t0, t1 = (np.full(failed.shape, float(x)) for x in self.spec.window_span)
-        t1[failed] = self.raw["fail_time"][idx][failed]
-        cap = self.spec.capacity
-        if cap:
-            r = {k: self.raw[k][idx] for k in ("n_touchdown", "n_liftoff", "touchdown", "liftoff")}
-            over = np.concatenate([r["n_touchdown"], r["n_liftoff"]], axis=-1) > cap
-            oldest = np.concatenate([r["touchdown"][..., 0], r["liftoff"][..., 0]], axis=-1)
-            # The oldest event kept of every full buffer: earlier ones are lost.
-            late = np.where(over, oldest, -np.inf).max(axis=-1)
-            t0 = np.where(over.any(axis=-1), np.maximum(t0, late), t0)
-        return t0, t1
+        """:meth:`analysis_window` of trajectories ``idx`` (all), as arrays ``t0``, ``t1``.
+
+        Computed by the engine when the run ended (``engine::analysis_windows``
+        in Rust): the statistics window, ended at a failed run's failure time,
+        and started no earlier than the oldest event kept of any ring that
+        overflowed.
+        """
+        return self.raw["window_t0"][idx], self.raw["window_t1"][idx]
 
     def analysis_window(self, j: int) -> tuple[float, float]:
         """The window analysed for ``j``: shortened if old events fell out of the buffer."""
@@ -139,9 +134,8 @@ class Ensemble:
         compare it with.
         """
         t0, t1 = self.analysis_windows()
-        m = _engine.measure_windows(
-            self.raw["touchdown"], self.raw["liftoff"], t0, t1, threads=self.threads
-        )
+        # Measured by the engine when the run ended, on the run's threads.
+        m = {k.removeprefix("gait_"): v for k, v in self.raw.items() if k.startswith("gait_")}
         rows = zip(
             *(m[k].tolist() for k in ("stride_period", "duty_factor", "phase_lag", "lock")),
             m["n_touchdowns"].tolist(),

@@ -15,6 +15,7 @@ pub use crate::run::{
 };
 use crate::schedule::Schedule;
 use crate::simd::Vector;
+use crate::window::{measure_batch, BatchMeasures};
 
 /// Everything a batch call returns; arrays have the trajectory on axis 0.
 #[derive(Clone, Debug)]
@@ -45,6 +46,16 @@ pub struct BatchOutput {
     pub mode_max: Array2<f64>,
     /// See `mode_min`.
     pub mode_rms: Array2<f64>,
+    /// The analysed window of each trajectory `(B,)` start and end: the
+    /// statistics window, ended at the failure of a failed run and started
+    /// after the oldest event kept of any full ring ([`analysis_windows`]);
+    /// empty without statistics.
+    pub window_t0: Array1<f64>,
+    /// See `window_t0`.
+    pub window_t1: Array1<f64>,
+    /// The gait measures of each trajectory's window, computed when the run
+    /// ends (`None` without statistics).
+    pub measures: Option<BatchMeasures>,
 }
 
 /// Trajectory inputs of a batch: one row of parameters, one schedule, one
@@ -245,7 +256,7 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
         return Err(ModelError::Interrupted);
     }
     let summaries = ndarray::Array1::from(summaries);
-    let out = BatchOutput {
+    let mut out = BatchOutput {
         status: summaries.mapv(|s| s.status),
         fail_time: summaries.mapv(|s| s.fail_time),
         state: stack(&summaries, |s| s.state),
@@ -259,8 +270,62 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
         mode_min: stack(&summaries, |s| s.mode_min),
         mode_max: stack(&summaries, |s| s.mode_max),
         mode_rms: stack(&summaries, |s| s.mode_rms),
+        window_t0: Array1::zeros(0),
+        window_t1: Array1::zeros(0),
+        measures: None,
     };
+    if let Some(stats) = cfg.stats {
+        let (t0, t1) = analysis_windows(&out, cfg, stats);
+        out.measures = Some(measure_batch(
+            out.touchdown.view(),
+            out.liftoff.view(),
+            t0.view(),
+            t1.view(),
+        ));
+        (out.window_t0, out.window_t1) = (t0, t1);
+    }
     Ok(out)
+}
+
+/// The window analysed for each trajectory: `[start · dt, n_steps · dt]`,
+/// ended at the failure time of a failed run, and started no earlier than
+/// the oldest event still kept of any ring that overflowed (older events of
+/// that leg are lost, so the window cannot reach back before them).
+pub fn analysis_windows(
+    out: &BatchOutput,
+    cfg: &RunConfig,
+    stats: Stats,
+) -> (Array1<f64>, Array1<f64>) {
+    let b = out.status.len();
+    let (start, end) = (stats.start as f64 * cfg.dt, cfg.n_steps as f64 * cfg.dt);
+    let mut t0 = Array1::from_elem(b, start);
+    let mut t1 = Array1::from_elem(b, end);
+    let cap = stats.capacity as u64;
+    for j in 0..b {
+        if out.status[j] != status::OK {
+            t1[j] = out.fail_time[j];
+        }
+        if cap == 0 {
+            continue;
+        }
+        let mut late = f64::NEG_INFINITY;
+        let mut over = false;
+        for i in 0..LEGS {
+            for (count, ring) in [
+                (&out.n_touchdown, &out.touchdown),
+                (&out.n_liftoff, &out.liftoff),
+            ] {
+                if count[[j, i]] > cap {
+                    over = true;
+                    late = late.max(ring[[j, i, 0]]);
+                }
+            }
+        }
+        if over {
+            t0[j] = t0[j].max(late);
+        }
+    }
+    (t0, t1)
 }
 
 /// An uninitialised output array, its pages not yet touched. A large one is

@@ -137,6 +137,7 @@ pub fn measure(
 
 /// [`measure`] for every trajectory of a batch, in parallel: `td`, `lo` of
 /// shape `(B, LEGS, K)`, windows `t0`, `t1` of length `B`.
+#[derive(Clone, Debug)]
 pub struct BatchMeasures {
     /// `(B, LEGS)` each.
     pub stride_period: Array2<f64>,
