@@ -60,7 +60,7 @@ GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_
 Record = Callable[[int, int, dict[str, np.ndarray]], None]
 """Stores one finished chunk ``(a, b, results)``."""
 STORE = "sweep.zarr"
-SCHEDULER_TIMEOUT = 8
+SCHEDULER_TIMEOUT = 5
 """Seconds to wait for a dask scheduler to answer."""
 PROGRESS = "progress.json"
 
