@@ -81,6 +81,16 @@ def interrupt(args, started=rb"\d+:\d\d:\d\d", *, extra_wait=0.0):
     return proc.returncode, out, err, took
 
 
+def sweep_spec(tmp_path, *, num, seeds, t_end):
+    """A sweep over ω, one grid point a chunk, far longer than the test."""
+    spec = tmp_path / "s.toml"
+    spec.write_text(
+        f"[params]\nsigma = 0.0\n[grid]\nomega = {{ start = 0.4, stop = 3.0, num = {num} }}\n"
+        f"[run]\nseeds = {seeds}\nt_end = {t_end}\nwindow = 300.0\nchunk = 1\n"
+    )
+    return spec
+
+
 def last_line(err):
     """The last line, without what is left of a progress bar drawn on it."""
     line = [x for x in err.replace("\r", "\n").splitlines() if x.strip()][-1]
@@ -157,11 +167,7 @@ def test_hysteresis_shows_progress_and_stops():
 
 
 def test_an_interrupted_sweep_says_how_to_resume_and_resumes(tmp_path):
-    spec = tmp_path / "s.toml"
-    spec.write_text(
-        "[params]\nsigma = 0.0\n[grid]\nomega = { start = 0.4, stop = 3.0, num = 64 }\n"
-        "[run]\nseeds = 16\nt_end = 20000.0\nwindow = 300.0\nchunk = 1\n"
-    )
+    spec = sweep_spec(tmp_path, num=64, seeds=16, t_end=20000.0)
     out_dir = tmp_path / "out"
     code, out, err, took = interrupt(
         ["sweep", spec, "--out", out_dir, "--progress"], rb"[1-9][0-9]*/1024"
@@ -179,11 +185,7 @@ def test_an_interrupted_sweep_says_how_to_resume_and_resumes(tmp_path):
 
 @pytest.mark.slow
 def test_an_interrupted_dask_sweep_closes_its_cluster_within_5_s(tmp_path):
-    spec = tmp_path / "s.toml"
-    spec.write_text(
-        "[params]\nsigma = 0.0\n[grid]\nomega = { start = 0.4, stop = 3.0, num = 16 }\n"
-        "[run]\nseeds = 64\nt_end = 30000.0\nwindow = 300.0\nchunk = 1\n"
-    )
+    spec = sweep_spec(tmp_path, num=16, seeds=64, t_end=30000.0)
     out_dir = tmp_path / "out"
     code, out, err, took = interrupt(
         ["sweep", spec, "--out", out_dir, "--workers", "2", "--progress"],

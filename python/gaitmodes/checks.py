@@ -71,7 +71,7 @@ def real(
         parts.append(f"{'>' if low_open else '>='} {low:g}")
     if high is not None:
         parts.append(f"{'<' if high_open else '<='} {high:g}")
-    allowed = " and ".join(["a finite number", *parts]).replace(" and ", " ", 1)
+    allowed = " ".join(["a finite number", " and ".join(parts)]).rstrip()
     allowed += f" ({why})" if why else ""
     if not _is_real(value):
         raise refuse(name, value, allowed)

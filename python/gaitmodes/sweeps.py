@@ -316,42 +316,35 @@ def _spec_error(exc: ValidationError, data: dict[str, Any], text: str, where: st
             # A table's validator names the key at fault: report it as that key's.
             loc = [loc[0], named[1]]
             err = {**err, "msg": f"Value error, {named[2]}"}
-        value = data.get(loc[0], {}).get(loc[1]) if len(loc) >= 2 else None
+        table = data.get(loc[0], {}) if loc else {}
+        value = table.get(loc[1]) if len(loc) >= 2 and isinstance(table, dict) else None
+        allowed = _allowed_of(err)
         if loc[:1] == ["grid"] and "Linspace" in loc and isinstance(value, dict):
             # { start, stop, num }: the range's own error, not the union's.
-            rest = loc[loc.index("Linspace") + 1 :]
-            loc = ["grid", loc[1], *rest]
-            key, value, allowed = ".".join(loc), err.get("input"), _allowed_of(err)
-            if err["type"] == "missing":
-                value = None
+            loc = ["grid", loc[1], *loc[loc.index("Linspace") + 1 :]]
+            value = err.get("input")
         elif loc[:1] in (["grid"], ["params"]) and len(loc) >= 2:
-            key, value = ".".join(loc[:2]), data.get(loc[0], {}).get(loc[1])
-            allowed = GRID_ALLOWED if loc[0] == "grid" else _allowed_of(err)
-            if err["type"] == "value_error" or loc[0] == "params":
-                allowed = _allowed_of(err)
+            # The key's whole value; a grid's union says what a grid entry may be.
+            loc = loc[:2]
+            if loc[0] == "grid" and err["type"] != "value_error":
+                if isinstance(value, dict):
+                    continue  # a { start, stop, num }: its own errors say it
+                allowed = GRID_ALLOWED
         else:
             loc = [p for p in loc if not p.startswith(("list[", "Linspace"))]
-            key, value = ".".join(loc), err.get("input")
-            allowed = _allowed_of(err)
+            value = err.get("input")
+        key = ".".join(loc)
         if key in lines:
             continue
-        line = None
-        if text and loc:
-            table = loc[0] if len(loc) > 1 else None
-            line = _line_of(text, loc[1] if len(loc) > 1 else loc[0], table)
+        if not key:  # the spec as a whole (a model validator's own line)
+            lines[key] = allowed
+            continue
+        nested = len(loc) > 1
+        line = _line_of(text, loc[1] if nested else loc[0], loc[0] if nested else None)
         at = f" ({where}line {line})" if line else (f" ({where.rstrip(', ')})" if where else "")
         shown = "" if err["type"] == "missing" or value is None else f" = {show(value)}"
-        if allowed.startswith(f"{loc[-1] if loc else ''}: ") and loc:
-            allowed = allowed.split(": ", 1)[1]
-        lines[key] = (
-            (f"{key}{shown}: " if key else "")
-            + (
-                allowed
-                if allowed.startswith(("allowed", "no such", "neither", "missing")) or not key
-                else f"allowed {allowed}"
-            )
-            + at
-        )
+        plain = allowed.startswith(("allowed", "no such", "neither", "missing"))
+        lines[key] = f"{key}{shown}: {allowed if plain else 'allowed ' + allowed}{at}"
     return "; ".join(lines.values())
 
 
@@ -456,13 +449,11 @@ def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.
         "status": ens.status.astype(np.int8).reshape(shape),
         "stride_period": np.array([g.stride_period for g in gs]).reshape(shape),
         "limb_phase": np.array([g.limb_phase for g in gs]).reshape(shape),
-        "duty_factor": np.array([g.duty_factor for g in gs]).reshape((*shape, 4)),
-        "phase_lag": np.array([g.phase_lag for g in gs]).reshape((*shape, 4)),
-        "lock": np.array([g.lock for g in gs]).reshape((*shape, 4)),
         "mode_amplitude": ens.mode_amplitude.reshape((*shape, 3)),
-        "pair_lag": np.array([g.pair_lag for g in gs]).reshape((*shape, len(PAIRS))),
-        "pair_lock": np.array([g.pair_lock for g in gs]).reshape((*shape, len(PAIRS))),
     }
+    # The engine's per-leg and per-pair measures, as it returned them.
+    for name in ("duty_factor", "phase_lag", "lock", "pair_lag", "pair_lock"):
+        out[name] = ens.raw[f"gait_{name}"].reshape((*shape, -1))
     # A failed run has no gait; its status says why.
     out["gait"][out["status"] != 0] = -1
     return out
@@ -674,8 +665,10 @@ MAX_RUNS = 10**7
 """Sweeps of more runs than this need ``yes=True`` (``--yes``)."""
 MAX_STORE_BYTES = 10 * 10**9
 """Sweeps whose store would exceed this need ``yes=True`` (``--yes``)."""
-_STEPS_PER_SECOND = 2.0e7
-"""Engine steps per second per core, for the up-front time estimate (benches/RESULTS.md)."""
+_STEPS_PER_SECOND = 4.0e7
+"""Trajectory-steps per second per core, for the up-front time estimate: the
+slow phase of a noisy ensemble in benches/RESULTS.md (0.85·10⁸ on 2 cores),
+less the gait analysis. A sweep of examples/basin_omega.toml measured 6·10⁷."""
 
 
 def plan(spec: SweepSpec, threads: int = 0) -> dict[str, Any]:
