@@ -2,8 +2,8 @@
 //! No numerics live here.
 
 use gaitmodes_core::engine::{
-    clear_interrupt, interrupt, on_threads, run_batch_threads, steps_done, Batch, Record,
-    RunConfig, Simd, Stats,
+    clear_interrupt, interrupt, on_threads, run_batch_threads_from, steps_done, Batch, Carried,
+    Origin, Record, RunConfig, Simd, Start, Stats, CARRY_FIELDS,
 };
 use gaitmodes_core::integrate::{mode_step_limit, Method};
 use gaitmodes_core::model::{ModelError, Params, LEGS, MODES};
@@ -149,7 +149,8 @@ fn schedules(
 #[pyfunction]
 #[pyo3(signature = (params, n, knot_t, knot_w, knot_count, init, ids, *, method, dt, n_steps, seed,
                     record_start=None, record_every=1, stats_start=None, capacity=0, threads=0,
-                    on_steps=None))]
+                    on_steps=None, step0=0, origin_step=0, origin_time=0.0, carry=None,
+                    carry_touchdown=None, carry_liftoff=None))]
 #[allow(clippy::too_many_arguments)]
 fn run_batch<'py>(
     py: Python<'py>,
@@ -170,6 +171,12 @@ fn run_batch<'py>(
     capacity: usize,
     threads: usize,
     on_steps: Option<Py<PyAny>>,
+    step0: u64,
+    origin_step: u64,
+    origin_time: f64,
+    carry: Option<PyReadonlyArray2<'py, f64>>,
+    carry_touchdown: Option<PyReadonlyArray3<'py, f64>>,
+    carry_liftoff: Option<PyReadonlyArray3<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let rows = params_rows(&params, &n)?;
     let scheds = schedules(&knot_t, &knot_w, &knot_count)?;
@@ -192,14 +199,37 @@ fn run_batch<'py>(
         init,
         ids,
     };
-    let work = n_steps.saturating_mul(ids.len() as u64);
+    let carried = match (&carry, &carry_touchdown, &carry_liftoff) {
+        (Some(rows), Some(td), Some(lo)) => Some(Carried {
+            rows: rows.as_array(),
+            touchdown: td.as_array(),
+            liftoff: lo.as_array(),
+        }),
+        (None, None, None) => None,
+        _ => {
+            return Err(PyValueError::new_err(
+                "carry, carry_touchdown and carry_liftoff: give all three or none",
+            ))
+        }
+    };
+    let start = Start {
+        step: step0,
+        origin: Origin {
+            step: origin_step,
+            time: origin_time,
+        },
+        carry: carried,
+    };
+    let work = n_steps
+        .saturating_sub(step0)
+        .saturating_mul(ids.len() as u64);
     let out = if work < WATCH_ABOVE {
-        py.detach(|| run_batch_threads(&batch, &cfg, threads))
+        py.detach(|| run_batch_threads_from(&batch, &cfg, &start, threads))
             .map_err(value_error)?
     } else {
         watched(
             py,
-            || run_batch_threads(&batch, &cfg, threads),
+            || run_batch_threads_from(&batch, &cfg, &start, threads),
             on_steps.as_ref(),
         )?
     };
@@ -219,6 +249,7 @@ fn run_batch<'py>(
     d.set_item("mode_rms", out.mode_rms.into_pyarray(py))?;
     d.set_item("window_t0", out.window_t0.into_pyarray(py))?;
     d.set_item("window_t1", out.window_t1.into_pyarray(py))?;
+    d.set_item("carry", out.carry.into_pyarray(py))?;
     if let Some(m) = out.measures {
         set_measures(&d, m, "gait_")?;
     }
@@ -351,6 +382,7 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("LEGS", gaitmodes_core::model::LEG_NAMES.to_vec())?;
     m.add("MODES", gaitmodes_core::model::MODE_NAMES.to_vec())?;
     m.add("PAIRS", gaitmodes_core::window::PAIR_NAMES.to_vec())?;
+    m.add("CARRY_FIELDS", CARRY_FIELDS.to_vec())?;
     m.add_function(wrap_pyfunction!(run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(initial_phases, m)?)?;
     m.add_function(wrap_pyfunction!(step_limit, m)?)?;

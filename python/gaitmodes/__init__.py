@@ -17,6 +17,7 @@ from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, pr
 from .result import Ensemble, IntegrationError, Simulation
 from .schedule import Schedule
 from .simulate import Interrupted, ensemble, simulate
+from .state import RunState
 from .sweeps import SweepSpec, gait_fractions, load_spec, open_sweep, sweep
 
 try:
@@ -36,6 +37,7 @@ __all__ = [
     "IntegrationError",
     "Interrupted",
     "Params",
+    "RunState",
     "Schedule",
     "Simulation",
     "SweepSpec",

@@ -10,6 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 __all__ = [
+    "CARRY_FIELDS",
     "LEGS",
     "METHODS",
     "MODES",
@@ -36,6 +37,8 @@ MODES: list[str]
 """Body mode names in state order."""
 PAIRS: list[str]
 """Leg pairs of ``pair_lag``: fore (LF, RF), hind (LH, RH), left (LF, LH), right (RF, RH)."""
+CARRY_FIELDS: list[tuple[str, int]]
+"""The fields of a packed carried-state row (``carry``), in order, with their widths."""
 PARAM_COLS: int
 """Columns of the parameter table: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma."""
 
@@ -58,6 +61,12 @@ def run_batch(
     capacity: int = 0,
     threads: int = 0,
     on_steps: Callable[[int], object] | None = None,
+    step0: int = 0,
+    origin_step: int = 0,
+    origin_time: float = 0.0,
+    carry: npt.NDArray[np.float64] | None = None,
+    carry_touchdown: npt.NDArray[np.float64] | None = None,
+    carry_liftoff: npt.NDArray[np.float64] | None = None,
 ) -> dict[str, np.ndarray]:
     """Integrate a batch with the GIL released.
 
@@ -75,7 +84,16 @@ def run_batch(
     ``stance_time (B, 4)``, ``mode_min``/``mode_max``/``mode_rms (B, 3)``,
     the analysed windows ``window_t0``/``window_t1 (B,)`` (empty without
     statistics) and, with statistics, the gait measures of those windows as
-    :func:`measure_windows` gives them, each key prefixed ``gait_``.
+    :func:`measure_windows` gives them, each key prefixed ``gait_``, and
+    ``carry (B, C)``: each trajectory's state to continue from, packed as
+    :data:`CARRY_FIELDS` lists.
+
+    The run integrates steps ``step0 .. n_steps``; step ``n`` is at time
+    ``origin_time + (n - origin_step) * dt``. ``carry`` with the rings
+    ``carry_touchdown``/``carry_liftoff`` (an earlier run's ``carry``,
+    ``touchdown`` and ``liftoff``) continues that run: the result has the
+    bits of one run over both spans. Without it, each trajectory starts
+    from ``init`` at ``step0``.
     Raises ValueError naming the parameter and its allowed range.
     """
 

@@ -13,6 +13,7 @@ import json
 import math
 import os
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -64,14 +65,19 @@ METHOD_CHOICE = _Choice(list(METHODS))
 PRESET_CHOICE = _Choice(sorted(PRESETS))
 
 
+_API_ALIASES = {"state": "from_state"}
+"""API names whose option goes by another name."""
+
+
 def _cli_name(message: str, ctx: click.Context) -> str:
     """``t_end = …`` → ``--t-end = …`` where the API's name is one of this command's options."""
     name, sep, rest = message.partition(" = ")
     base, _, suffix = name.partition(" (")
     if not sep or " " in base:
         return message
+    api = _API_ALIASES.get(base, base)
     for param in ctx.command.params:
-        if param.name == base and isinstance(param, click.Option):
+        if param.name == api and isinstance(param, click.Option):
             base = param.opts[0]
             return f"{base}{' (' + suffix if suffix else ''}{sep}{rest}"
     return message
@@ -149,13 +155,22 @@ def plot_target(option: str, path: str | None) -> str | None:
 
     A path without a suffix gets ``.png``; the path returned is the file written.
     """
+    return out_target(option, path, PLOT_FORMATS)
+
+
+def out_target(option: str, path: str | None, suffixes: Sequence[str]) -> str | None:
+    """Check an output file's path before any work: its folder and its suffix.
+
+    A path without a suffix gets the first of ``suffixes``; the path returned
+    is the file written.
+    """
     if path is None:
         return None
     target = Path(path)
     if target.suffix == "":
-        target = target.with_name(target.name + ".png")
-    if target.suffix.lower() not in PLOT_FORMATS:
-        raise refuse(option, path, f"a file ending in {', '.join(PLOT_FORMATS)}")
+        target = target.with_name(target.name + suffixes[0])
+    if target.suffix.lower() not in suffixes:
+        raise refuse(option, path, f"a file ending in {', '.join(suffixes)}")
     folder = target.parent
     if not folder.is_dir():
         raise refuse(option, path, f"a file in an existing folder ({show(str(folder))} is not one)")
@@ -253,7 +268,7 @@ def common_options(f: Any) -> Any:
         click.option("--t-end", type=REAL, default=10_000.0, show_default=True),
         click.option("--dt", type=REAL, default=0.01, show_default=True),
         click.option("--sigma", type=REAL, default=None, help="noise intensity (default 0)"),
-        click.option("--seed", type=COUNT, default=0, show_default=True),
+        click.option("--seed", type=COUNT, default=None, help="noise seed [default: 0]"),
         click.option(
             "--window",
             type=REAL,
@@ -300,6 +315,14 @@ def _overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
     "--plot-span", type=REAL, default=30.0, show_default=True, help="time span drawn, at the end"
 )
 @click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
+@click.option(
+    "--from-state",
+    type=click.Path(dir_okay=False),
+    help="continue the run a --save-state file holds (to --t-end; its seed unless --seed)",
+)
+@click.option(
+    "--save-state", type=click.Path(dir_okay=False), help="write where the run ended (.npz)"
+)
 def simulate(
     preset: str,
     omega: str,
@@ -315,11 +338,22 @@ def simulate(
     plot: str | None,
     plot_span: float,
     progress: bool | None,
+    from_state: str | None,
+    save_state: str | None,
 ) -> None:
-    """Integrate one run and report its gait over the last WINDOW time units."""
+    """Integrate one run and report its gait over the last WINDOW time units.
+
+    --save-state writes where the run ended; --from-state goes on from such a
+    file to --t-end, with the bits one longer run would have given.
+    """
     from .simulate import simulate as run
+    from .state import RunState
 
     plot = plot_target("--plot", plot)
+    save_state = out_target("--save-state", save_state, (".npz",))
+    state = None if from_state is None else RunState.load(from_state, "--from-state")
+    if state is not None and len(state) != 1:
+        raise refuse("--from-state", from_state, "the state of one run (simulate --save-state)")
     sim = run(
         preset,
         parse_omega(omega),
@@ -331,9 +365,18 @@ def simulate(
         init=parse_init(init),
         record="window" if plot else "none",
         progress=sys.stderr.isatty() if progress is None else progress,
+        state=state,
         **_overrides(sigma, sets),
     )
     d = sim.to_dict()
+    if save_state:
+        try:
+            sim.state.save(save_state)
+        except OSError as exc:
+            raise refuse(
+                "--save-state", save_state, f"a path that can be written ({exc})"
+            ) from None
+        d["state_file"] = save_state
     if plot:
         from .plot import save_footfall
 

@@ -11,6 +11,7 @@ import numpy as np
 from . import _engine
 from .gait import GAITS, PAIRS, GaitSummary, analyse_events, events_from_phases, summarise
 from .model import LEGS, MODES, Params
+from .state import RunState
 
 if TYPE_CHECKING:
     import xarray as xr
@@ -109,6 +110,22 @@ class Ensemble:
         td = self.raw["touchdown"][j]
         lo = self.raw["liftoff"][j]
         return [r[np.isfinite(r)] for r in td], [r[np.isfinite(r)] for r in lo]
+
+    @cached_property
+    def state(self) -> RunState:
+        """Where each trajectory ended: pass it as ``state=`` to continue the run."""
+        return RunState(
+            step=self.spec.n_steps,
+            dt=self.spec.dt,
+            origin=self.spec.origin,
+            method=self.spec.method,
+            seed=self.spec.seed,
+            ids=self.ids,
+            capacity=self.spec.capacity,
+            carry=self.raw["carry"],
+            touchdown=self.raw["touchdown"],
+            liftoff=self.raw["liftoff"],
+        )
 
     def analysis_windows(self, idx: Any = slice(None)) -> tuple[np.ndarray, np.ndarray]:
         """:meth:`analysis_window` of trajectories ``idx`` (all), as arrays ``t0``, ``t1``.
@@ -421,6 +438,11 @@ class Simulation:
     def final_state(self) -> np.ndarray:
         """State at the end (phases unwrapped)."""
         return self._ens.raw["state"][self.index]
+
+    @property
+    def state(self) -> RunState:
+        """Where the run ended: ``simulate(..., state=sim.state)`` continues it."""
+        return self._ens.state[self.index]
 
     @property
     def touchdowns(self) -> list[np.ndarray]:

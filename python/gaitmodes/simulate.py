@@ -19,6 +19,7 @@ from .checks import count, max_threads, real, refuse
 from .model import ConfigError, Params, as_params
 from .result import Ensemble, Simulation, Tally, concat_tallies, tally
 from .schedule import Schedule, as_schedule
+from .state import RunState
 
 __all__ = ["INITS", "METHODS", "Interrupted", "RunSpec", "ensemble", "run_spec", "simulate"]
 
@@ -58,6 +59,10 @@ class RunSpec:
     record_start_step: int | None
     capacity: int
     seed: int
+    step0: int = 0
+    """The first step (0, or where a continued run goes on); ``n_steps`` is the last."""
+    origin: tuple[int, float] = (0, 0.0)
+    """The clock: step ``n`` is at ``origin[1] + (n - origin[0]) * dt``."""
 
     @property
     def n_records(self) -> int:
@@ -66,10 +71,19 @@ class RunSpec:
             return 0
         return (self.n_steps - self.record_start_step) // self.record_every + 1
 
+    def time(self, step: int) -> float:
+        """The time of ``step``, with the engine's arithmetic."""
+        return self.origin[1] + float(step - self.origin[0]) * self.dt
+
+    @property
+    def steps(self) -> int:
+        """Steps this call integrates."""
+        return self.n_steps - self.step0
+
     @property
     def window_span(self) -> tuple[float, float]:
         """The analysis window ``(t0, t1)``."""
-        return (self.window_start_step * self.dt, self.n_steps * self.dt)
+        return (self.time(self.window_start_step), self.time(self.n_steps))
 
 
 def _positive(name: str, value: Any) -> float:
@@ -103,36 +117,76 @@ def run_spec(
     record: str | float,
     record_every: int,
     capacity: int | None,
-    seed: int,
+    seed: int | None,
     params: Sequence[Params],
     schedules: Sequence[Schedule],
+    state: RunState | None = None,
+    step0: int | None = None,
 ) -> RunSpec:
-    """Check run settings against the parameters and build a :class:`RunSpec`."""
+    """Check run settings against the parameters and build a :class:`RunSpec`.
+
+    With ``state`` the run goes on from the step it ended at, on its clock
+    (a new ``dt`` starts a new clock there); with ``step0`` alone a new run
+    starts at that step (its noise and time are those of that step).
+    """
     if not isinstance(method, str) or method not in METHODS:
         raise refuse("method", method, ", ".join(map(repr, METHODS)))
     dt = _positive("dt", dt)
     t_end = _positive("t_end", t_end)
-    n_steps = round(t_end / dt)
-    if n_steps < 1 or abs(n_steps * dt - t_end) > 1e-9 * max(1.0, t_end):
+    origin: tuple[int, float] = (0, 0.0)
+    if state is not None:
+        if step0 is not None and step0 != state.step:
+            raise refuse("step0", step0, f"the state's step {state.step} (or leave step0 out)")
+        step0 = state.step
+        origin = state.origin if dt == state.dt else (state.step, state.time)
+        if seed is None:
+            seed = state.seed
+    elif step0 is None:
+        step0 = 0
+    else:
+        step0 = count("step0", step0, low=0, high=2**53, high_text="2**53")
+    t0 = origin[1] + float(step0 - origin[0]) * dt
+    n_steps = origin[0] + round((t_end - origin[1]) / dt)
+    if n_steps <= step0:
+        raise refuse("t_end", t_end, f"t_end > {t0:g}, the time the run starts at")
+    if abs(origin[1] + (n_steps - origin[0]) * dt - t_end) > 1e-9 * max(1.0, t_end):
         raise ConfigError(f"t_end = {t_end}: must be a whole number of steps dt = {dt}")
     if n_steps > 2**53:
         raise refuse("t_end", t_end, f"t_end / dt <= 2**53 steps (dt = {dt:g})")
-    window = min(DEFAULT_WINDOW, t_end) if window is None else _positive("window", window)
-    if window > t_end + 1e-12:
-        raise ConfigError(f"window = {window}: allowed 0 < window <= t_end = {t_end}")
-    w_steps = min(n_steps, round(window / dt))
-    w_start = n_steps - max(w_steps, 1)
+    span = t_end - t0
+    # The room a window or a record span has: the run, or its continued part.
+    room = f"t_end = {t_end}" if step0 == 0 else f"t_end - {t0:g} = {span:g}"
+    # A window that began before this run's first step goes on from the state.
+    carried = state.window_start_step if state is not None else None
+    if carried is not None and carried < origin[0]:
+        carried = None  # a window cannot span a change of dt
+    if window is None:
+        window = min(DEFAULT_WINDOW, span)
+        w_start = n_steps - max(min(n_steps - step0, round(window / dt)), 1)
+    else:
+        window = _positive("window", window)
+        w_start = n_steps - max(round(window / dt), 1)
+        if w_start < step0 and w_start != carried:
+            also = (
+                ""
+                if carried is None
+                else f", or window = {(n_steps - carried) * dt:g} (the state's window, "
+                f"from t = {origin[1] + float(carried - origin[0]) * dt:g})"
+            )
+            raise ConfigError(f"window = {window}: allowed 0 < window <= {room}{also}")
     record_every = count("record_every", record_every, low=1)
     if isinstance(record, str):
         if record not in ("window", "all", "none"):
             raise refuse("record", record, "'window', 'all', 'none', or a time span")
-        rec_start = {"window": w_start, "all": 0, "none": None}[record]
+        rec_start = {"window": max(w_start, step0), "all": step0, "none": None}[record]
     else:
-        span = _positive("record", record)
-        if span > t_end + 1e-12:
-            raise ConfigError(f"record = {span}: allowed a span 0 < record <= t_end = {t_end}")
-        rec_start = n_steps - min(n_steps, round(span / dt))
-        record = f"last {span:g}"
+        rec_span = _positive("record", record)
+        if rec_span > span + 1e-12:
+            raise ConfigError(f"record = {rec_span}: allowed a span 0 < record <= {room}")
+        rec_start = n_steps - min(n_steps - step0, round(rec_span / dt))
+        record = f"last {rec_span:g}"
+    if seed is None:
+        seed = 0
     seed = count("seed", seed, low=0, high=2**64 - 1, high_text="2**64 - 1")
     checked = set()  # an ensemble often shares its modes' (gamma, k)
     for p in params:
@@ -157,16 +211,20 @@ def run_spec(
                     f"(stability limit of mode {mode} with gamma_{mode} = {g}, k_{mode} = {k})"
                 )
     check_omega(schedules, dt)
+    # A window that goes on keeps at least the state's rings (fewer would
+    # drop kept events; with none lost, the bits of one run with this capacity).
+    at_least = state.capacity if state is not None and w_start < step0 else 0
     if capacity is None:
         # Touchdowns per leg fit in window * (stride frequency); the body can speed a
         # leg beyond omega, so leave a wide margin. Counts stay exact regardless.
         w_max = max(abs(s.values).max() for s in schedules)
-        capacity = math.ceil(window * (w_max + 2.0) / (2 * math.pi) * 1.5) + 16
+        capacity = math.ceil((n_steps - w_start) * dt * (w_max + 2.0) / (2 * math.pi) * 1.5) + 16
+        capacity = max(capacity, at_least)
     capacity = count("capacity", capacity, low=0, high=MAX_CAPACITY)
     return RunSpec(
         method=method,
         dt=dt,
-        t_end=n_steps * dt,
+        t_end=origin[1] + float(n_steps - origin[0]) * dt,
         n_steps=int(n_steps),
         window=(n_steps - w_start) * dt,
         window_start_step=int(w_start),
@@ -175,6 +233,8 @@ def run_spec(
         record_start_step=rec_start,
         capacity=int(min(capacity, MAX_CAPACITY)),
         seed=int(seed),
+        step0=int(step0),
+        origin=(int(origin[0]), float(origin[1])),
     )
 
 
@@ -238,6 +298,7 @@ def _engine_call(
     spec: RunSpec,
     threads: int,
     on_steps: Callable[[int], None] | None = None,
+    state: RunState | None = None,
 ) -> dict[str, np.ndarray]:
     table = np.array([p.row() for p in params])
     coupling = np.array([p.coupling for p in params])
@@ -261,8 +322,22 @@ def _engine_call(
             capacity=spec.capacity,
             threads=threads,
             on_steps=on_steps,
+            step0=spec.step0,
+            origin_step=spec.origin[0],
+            origin_time=spec.origin[1],
+            **(
+                {}
+                if state is None
+                else {
+                    "carry": np.ascontiguousarray(state.carry),
+                    "carry_touchdown": np.ascontiguousarray(state.touchdown),
+                    "carry_liftoff": np.ascontiguousarray(state.liftoff),
+                }
+            ),
         )
     except ValueError as exc:
+        if state is not None and str(exc).startswith("carried"):
+            raise refuse("state", "(a RunState)", f"a state a run returned ({exc})") from None
         raise ConfigError(str(exc)) from None
 
 
@@ -326,22 +401,24 @@ def ensemble(
     model: Params | str | Sequence[Params] = "horse",
     omega: Any = 1.5,
     *,
-    n: int = 64,
+    n: int | None = None,
     t_end: float = 10_000.0,
     dt: float = 0.01,
     method: str = "euler",
-    seed: int = 0,
+    seed: int | None = None,
     init: Any = "random",
     window: float | None = None,
     record: str | float = "none",
     record_every: int = 1,
     capacity: int | None = None,
-    first_id: int = 0,
+    first_id: int | None = None,
     threads: int = 0,
     chunk: int | None = None,
     progress: bool | Callable[[int, int], None] = False,
     throw: bool = False,
     keep: str = "all",
+    state: RunState | None = None,
+    step0: int | None = None,
     **overrides: Any,
 ) -> Any:
     """Integrate ``n`` trajectories in parallel and analyse each one's gait.
@@ -353,13 +430,15 @@ def ensemble(
     omega : float, knots, Schedule, or a sequence of them (one per trajectory)
         The leg frequency ω(t).
     n : int
-        Number of trajectories.
+        Number of trajectories (default 64, or the state's).
     t_end, dt : float
-        Run length and time step; ``t_end`` must be a whole number of steps.
+        The time the run ends at, and the time step; ``t_end`` must be a whole
+        number of steps.
     method : {"euler", "heun", "rk4"}
         Euler–Maruyama (default), stochastic Heun, or RK4 (σ = 0 only).
     seed : int
-        Seed of the counter-based noise and of random initial phases.
+        Seed of the counter-based noise and of random initial phases (default
+        0, or the state's).
     init : "random", float, or array
         Initial state: random phases from (seed, trajectory id), all phases equal
         to a value (e.g. ``3*np.pi/2``), 4 phases, a 10-state, or one row per trajectory.
@@ -371,8 +450,9 @@ def ensemble(
     capacity : int, optional
         Events kept per leg and kind (the most recent; counts stay exact).
     first_id : int
-        Trajectory ``j`` of this call has id ``first_id + j``; ids key the noise,
-        so splitting a batch into calls with matching ids gives identical results.
+        Trajectory ``j`` of this call has id ``first_id + j`` (default 0); ids key
+        the noise, so splitting a batch into calls with matching ids gives
+        identical results. A continued run keeps the state's ids.
     threads : int
         Worker threads (0: all cores, or ``RAYON_NUM_THREADS``).
     chunk : int, optional
@@ -387,6 +467,17 @@ def ensemble(
         only its gait label, duty factors and stride period: a
         :class:`~gaitmodes.result.Tally` (``.summary()``, ``.labels``), in
         memory that grows by 41 bytes a trajectory and not with the steps.
+    state : RunState, optional
+        Continue a run: :attr:`Ensemble.state <gaitmodes.result.Ensemble.state>`
+        of an earlier call. The run goes on from the step it ended at to
+        ``t_end``, with the state's trajectories, ids and seed, and gives the
+        bits one run to ``t_end`` would have given (with the same window start:
+        a window that began in the earlier run goes on, with its events). The
+        model, ω, method and dt may change; a new dt starts a new clock.
+    step0 : int, optional
+        The step a run from ``init`` starts at (default 0): its time is
+        ``step0 * dt`` and its noise that of those steps. With ``state`` it
+        must be the state's step.
     **overrides
         Model parameters to override (``gamma_P=1.9``); the coupling matrix as
         ``coupling=`` (``n`` is the trajectory count here).
@@ -395,8 +486,20 @@ def ensemble(
     -------
     Ensemble, or Tally with ``keep="summary"``
     """
-    n = count("n", n, low=1, high=MAX_TRAJECTORIES, high_text="2**32")
-    first_id = count("first_id", first_id, low=0, high=MAX_TRAJECTORIES - n)
+    if state is not None:
+        if not isinstance(state, RunState):
+            raise refuse("state", state, "a RunState (a result's .state)")
+        if n is not None and n != len(state):
+            raise refuse("n", n, f"the state's {len(state)} trajectories (or leave n out)")
+        if first_id is not None:
+            raise refuse("first_id", first_id, "left out: a continued run keeps the state's ids")
+        if not isinstance(init, str) or init != "random":
+            raise refuse("init", init, "left out: a continued run starts from the state")
+        n = len(state)
+    n = count("n", 64 if n is None else n, low=1, high=MAX_TRAJECTORIES, high_text="2**32")
+    first_id = count(
+        "first_id", 0 if first_id is None else first_id, low=0, high=MAX_TRAJECTORIES - n
+    )
     threads = count("threads", threads, low=0, high=max_threads())
     if "coupling" in overrides:
         # `n` names the trajectory count here; the coupling matrix goes by `coupling`.
@@ -420,13 +523,18 @@ def ensemble(
         seed=seed,
         params=params,
         schedules=schedules,
+        state=state,
+        step0=step0,
     )
     if keep not in ("all", "summary"):
         raise refuse("keep", keep, "'all' or 'summary'")
     streamed = keep == "summary"
     _check_memory(spec, n, streamed)
     ids = np.arange(first_id, first_id + n, dtype=np.uint64)
-    if streamed:
+    if state is not None:
+        ids = np.asarray(state.ids, dtype=np.uint64)
+        y0 = state.y
+    elif streamed:
         # Checked before any work (a shared init on no rows, per-trajectory
         # rows whole), then built chunk by chunk.
         rows = _rows(init, n)
@@ -452,7 +560,7 @@ def ensemble(
 
             def within(steps: int, a: int = a, b: int = b) -> None:
                 # Trajectories done, counting the running chunk's steps.
-                bar(a + min(b - a, steps / spec.n_steps), n)
+                bar(a + min(b - a, steps / spec.steps), n)
 
             p_sl = params if len(params) == 1 else params[sl]
             s_sl = schedules if len(schedules) == 1 else schedules[sl]
@@ -465,6 +573,7 @@ def ensemble(
                 spec,
                 threads,
                 within if progress is True else None,  # a callable sees chunks only
+                state[sl] if state is not None else None,
             )
             if streamed:
                 part = _assemble([raw], p_sl, s_sl, spec, ids[sl], y_sl, threads)
@@ -592,15 +701,17 @@ def simulate(
     t_end: float = 10_000.0,
     dt: float = 0.01,
     method: str = "euler",
-    seed: int = 0,
+    seed: int | None = None,
     init: Any = "random",
     window: float | None = None,
     record: str | float = "window",
     record_every: int = 1,
     capacity: int | None = None,
-    trajectory_id: int = 0,
+    trajectory_id: int | None = None,
     throw: bool = True,
     progress: bool = False,
+    state: RunState | None = None,
+    step0: int | None = None,
     **overrides: Any,
 ) -> Simulation:
     """Integrate one trajectory, record its states and analyse its gait.
@@ -611,16 +722,33 @@ def simulate(
     if the state goes non-finite, unless ``throw=False``. ``progress=True``
     draws a bar of the run's steps on stderr.
 
+    ``state=sim.state`` continues a run: it goes on from the step ``sim``
+    ended at to ``t_end`` and gives the bits of one longer run (see
+    :func:`ensemble`). ``step0`` starts a new run at that step.
+
     Examples
     --------
     >>> import gaitmodes
     >>> sim = gaitmodes.simulate("horse", omega=1.5, t_end=2000, window=200, seed=1)
     >>> sim.gait.gait
     'trot'
+    >>> rest = gaitmodes.simulate("horse", omega=1.5, t_end=3000, window=200, state=sim.state)
+    >>> float(rest.t[0])
+    2000.0
     """
     if "coupling" in overrides:
         overrides["n"] = overrides.pop("coupling")
-    trajectory_id = count("trajectory_id", trajectory_id, low=0, high=MAX_TRAJECTORIES - 1)
+    if state is not None:
+        if not isinstance(state, RunState) or len(state) != 1:
+            raise refuse("state", state, "the RunState of one trajectory (a Simulation's .state)")
+        if trajectory_id is not None:
+            raise refuse(
+                "trajectory_id", trajectory_id, "left out: a continued run keeps the state's id"
+            )
+    elif trajectory_id is None:
+        trajectory_id = 0
+    if trajectory_id is not None:
+        trajectory_id = count("trajectory_id", trajectory_id, low=0, high=MAX_TRAJECTORIES - 1)
     ens = ensemble(
         as_params(model, overrides),
         omega,
@@ -638,5 +766,7 @@ def simulate(
         threads=1,
         throw=throw,
         progress=bool(progress),
+        state=state,
+        step0=step0,
     )
     return ens[0]

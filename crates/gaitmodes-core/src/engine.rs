@@ -7,11 +7,11 @@ use ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewMut3, Axis};
 use rayon::prelude::*;
 
 use crate::integrate::check_step;
-use crate::kernel::{run_block, BlockIn};
+use crate::kernel::{run_block, BlockIn, From};
 use crate::model::{ModelError, Params, DIM, LEGS};
 pub use crate::run::{
-    clear_interrupt, interrupt, interrupted, status, steps_done, Record, RunConfig, Stats, Summary,
-    FLUSH_BELOW,
+    clear_interrupt, interrupt, interrupted, status, steps_done, Carried, Carry, Origin, Record,
+    RunConfig, Start, Stats, Summary, CARRY_FIELDS, FLUSH_BELOW,
 };
 use crate::schedule::Schedule;
 use crate::simd::Vector;
@@ -56,6 +56,9 @@ pub struct BatchOutput {
     /// The gait measures of each trajectory's window, computed when the run
     /// ends (`None` without statistics).
     pub measures: Option<BatchMeasures>,
+    /// Each trajectory's [`Carry`], packed `(B, Carry::COLS)`: a run
+    /// continued from it (with these rings) gives the bits of one longer run.
+    pub carry: Array2<f64>,
 }
 
 /// Trajectory inputs of a batch: one row of parameters, one schedule, one
@@ -84,7 +87,7 @@ impl Batch<'_> {
         self.len() == 0
     }
 
-    fn validate(&self, cfg: &RunConfig) -> Result<(), ModelError> {
+    fn validate(&self, cfg: &RunConfig, carried: bool) -> Result<(), ModelError> {
         let b = self.len();
         if self.init.ncols() != DIM {
             return Err(ModelError::Shape(format!(
@@ -141,6 +144,9 @@ impl Batch<'_> {
             }
         }
         for (j, row) in self.init.outer_iter().enumerate() {
+            if carried {
+                break; // the carried rows are checked by Carry::from_row
+            }
             if let Some(c) = row.iter().position(|v| !v.is_finite()) {
                 return Err(ModelError::Param {
                     name: format!("initial state[{j}, {c}]"),
@@ -186,6 +192,37 @@ pub fn run_batch(batch: &Batch, cfg: &RunConfig) -> Result<BatchOutput, ModelErr
 /// [`run_batch`] on the instruction set `simd`, which must be one this CPU
 /// has ([`Simd::available`]); the results are the same bits on every level.
 pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchOutput, ModelError> {
+    run_batch_from(batch, cfg, &Start::BEGIN, simd)
+}
+
+/// [`run_batch_on`] from `start`: from a later first step, with its own
+/// clock, and from the states an earlier run returned ([`BatchOutput::carry`]
+/// and its rings). A run continued so gives, in every output, the bits of
+/// one run over both spans.
+///
+/// ```
+/// use gaitmodes_core::{engine::*, integrate::Method, model::Params, schedule::Schedule};
+/// use ndarray::Array2;
+/// let init = Array2::from_elem((1, 10), 0.5);
+/// let cfg = |n_steps| RunConfig { method: Method::Rk4, dt: 0.01, n_steps, seed: 0, record: None,
+///                                 stats: Some(Stats { start: 200, capacity: 16 }) };
+/// let batch = Batch { params: &[Params::horse()], schedules: &[Schedule::constant(1.5)],
+///                     init: init.view(), ids: &[0] };
+/// let whole = run_batch(&batch, &cfg(1000)).unwrap();
+/// let half = run_batch(&batch, &cfg(500)).unwrap();
+/// let start = Start { step: 500, origin: Origin::ZERO, carry: Some(Carried {
+///     rows: half.carry.view(), touchdown: half.touchdown.view(), liftoff: half.liftoff.view() }) };
+/// let rest = run_batch_from(&batch, &cfg(1000), &start, Simd::detect()).unwrap();
+/// assert_eq!(rest.state, whole.state);
+/// assert_eq!(rest.touchdown.map(|t| t.to_bits()), whole.touchdown.map(|t| t.to_bits()));
+/// assert_eq!(rest.mode_rms, whole.mode_rms);
+/// ```
+pub fn run_batch_from(
+    batch: &Batch,
+    cfg: &RunConfig,
+    start: &Start,
+    simd: Simd,
+) -> Result<BatchOutput, ModelError> {
     if !Simd::available().contains(&simd) {
         return Err(ModelError::Shape(format!(
             "instruction set {}: not available on this CPU (available: {})",
@@ -198,7 +235,8 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
         )));
     }
     cfg.validate()?;
-    batch.validate(cfg)?;
+    batch.validate(cfg, start.carry.is_some())?;
+    let carries = check_start(batch, cfg, start)?;
     let b = batch.len();
     let n_rec = cfg.n_records();
     let cap = cfg.stats.map(|s| s.capacity).unwrap_or(0);
@@ -218,26 +256,46 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
         .map(|(c, ((rec, td), lo))| {
             let j0 = c * lanes;
             let traj = |j: usize| {
-                let mut y0 = [0.0; DIM];
-                y0.iter_mut()
-                    .zip(batch.init.row(j))
-                    .for_each(|(a, &v)| *a = v);
+                let c = match &carries {
+                    Some(c) => c[j],
+                    None => {
+                        let mut y0 = [0.0; DIM];
+                        y0.iter_mut()
+                            .zip(batch.init.row(j))
+                            .for_each(|(a, &v)| *a = v);
+                        Carry::fresh(&y0)
+                    }
+                };
                 (
                     &batch.params[pick(batch.params.len(), j)],
                     &batch.schedules[pick(batch.schedules.len(), j)],
-                    y0,
+                    c,
                     batch.ids[j] as u32,
                 )
             };
+            let (mut td, mut lo) = (nan_filled(td), nan_filled(lo));
+            if let (Some(carried), Some(c), Some(stats)) = (&start.carry, &carries, cfg.stats) {
+                if stats.start < start.step {
+                    for l in 0..td.shape()[0] {
+                        let j = j0 + l;
+                        refill(&mut td, l, carried.touchdown, j, c[j].n_touchdown);
+                        refill(&mut lo, l, carried.liftoff, j, c[j].n_liftoff);
+                    }
+                }
+            }
             simd.run(
                 Chunk {
                     j0,
                     traj: &traj,
                     rec: nan_filled(rec),
-                    td: nan_filled(td),
-                    lo: nan_filled(lo),
+                    td,
+                    lo,
                 },
                 cfg,
+                From {
+                    step: start.step,
+                    origin: start.origin,
+                },
             )
         })
         .collect::<Vec<_>>()
@@ -260,7 +318,7 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
         status: summaries.mapv(|s| s.status),
         fail_time: summaries.mapv(|s| s.fail_time),
         state: stack(&summaries, |s| s.state),
-        record_time: cfg.record_times(),
+        record_time: cfg.record_times(start.origin),
         records,
         touchdown,
         liftoff,
@@ -273,9 +331,10 @@ pub fn run_batch_on(batch: &Batch, cfg: &RunConfig, simd: Simd) -> Result<BatchO
         window_t0: Array1::zeros(0),
         window_t1: Array1::zeros(0),
         measures: None,
+        carry: carry_rows(&summaries),
     };
     if let Some(stats) = cfg.stats {
-        let (t0, t1) = analysis_windows(&out, cfg, stats);
+        let (t0, t1) = analysis_windows(&out, cfg, stats, start.origin);
         out.measures = Some(measure_batch(
             out.touchdown.view(),
             out.liftoff.view(),
@@ -295,9 +354,13 @@ pub fn analysis_windows(
     out: &BatchOutput,
     cfg: &RunConfig,
     stats: Stats,
+    origin: Origin,
 ) -> (Array1<f64>, Array1<f64>) {
     let b = out.status.len();
-    let (start, end) = (stats.start as f64 * cfg.dt, cfg.n_steps as f64 * cfg.dt);
+    let (start, end) = (
+        origin.at(stats.start, cfg.dt),
+        origin.at(cfg.n_steps, cfg.dt),
+    );
     let mut t0 = Array1::from_elem(b, start);
     let mut t1 = Array1::from_elem(b, end);
     let cap = stats.capacity as u64;
@@ -326,6 +389,138 @@ pub fn analysis_windows(
         }
     }
     (t0, t1)
+}
+
+/// Check where a run starts against its configuration, and unpack the
+/// carried states (`None` for a run from initial states).
+fn check_start(
+    batch: &Batch,
+    cfg: &RunConfig,
+    start: &Start,
+) -> Result<Option<Vec<Carry>>, ModelError> {
+    let step = |name: &str, value: u64, allowed: String| ModelError::Param {
+        name: name.into(),
+        value: value as f64,
+        allowed,
+    };
+    if start.step >= cfg.n_steps {
+        return Err(step(
+            "n_steps",
+            cfg.n_steps,
+            format!("> the first step {} (at least one step)", start.step),
+        ));
+    }
+    if start.origin.step > start.step || !start.origin.time.is_finite() {
+        return Err(step(
+            "clock origin step",
+            start.origin.step,
+            format!("<= the first step {} (with a finite time)", start.step),
+        ));
+    }
+    if let Some(r) = cfg.record {
+        if r.start < start.step {
+            return Err(step(
+                "record start step",
+                r.start,
+                format!(">= the first step {}", start.step),
+            ));
+        }
+    }
+    let goes_on = cfg.stats.filter(|s| s.start < start.step);
+    if let Some(s) = goes_on.filter(|s| s.start < start.origin.step) {
+        return Err(step(
+            "window start step",
+            s.start,
+            format!(
+                ">= the clock's origin {} (a window cannot span a change of dt)",
+                start.origin.step
+            ),
+        ));
+    }
+    let Some(carried) = start.carry else {
+        if let Some(s) = goes_on {
+            return Err(step(
+                "window start step",
+                s.start,
+                format!(
+                    ">= the first step {} (a window that began earlier needs the carried state)",
+                    start.step
+                ),
+            ));
+        }
+        return Ok(None);
+    };
+    let b = batch.len();
+    if carried.rows.dim() != (b, Carry::COLS) {
+        return Err(ModelError::Shape(format!(
+            "carried state: expected ({b}, {}), got {:?}",
+            Carry::COLS,
+            carried.rows.dim()
+        )));
+    }
+    let rows: Vec<Carry> = carried
+        .rows
+        .outer_iter()
+        .map(|r| Carry::from_row(&r.to_vec()))
+        .collect::<Result<_, _>>()?;
+    if let Some(s) = goes_on {
+        for rings in [carried.touchdown, carried.liftoff] {
+            if rings.dim().0 != b || rings.dim().1 != LEGS {
+                return Err(ModelError::Shape(format!(
+                    "carried events: expected ({b}, {LEGS}, K), got {:?}",
+                    rings.dim()
+                )));
+            }
+        }
+        let _ = s;
+        for (j, c) in rows.iter().enumerate() {
+            if c.window_start != Some(s.start) || c.samples != start.step - s.start {
+                return Err(step(
+                    "window start step",
+                    s.start,
+                    format!(
+                        "the carried window's start {} (trajectory {j}), or >= the first step {}",
+                        c.window_start
+                            .map_or("(none)".to_string(), |w| w.to_string()),
+                        start.step
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(Some(rows))
+}
+
+/// Put trajectory `j`'s carried events (oldest first, `count` in all) back
+/// into ring `l` of `buf`, where the run's pushes go on from. The rings may
+/// have another capacity than the run's: the newest events that fit are
+/// kept (with no event lost, the bits of a run with this capacity throughout).
+fn refill(
+    buf: &mut ArrayViewMut3<f64>,
+    l: usize,
+    from: ndarray::ArrayView3<f64>,
+    j: usize,
+    count: [u64; LEGS],
+) {
+    let cap = buf.shape()[2] as u64;
+    let old_cap = from.shape()[2] as u64;
+    for (i, &n) in count.iter().enumerate() {
+        let had = n.min(old_cap);
+        let kept = had.min(cap);
+        for q in 0..kept {
+            buf[[l, i, ((n - kept + q) % cap) as usize]] = from[[j, i, (had - kept + q) as usize]];
+        }
+    }
+}
+
+/// The summaries' carried states as packed rows.
+fn carry_rows(summaries: &Array1<Summary>) -> Array2<f64> {
+    let mut out = Array2::zeros((summaries.len(), Carry::COLS));
+    for (row, s) in out.outer_iter_mut().zip(summaries.iter()) {
+        s.carry
+            .to_row(row.into_slice().expect("a row of a standard array"));
+    }
+    out
 }
 
 /// An uninitialised output array, its pages not yet touched. A large one is
@@ -413,7 +608,19 @@ pub fn run_batch_threads(
     cfg: &RunConfig,
     threads: usize,
 ) -> Result<BatchOutput, ModelError> {
-    on_threads(threads, || run_batch(batch, cfg))?
+    run_batch_threads_from(batch, cfg, &Start::BEGIN, threads)
+}
+
+/// [`run_batch_from`] on `threads` threads ([`on_threads`]).
+pub fn run_batch_threads_from(
+    batch: &Batch,
+    cfg: &RunConfig,
+    start: &Start,
+    threads: usize,
+) -> Result<BatchOutput, ModelError> {
+    on_threads(threads, || {
+        run_batch_from(batch, cfg, start, Simd::detect())
+    })?
 }
 
 /// The instruction set the kernel runs on; every choice gives the same bits.
@@ -428,7 +635,7 @@ pub enum Simd {
     Avx512,
 }
 
-type TrajFn<'f, 'a> = dyn Fn(usize) -> (&'a Params, &'a Schedule, [f64; DIM], u32) + Sync + 'f;
+type TrajFn<'f, 'a> = dyn Fn(usize) -> (&'a Params, &'a Schedule, Carry, u32) + Sync + 'f;
 
 impl Simd {
     /// Every level, lowest first.
@@ -486,15 +693,15 @@ impl Simd {
         }
     }
 
-    fn run(self, chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+    fn run(self, chunk: Chunk<'_, '_, '_>, cfg: &RunConfig, from: From) -> Vec<Summary> {
         match self {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: detect() chose this level only if the CPU has the features.
-            Simd::Avx512 => unsafe { chunk_avx512(chunk, cfg) },
+            Simd::Avx512 => unsafe { chunk_avx512(chunk, cfg, from) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
-            Simd::Avx2 => unsafe { chunk_avx2(chunk, cfg) },
-            _ => run_chunk::<f64, 4>(chunk, cfg),
+            Simd::Avx2 => unsafe { chunk_avx2(chunk, cfg, from) },
+            _ => run_chunk::<f64, 4>(chunk, cfg, from),
         }
     }
 }
@@ -512,7 +719,11 @@ struct Chunk<'v, 'f, 'a> {
 /// A chunk of trajectories: one full block of `L` lanes, or single lanes for a
 /// short last chunk (a trajectory's bits do not depend on its block).
 #[inline(always)]
-fn run_chunk<V: Vector, const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+fn run_chunk<V: Vector, const L: usize>(
+    chunk: Chunk<'_, '_, '_>,
+    cfg: &RunConfig,
+    from: From,
+) -> Vec<Summary> {
     let Chunk {
         j0,
         traj,
@@ -526,20 +737,20 @@ fn run_chunk<V: Vector, const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfi
         let input = BlockIn {
             params: std::array::from_fn(|l| lanes[l].0),
             schedules: std::array::from_fn(|l| lanes[l].1),
-            init: std::array::from_fn(|l| lanes[l].2),
+            start: std::array::from_fn(|l| lanes[l].2),
             ids: std::array::from_fn(|l| lanes[l].3),
         };
-        return run_block::<V, V, L>(&input, cfg, rec, td, lo).to_vec();
+        return run_block::<V, V, L>(&input, cfg, from, rec, td, lo).to_vec();
     }
     // A plain loop, not a closure: the kernel must be inlined into the caller
     // that carries the target features.
     let mut out = Vec::with_capacity(len);
     for l in 0..len {
-        let (p, s, y0, id) = traj(j0 + l);
+        let (p, s, c, id) = traj(j0 + l);
         let input = BlockIn {
             params: [p],
             schedules: [s],
-            init: [y0],
+            start: [c],
             ids: [id],
         };
         let r = ndarray::s![l..l + 1, .., ..];
@@ -547,6 +758,7 @@ fn run_chunk<V: Vector, const L: usize>(chunk: Chunk<'_, '_, '_>, cfg: &RunConfi
             run_block::<f64, V, 1>(
                 &input,
                 cfg,
+                from,
                 rec.slice_mut(r),
                 td.slice_mut(r),
                 lo.slice_mut(r),
@@ -561,9 +773,9 @@ macro_rules! chunk_for {
     ($name:ident, $features:literal, $vector:ty, $lanes:literal) => {
         #[cfg(target_arch = "x86_64")]
         #[target_feature(enable = $features)]
-        unsafe fn $name(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig) -> Vec<Summary> {
+        unsafe fn $name(chunk: Chunk<'_, '_, '_>, cfg: &RunConfig, from: From) -> Vec<Summary> {
             crate::simd::align_frame_for::<$vector>();
-            run_chunk::<$vector, $lanes>(chunk, cfg)
+            run_chunk::<$vector, $lanes>(chunk, cfg, from)
         }
     };
 }

@@ -13,7 +13,7 @@ use ndarray::ArrayViewMut3;
 
 use crate::integrate::Method;
 use crate::model::{Params, DIM, LEGS, MODES};
-use crate::run::{status, RunConfig, Summary, FLUSH_BELOW};
+use crate::run::{status, Carry, Origin, RunConfig, Summary, FLUSH_BELOW};
 use crate::schedule::{Cursor, Schedule};
 use crate::simd::Vector;
 
@@ -382,30 +382,6 @@ fn odd(h: f64) -> bool {
     (h * 0.5).floor() * 2.0 != h
 }
 
-/// Whole cycles beyond which an initial phase's cycle count starts at 0:
-/// the event thresholds count half-cycles (2m + 1) in doubles, exact below
-/// 2^53.
-const MAX_INIT_CYCLES: f64 = (1u64 << 50) as f64;
-
-/// A finite phase as `(r, m)` with `r` in [0, 2π) and `m` whole cycles:
-/// `r` is the remainder of the phase by 2π, exact for any finite double
-/// (`%` is C's `fmod`), so that a phase of 1e17 starts at once and where it
-/// should; `m` is the nearest whole number of cycles to the rest, and 0
-/// beyond `MAX_INIT_CYCLES` (|phase| > 7e15), where the unwrapped phase
-/// could not be held to one cycle anyway.
-fn wrap_phase(phase: f64) -> (f64, f64) {
-    let mut r = phase % TAU;
-    if r < 0.0 {
-        r += TAU;
-        if r >= TAU {
-            // A remainder within rounding of −0 is the cycle's start.
-            r = 0.0;
-        }
-    }
-    let m = ((phase - r) / TAU).round();
-    (r, if m.abs() <= MAX_INIT_CYCLES { m } else { 0.0 })
-}
-
 /// The half-cycle a wrapped phase (in [0, 2π)) is in, as the bounds whose
 /// crossing sends its lane down the rare path: `[0, π)` in swing, `[π, 2π)`
 /// in stance. Forward past the upper bound is a touchdown or a lift-off when
@@ -505,8 +481,16 @@ impl<const L: usize> ModeStats<L> {
 pub(crate) struct BlockIn<'a, const L: usize> {
     pub params: [&'a Params; L],
     pub schedules: [&'a Schedule; L],
-    pub init: [[f64; DIM]; L],
+    /// Each lane's state at the first step ([`Carry::fresh`] for a new run).
+    pub start: [Carry; L],
     pub ids: [u32; L],
+}
+
+/// The first step of a block's run and its clock.
+#[derive(Clone, Copy)]
+pub(crate) struct From {
+    pub step: u64,
+    pub origin: Origin,
 }
 
 /// Integrate one block; `rec` is `(L, R, DIM)`, `td`/`lo` are `(L, LEGS, K)`.
@@ -514,6 +498,7 @@ pub(crate) struct BlockIn<'a, const L: usize> {
 pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     input: &BlockIn<'_, L>,
     cfg: &RunConfig,
+    from: From,
     mut rec: ArrayViewMut3<f64>,
     mut td: ArrayViewMut3<f64>,
     mut lo: ArrayViewMut3<f64>,
@@ -528,19 +513,10 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     let mut y: State<L> = [[0.0; L]; DIM];
     let mut cycles = [[0.0; L]; LEGS];
     let mut h_max = [[0.0; L]; LEGS];
-    for l in 0..L {
-        for j in 0..DIM {
-            y[j][l] = input.init[l][j];
-        }
-        for i in 0..LEGS {
-            let (r, m) = wrap_phase(y[i][l]);
-            y[i][l] = r;
-            cycles[i][l] = m;
-            h_max[i][l] = 2.0 * m + (y[i][l] / PI).floor();
-        }
-    }
-
     let w0 = cfg.stats.map(|s| s.start).unwrap_or(u64::MAX);
+    // Statistics gathered before this run's first step go on (the engine
+    // checked that they belong to this window); otherwise they begin at w0.
+    let carried = w0 < from.step;
     let cap = td.shape()[2] as u64;
     let mut n_td = [[0u64; L]; LEGS];
     let mut n_lo = [[0u64; L]; LEGS];
@@ -550,6 +526,34 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     let mut modes = ModeStats::<L>::new();
     let mut failed = [false; L];
     let mut fail_time = [f64::NAN; L];
+    for (l, c) in input.start.iter().enumerate() {
+        for j in 0..DIM {
+            y[j][l] = c.y[j];
+        }
+        for i in 0..LEGS {
+            cycles[i][l] = c.cycles[i];
+            h_max[i][l] = c.h_max[i];
+        }
+        failed[l] = c.failed;
+        fail_time[l] = c.fail_time;
+        if carried {
+            for i in 0..LEGS {
+                n_td[i][l] = c.n_touchdown[i];
+                n_lo[i][l] = c.n_liftoff[i];
+                in_stance[i][l] = c.in_stance[i];
+                stance_since[i][l] = c.stance_since[i];
+                stance_time[i][l] = c.stance_time[i];
+            }
+            for x in 0..MODES {
+                modes.min[x][l] = c.mode_min[x];
+                modes.max[x][l] = c.mode_max[x];
+                modes.sq[x][l] = c.mode_sq[x];
+            }
+        }
+    }
+    if carried {
+        modes.samples = input.start[0].samples;
+    }
     let (rec_start, rec_every) = cfg
         .record
         .map(|r| (r.start, r.every))
@@ -585,8 +589,9 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
             thr.set(i, l, y[i][l]);
         }
     }
-    for n in 0..cfg.n_steps {
-        let t = n as f64 * dt;
+    let time = |n: u64| from.origin.at(n, dt);
+    for n in from.step..cfg.n_steps {
+        let t = time(n);
         record(&mut rec, n, &y, &cycles);
         let sample = n >= w0;
         if n == w0 {
@@ -615,7 +620,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
         // Subnormals only appear after hundreds of steps of decay, so a flush
         // every few steps keeps them out.
         let flush = n.is_multiple_of(FLUSH_EVERY);
-        if n.is_multiple_of(INTERRUPT_EVERY) && n > 0 {
+        if (n - from.step).is_multiple_of(INTERRUPT_EVERY) && n > from.step {
             crate::run::count_steps(INTERRUPT_EVERY * L as u64);
             if crate::run::interrupted() {
                 break; // the engine discards this block's results
@@ -726,7 +731,26 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
         }
     }
     record(&mut rec, cfg.n_steps, &y, &cycles);
-    let t_end = cfg.n_steps as f64 * dt;
+    // What a continued run starts from: the loop's state, before the end of
+    // the run adds its last sample and closes the open stances.
+    let carry: [Carry; L] = std::array::from_fn(|l| Carry {
+        y: std::array::from_fn(|c| y[c][l]),
+        cycles: std::array::from_fn(|i| cycles[i][l]),
+        h_max: std::array::from_fn(|i| h_max[i][l]),
+        failed: failed[l],
+        fail_time: fail_time[l],
+        window_start: (w0 < cfg.n_steps).then_some(w0),
+        in_stance: std::array::from_fn(|i| in_stance[i][l]),
+        stance_since: std::array::from_fn(|i| stance_since[i][l]),
+        stance_time: std::array::from_fn(|i| stance_time[i][l]),
+        n_touchdown: std::array::from_fn(|i| n_td[i][l]),
+        n_liftoff: std::array::from_fn(|i| n_lo[i][l]),
+        mode_min: std::array::from_fn(|x| modes.min[x][l]),
+        mode_max: std::array::from_fn(|x| modes.max[x][l]),
+        mode_sq: std::array::from_fn(|x| modes.sq[x][l]),
+        samples: modes.samples,
+    });
+    let t_end = time(cfg.n_steps);
     if cfg.n_steps >= w0 {
         for l in 0..L {
             modes.add::<f64>(l, &std::array::from_fn::<_, MODES, _>(|x| y[LEGS + x][l]));
@@ -752,15 +776,14 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
                 status::OK
             },
             fail_time: fail_time[l],
-            state: std::array::from_fn(|c| {
-                y[c][l] + if c < LEGS { cycles[c][l] * TAU } else { 0.0 }
-            }),
+            state: carry[l].state(),
             n_touchdown: std::array::from_fn(|i| n_td[i][l]),
             n_liftoff: std::array::from_fn(|i| n_lo[i][l]),
             stance_time: std::array::from_fn(|i| stance_time[i][l]),
             mode_min: [f64::NAN; MODES],
             mode_max: [f64::NAN; MODES],
             mode_rms: [f64::NAN; MODES],
+            carry: carry[l],
         };
         if modes.samples > 0 {
             for x in 0..MODES {
@@ -800,6 +823,7 @@ fn rotate(buf: &mut ArrayViewMut3<f64>, l: usize, i: usize, count: u64) {
 mod tests {
     use super::*;
     use crate::noise::normals4;
+    use crate::run::wrap_phase;
 
     /// Steps in an order the engine never asks for (backwards, skipping,
     /// repeating) and beyond 2³² (the counter's high word): the buffers

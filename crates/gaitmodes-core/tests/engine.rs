@@ -454,3 +454,224 @@ fn without_statistics_or_event_rings() {
     assert!(kept.n_touchdown.iter().all(|&n| n >= 2));
     assert_eq!(bits(&counted.state), bits(&none.state));
 }
+
+mod continued {
+    use super::*;
+    use gaitmodes_core::engine::{
+        run_batch_from, BatchOutput, Carried, Carry, Origin, Record, Simd, Start,
+    };
+
+    fn cfg(method: Method, n_steps: u64, w0: u64, capacity: usize, rec: u64) -> RunConfig {
+        RunConfig {
+            method,
+            dt: 0.02,
+            n_steps,
+            seed: 7,
+            record: Some(Record {
+                start: rec,
+                every: 3,
+            }),
+            stats: Some(Stats {
+                start: w0,
+                capacity,
+            }),
+        }
+    }
+
+    fn same(a: &BatchOutput, b: &BatchOutput) {
+        assert_eq!(bits(&a.state), bits(&b.state));
+        assert_eq!(bits(&a.touchdown), bits(&b.touchdown));
+        assert_eq!(bits(&a.liftoff), bits(&b.liftoff));
+        assert_eq!(a.n_touchdown, b.n_touchdown);
+        assert_eq!(a.n_liftoff, b.n_liftoff);
+        assert_eq!(bits(&a.stance_time), bits(&b.stance_time));
+        for (x, y) in [
+            (&a.mode_min, &b.mode_min),
+            (&a.mode_max, &b.mode_max),
+            (&a.mode_rms, &b.mode_rms),
+        ] {
+            assert_eq!(bits(x), bits(y));
+        }
+        assert_eq!(a.status, b.status);
+        assert_eq!(bits(&a.window_t0), bits(&b.window_t0));
+        let (ma, mb) = (a.measures.as_ref().unwrap(), b.measures.as_ref().unwrap());
+        assert_eq!(bits(&ma.phase_lag), bits(&mb.phase_lag));
+        assert_eq!(bits(&ma.duty_factor), bits(&mb.duty_factor));
+        assert_eq!(bits(&a.carry), bits(&b.carry));
+    }
+
+    /// A run split at any step, its window begun before or after the split,
+    /// with noise or a ramp, rings that overflow or not, on every instruction
+    /// set: the second part gives the bits of the whole run.
+    #[test]
+    fn a_run_continued_equals_one_run() {
+        let b = 21; // full blocks and single lanes
+        let init = random_init(11, b);
+        let ids: Vec<u64> = (0..b as u64).collect();
+        let noisy = [Params {
+            sigma: 0.1,
+            ..Params::camel()
+        }];
+        let plain = [Params::horse()];
+        let ramp = [Schedule::new(vec![0.0, 60.0], vec![0.5, 2.5]).unwrap()];
+        let flat = [Schedule::constant(1.7)];
+        let n = 3000;
+        for simd in Simd::available() {
+            for (method, params, sched) in [
+                (Method::Euler, &noisy, &flat),
+                (Method::Heun, &noisy, &ramp),
+                (Method::Rk4, &plain, &ramp),
+            ] {
+                let batch = Batch {
+                    params,
+                    schedules: sched,
+                    init: init.view(),
+                    ids: &ids,
+                };
+                // (split step, window start, ring capacity): window before
+                // and after the split, rings that overflow (4) and not (200).
+                for (split, w0, cap) in [
+                    (1700, 900, 200),
+                    (1700, 900, 4),
+                    (1000, 2500, 64),
+                    (1, 0, 8),
+                ] {
+                    let whole =
+                        run_batch_from(&batch, &cfg(method, n, w0, cap, 0), &Start::BEGIN, simd)
+                            .unwrap();
+                    let first = run_batch_from(
+                        &batch,
+                        &cfg(method, split, w0.min(split), cap, 0),
+                        &Start::BEGIN,
+                        simd,
+                    )
+                    .unwrap();
+                    let start = Start {
+                        step: split,
+                        origin: Origin::ZERO,
+                        carry: Some(Carried {
+                            rows: first.carry.view(),
+                            touchdown: first.touchdown.view(),
+                            liftoff: first.liftoff.view(),
+                        }),
+                    };
+                    // Records on the same grid: from the first one at or after the split.
+                    let rec0 = split.div_ceil(3) * 3;
+                    let rest = run_batch_from(&batch, &cfg(method, n, w0, cap, rec0), &start, simd)
+                        .unwrap();
+                    let ctx = format!("{simd:?} {method:?} split {split} window {w0} cap {cap}");
+                    if w0 < split {
+                        same(&whole, &rest);
+                    } else {
+                        // The window began after the split: a fresh window,
+                        // so the first part's statistics do not matter.
+                        let fresh = Start {
+                            carry: start.carry,
+                            ..start
+                        };
+                        let again =
+                            run_batch_from(&batch, &cfg(method, n, w0, cap, rec0), &fresh, simd)
+                                .unwrap();
+                        same(&whole, &again);
+                    }
+                    let j0 = (rec0 / 3) as usize;
+                    assert_eq!(
+                        bits(whole.records.slice(s![.., j0.., ..])),
+                        bits(&rest.records),
+                        "{ctx}"
+                    );
+                    assert_eq!(
+                        bits(whole.record_time.slice(s![j0..])),
+                        bits(&rest.record_time)
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_carried_row_round_trips_and_bad_starts_are_refused() {
+        let init = random_init(5, 3);
+        let ids = [0, 1, 2];
+        let batch = Batch {
+            params: &[Params::horse()],
+            schedules: &[Schedule::constant(1.5)],
+            init: init.view(),
+            ids: &ids,
+        };
+        let first = run_batch(&batch, &cfg(Method::Rk4, 500, 100, 16, 0)).unwrap();
+        for row in first.carry.outer_iter() {
+            let c = Carry::from_row(&row.to_vec()).unwrap();
+            let mut back = vec![0.0; Carry::COLS];
+            c.to_row(&mut back);
+            assert_eq!(bits(&back), bits(row.iter()));
+            assert_eq!(c.window_start, Some(100));
+            assert_eq!(c.samples, 400);
+        }
+        let carried = Carried {
+            rows: first.carry.view(),
+            touchdown: first.touchdown.view(),
+            liftoff: first.liftoff.view(),
+        };
+        let at = |step, carry| Start {
+            step,
+            origin: Origin::ZERO,
+            carry,
+        };
+        let run = |c: RunConfig, s: Start| run_batch_from(&batch, &c, &s, Simd::detect());
+        // The window must be the carried one, or begin at or after the split.
+        assert!(run(cfg(Method::Rk4, 900, 200, 16, 500), at(500, Some(carried))).is_err());
+        assert!(run(cfg(Method::Rk4, 900, 100, 16, 500), at(500, Some(carried))).is_ok());
+        assert!(run(cfg(Method::Rk4, 900, 600, 16, 600), at(500, Some(carried))).is_ok());
+        // Rings of another capacity: the newest events that fit go on.
+        let bigger = run(cfg(Method::Rk4, 900, 100, 32, 500), at(500, Some(carried))).unwrap();
+        let whole = run(cfg(Method::Rk4, 900, 100, 32, 0), Start::BEGIN).unwrap();
+        if first.n_touchdown.iter().all(|&n| n <= 16) {
+            assert_eq!(bits(&bigger.touchdown), bits(&whole.touchdown));
+        }
+        let fewer = run(cfg(Method::Rk4, 900, 100, 2, 500), at(500, Some(carried))).unwrap();
+        let whole = run(cfg(Method::Rk4, 900, 100, 2, 0), Start::BEGIN).unwrap();
+        assert_eq!(bits(&fewer.touchdown), bits(&whole.touchdown));
+        assert_eq!(bits(&fewer.liftoff), bits(&whole.liftoff));
+        // No carried state: a window that began earlier cannot go on.
+        assert!(run(cfg(Method::Rk4, 900, 100, 16, 500), at(500, None)).is_err());
+        // Records and the end from the first step on.
+        assert!(run(cfg(Method::Rk4, 900, 600, 16, 400), at(500, Some(carried))).is_err());
+        assert!(run(cfg(Method::Rk4, 500, 600, 16, 500), at(500, Some(carried))).is_err());
+        // A row no run could leave.
+        let mut bad = first.carry.clone();
+        bad[[0, 0]] = 7.0; // a phase outside [0, 2π)
+        let s = at(
+            500,
+            Some(Carried {
+                rows: bad.view(),
+                ..carried
+            }),
+        );
+        assert!(run(cfg(Method::Rk4, 900, 600, 16, 600), s).is_err());
+        // Another dt: the clock goes on from the split's time.
+        let origin = Origin {
+            step: 500,
+            time: 500.0 * 0.02,
+        };
+        let c = RunConfig {
+            dt: 0.01,
+            ..cfg(Method::Rk4, 1500, 600, 16, 500)
+        };
+        let out = run_batch_from(
+            &batch,
+            &c,
+            &Start {
+                step: 500,
+                origin,
+                carry: Some(carried),
+            },
+            Simd::detect(),
+        )
+        .unwrap();
+        assert_eq!(out.record_time[0], 10.0);
+        assert_eq!(out.record_time[1], 10.0 + 3.0 * 0.01);
+        assert!((out.window_t1[0] - 20.0).abs() < 1e-12);
+        assert_eq!(out.window_t0[0], 11.0);
+    }
+}
