@@ -67,13 +67,17 @@ from .model import LEGS
 
 __all__ = [
     "GAITS",
+    "SEQUENCES",
     "GaitSummary",
     "analyse_events",
     "classify",
+    "classify_batch",
     "classify_pairs",
     "events_from_phases",
     "gait_along",
     "limb_phase",
+    "limb_phases",
+    "mean_stride_period",
     "summarise",
 ]
 
@@ -238,21 +242,6 @@ def _lag_behind(ref: np.ndarray, x: np.ndarray) -> tuple[float, float]:
     return _circ_mean((x[ok] - ref[k]) / (ref[k + 1] - ref[k]))
 
 
-def _d0(x: float) -> float:
-    """Circular distance of a fraction to 0."""
-    x %= 1.0
-    return min(x, 1.0 - x)
-
-
-def _d_half(x: float) -> float:
-    return abs((x % 1.0) - 0.5)
-
-
-def _midpoint(a: float, b: float) -> float:
-    """The circular midpoint of two fractions (the nearer way round), in [0, 1)."""
-    return (a + ((b - a + 0.5) % 1.0 - 0.5) / 2) % 1.0
-
-
 def limb_phase(phase_lag: Sequence[float]) -> float:
     """Hildebrand's limb phase from the touchdown lags (LF, RF, LH, RH).
 
@@ -263,15 +252,7 @@ def limb_phase(phase_lag: Sequence[float]) -> float:
     >>> limb_phase([0.0, 0.5, 0.75, 0.25])  # a lateral-sequence walk
     0.25
     """
-    lag = [float(x) for x in phase_lag]
-    sides = [
-        (lag[f] - lag[h]) % 1.0
-        for f, h in ((0, 2), (1, 3))
-        if math.isfinite(lag[f]) and math.isfinite(lag[h])
-    ]
-    if not sides:
-        return float("nan")
-    return sides[0] if len(sides) == 1 else _midpoint(*sides)
+    return float(_limb_phase_array(_row(phase_lag))[0])
 
 
 def classify(
@@ -285,6 +266,9 @@ def classify(
 ) -> tuple[str, str | None]:
     """The gait label and walk sequence for given lags behind LF (see module docs).
 
+    One row of :func:`classify_batch` (steps 1 to 7; step 8 needs the pair
+    locks, which :func:`summarise` passes).
+
     Examples
     --------
     >>> classify([0.0, 0.5, 0.5, 0.0])
@@ -296,49 +280,150 @@ def classify(
     >>> classify([0.0, 0.5, 0.75, 0.25])
     ('walk', 'lateral')
     """
-    lag = [float(x) for x in phase_lag]
-    if stride_periods is not None:
-        # Plain floats: this runs once per trajectory of an ensemble.
-        sp = [float(x) for x in stride_periods]
-        moving = [math.isfinite(x) for x in sp]
-        if not any(moving):
-            return "stand", None
-        if not all(moving):
-            return "irregular", None
-        if (max(sp) - min(sp)) > period_tol * (sum(sp) / len(sp)):
-            return "irregular", None
-    if any(not math.isfinite(x) for x in lag):
-        return "irregular", None
-    if lock is not None and min(lock) < lock_min:
-        return "irregular", None
-    fore = lag[1] - lag[0]
-    hind = lag[3] - lag[2]
+    codes, seq = classify_batch(
+        _row(phase_lag),
+        lock=None if lock is None else _row(lock),
+        stride_periods=None if stride_periods is None else _row(stride_periods),
+        tol=tol,
+        lock_min=lock_min,
+        period_tol=period_tol,
+    )
+    return GAITS[codes[0]], SEQUENCES[seq[0]]
 
-    def state(x: float) -> str:
-        if _d0(x) <= tol:
-            return "sync"
-        if _d_half(x) <= tol:
-            return "alt"
-        return "split"
 
-    sf, sh = state(fore), state(hind)
-    if sf == "alt" and sh == "alt":
-        limb = limb_phase(lag)
-        if _d0(limb) <= tol:
-            return "pace", None
-        if _d_half(limb) <= tol:
-            return "trot", None
-        return "walk", ("lateral" if limb < 0.5 else "diagonal")
-    if sf == "sync" and sh == "sync":
-        fore_hind = _midpoint((lag[2] - lag[0]) % 1.0, (lag[3] - lag[1]) % 1.0)
-        return ("pronk" if _d0(fore_hind) <= tol else "bound"), None
-    if sf == "sync" or sh == "sync":
-        return "half-bound", None
-    # Lead of a pair: the leg that lands second, i.e. the right leg when the
-    # right-after-left offset is below one half.
-    fore_lead = "R" if (fore % 1.0) < 0.5 else "L"
-    hind_lead = "R" if (hind % 1.0) < 0.5 else "L"
-    return ("transverse-gallop" if fore_lead == hind_lead else "rotary-gallop"), None
+SEQUENCES: tuple[str | None, ...] = (None, "lateral", "diagonal")
+"""Walk sequences by code (:func:`classify_batch`): none, lateral, diagonal."""
+_CODE = {g: np.int8(c) for c, g in enumerate(GAITS)}
+
+
+def _row(x: Sequence[float] | np.ndarray) -> np.ndarray:
+    return np.asarray(x, dtype=np.float64).reshape(1, -1)
+
+
+def _mod1(x: np.ndarray) -> np.ndarray:
+    return np.mod(x, 1.0)
+
+
+def _d0_array(x: np.ndarray) -> np.ndarray:
+    x = _mod1(x)
+    return np.minimum(x, 1.0 - x)
+
+
+def _midpoint_array(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return _mod1(a + (_mod1(b - a + 0.5) - 0.5) / 2)
+
+
+def limb_phases(phase_lag: np.ndarray) -> np.ndarray:
+    """:func:`limb_phase` of each row of ``phase_lag`` (B, 4)."""
+    return _limb_phase_array(np.asarray(phase_lag, dtype=np.float64))
+
+
+def _limb_phase_array(lag: np.ndarray) -> np.ndarray:
+    """:func:`limb_phase` of each row of ``lag`` (B, 4)."""
+    left = _mod1(lag[:, 0] - lag[:, 2])
+    right = _mod1(lag[:, 1] - lag[:, 3])
+    ok_l, ok_r = np.isfinite(left), np.isfinite(right)
+    with np.errstate(invalid="ignore"):
+        both = _midpoint_array(left, right)
+    return np.where(ok_l & ok_r, both, np.where(ok_l, left, np.where(ok_r, right, np.nan)))
+
+
+def classify_batch(
+    phase_lag: np.ndarray,
+    *,
+    lock: np.ndarray | None = None,
+    stride_periods: np.ndarray | None = None,
+    pair_lock: np.ndarray | None = None,
+    tol: float = PHASE_TOL,
+    lock_min: float = LOCK_MIN,
+    period_tol: float = PERIOD_TOL,
+) -> tuple[np.ndarray, np.ndarray]:
+    """The classifier of the module docs on arrays: one row per trajectory.
+
+    ``phase_lag``, ``lock``, ``stride_periods`` and ``pair_lock`` are (B, 4)
+    (legs LF, RF, LH, RH; pairs as :data:`PAIRS`). Returns the gait codes
+    (B,) int8 (indices into :data:`GAITS`) and the walk sequence codes (B,)
+    int8 (indices into :data:`SEQUENCES`). Step 8 (:func:`classify_pairs`)
+    applies where ``pair_lock`` is given and ``stride_periods`` too.
+    """
+    lag = np.asarray(phase_lag, dtype=np.float64)
+    b = lag.shape[0]
+    code = np.full(b, -1, dtype=np.int8)  # -1: not decided yet
+    seq = np.zeros(b, dtype=np.int8)
+
+    def decide(mask: np.ndarray, label: str) -> None:
+        code[(code < 0) & mask] = _CODE[label]
+
+    errs = np.errstate(invalid="ignore")
+    with errs:
+        if stride_periods is not None:
+            sp = np.asarray(stride_periods, dtype=np.float64)
+            moving = np.isfinite(sp)
+            decide(~moving.any(axis=1), "stand")
+            decide(~moving.all(axis=1), "irregular")
+            spread = sp.max(axis=1) - sp.min(axis=1)
+            decide(spread > period_tol * (sp.sum(axis=1) / sp.shape[1]), "irregular")
+        decide(~np.isfinite(lag).all(axis=1), "irregular")
+        if lock is not None:
+            decide((np.asarray(lock, dtype=np.float64) < lock_min).any(axis=1), "irregular")
+        fore = lag[:, 1] - lag[:, 0]
+        hind = lag[:, 3] - lag[:, 2]
+        f_sync, h_sync = _d0_array(fore) <= tol, _d0_array(hind) <= tol
+        f_alt = ~f_sync & (np.abs(_mod1(fore) - 0.5) <= tol)
+        h_alt = ~h_sync & (np.abs(_mod1(hind) - 0.5) <= tol)
+        limb = _limb_phase_array(lag)
+        alt = f_alt & h_alt
+        decide(alt & (_d0_array(limb) <= tol), "pace")
+        decide(alt & (np.abs(_mod1(limb) - 0.5) <= tol), "trot")
+        walk = (code < 0) & alt
+        seq[walk] = np.where(limb[walk] < 0.5, 1, 2)
+        decide(alt, "walk")
+        sync = f_sync & h_sync
+        fore_hind = _midpoint_array(_mod1(lag[:, 2] - lag[:, 0]), _mod1(lag[:, 3] - lag[:, 1]))
+        decide(sync & (_d0_array(fore_hind) <= tol), "pronk")
+        decide(sync, "bound")
+        decide(f_sync | h_sync, "half-bound")
+        # The lead of a pair is the leg that lands second: the right leg when
+        # the right-after-left offset is below one half.
+        same_lead = (_mod1(fore) < 0.5) == (_mod1(hind) < 0.5)
+        decide(same_lead, "transverse-gallop")
+        decide(np.ones(b, dtype=bool), "rotary-gallop")
+        if pair_lock is not None and stride_periods is not None:
+            pairs = _pairs_codes(pair_lock, stride_periods, lock_min, period_tol)
+            irregular = (code == _CODE["irregular"]) & (pairs >= 0)
+            code[irregular] = pairs[irregular]
+    return code, seq
+
+
+def mean_stride_period(stride_periods: np.ndarray) -> np.ndarray:
+    """The stride period of each row (B, 4): the mean over the legs that move (NaN if none)."""
+    sp = np.asarray(stride_periods, dtype=np.float64)
+    moving = np.isfinite(sp)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(moving, sp, 0.0).sum(axis=1) / moving.sum(axis=1)
+
+
+def _pairs_codes(
+    pair_lock: np.ndarray | Sequence[float],
+    stride_periods: np.ndarray | Sequence[float],
+    lock_min: float,
+    period_tol: float,
+) -> np.ndarray:
+    """:func:`classify_pairs` on rows: a gait code, or -1 for none."""
+    pl = np.asarray(pair_lock, dtype=np.float64).reshape(-1, 4)
+    sp = np.asarray(stride_periods, dtype=np.float64).reshape(-1, 4)
+    with np.errstate(invalid="ignore"):
+        locked = []
+        for k, (a, b) in enumerate(PAIR_LEGS):
+            pa, pb = sp[:, a], sp[:, b]
+            same = np.abs(pa - pb) <= period_tol * (pa + pb) / 2
+            ok = np.isfinite(pa) & np.isfinite(pb) & same & (pl[:, k] >= lock_min)
+            locked.append(ok)
+        drifts = [pl[:, k] < lock_min for k in range(4)]
+    out = np.full(len(pl), -1, dtype=np.int8)
+    out[locked[2] & locked[3] & drifts[0] & drifts[1]] = _CODE["left-right-unlocked"]
+    out[locked[0] & locked[1] & drifts[2] & drifts[3]] = _CODE["fore-hind-unlocked"]
+    return out
 
 
 def classify_pairs(
@@ -358,23 +443,8 @@ def classify_pairs(
     the hind legs at another). ``left-right-unlocked``: likewise with the
     sides.
     """
-    sp = [float(x) for x in stride_periods]
-
-    def locked(k: int) -> bool:
-        a, b = PAIR_LEGS[k]
-        if not (math.isfinite(sp[a]) and math.isfinite(sp[b])):
-            return False
-        same = abs(sp[a] - sp[b]) <= period_tol * (sp[a] + sp[b]) / 2
-        return same and float(pair_lock[k]) >= lock_min
-
-    def drifts(k: int) -> bool:
-        return float(pair_lock[k]) < lock_min
-
-    if locked(0) and locked(1) and drifts(2) and drifts(3):
-        return "fore-hind-unlocked"
-    if locked(2) and locked(3) and drifts(0) and drifts(1):
-        return "left-right-unlocked"
-    return None
+    c = int(_pairs_codes(pair_lock, stride_periods, lock_min, period_tol)[0])
+    return None if c < 0 else GAITS[c]
 
 
 def analyse_events(
@@ -465,16 +535,20 @@ def summarise(
     locks = tuple(float(x) for x in locks)
     pair_lag = tuple(float(x) for x in pair_lag)
     pair_lock = tuple(float(x) for x in pair_lock)
-    gait, seq = classify(
-        lags, lock=locks, stride_periods=periods, tol=tol, lock_min=lock_min, period_tol=period_tol
+    codes, seqs = classify_batch(
+        _row(lags),
+        lock=_row(locks),
+        stride_periods=_row(periods),
+        pair_lock=_row(pair_lock),
+        tol=tol,
+        lock_min=lock_min,
+        period_tol=period_tol,
     )
-    if gait == "irregular":
-        gait = classify_pairs(pair_lock, periods, lock_min=lock_min, period_tol=period_tol) or gait
-    moving = [x for x in periods if math.isfinite(x)]
+    gait, seq = GAITS[codes[0]], SEQUENCES[seqs[0]]
     return GaitSummary(
         gait=gait,
         sequence=seq,
-        stride_period=sum(moving) / len(moving) if moving else float("nan"),
+        stride_period=float(mean_stride_period(_row(periods))[0]),
         duty_factor=tuple(float(x) for x in duty),
         phase_lag=lags,
         lock=locks,

@@ -9,7 +9,17 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _engine
-from .gait import GAITS, PAIRS, GaitSummary, analyse_events, events_from_phases, summarise
+from .gait import (
+    GAITS,
+    PAIRS,
+    GaitSummary,
+    analyse_events,
+    classify_batch,
+    events_from_phases,
+    limb_phases,
+    mean_stride_period,
+    summarise,
+)
 from .model import LEGS, MODES, Params
 from .state import RunState
 
@@ -146,29 +156,77 @@ class Ensemble:
     def gaits(self) -> list[GaitSummary]:
         """Gait summary of every trajectory, from the engine's online events.
 
+        One object each: for labels and counts use :attr:`labels`.
+
         The windows are measured in the engine (Rust, all cores), with the
         definitions of :func:`gaitmodes.gait.analyse_events`, which the tests
         compare it with.
         """
-        t0, t1 = self.analysis_windows()
-        # Measured by the engine when the run ended, on the run's threads.
-        m = {k.removeprefix("gait_"): v for k, v in self.raw.items() if k.startswith("gait_")}
-        rows = zip(
-            *(m[k].tolist() for k in ("stride_period", "duty_factor", "phase_lag", "lock")),
-            m["n_touchdowns"].tolist(),
-            zip(t0.tolist(), t1.tolist(), strict=True),
-            m["pair_lag"].tolist(),
-            m["pair_lock"].tolist(),
-            strict=True,
+        return [self.gait_of(j) for j in range(len(self))]
+
+    def gait_of(self, j: int) -> GaitSummary:
+        """The :class:`~gaitmodes.gait.GaitSummary` of trajectory ``j`` alone.
+
+        Built from the engine's measures of its window; an ensemble's labels,
+        tallies and stored sweeps are classified on the arrays instead
+        (:attr:`gait_codes`), without these per-trajectory objects.
+        """
+        t0, t1 = self.analysis_windows(j)
+        m = {k: self.measure(k)[j] for k in ("stride_period", "duty_factor", "phase_lag", "lock")}
+        return summarise(
+            m["stride_period"],
+            m["duty_factor"],
+            m["phase_lag"],
+            m["lock"],
+            self.measure("n_touchdowns")[j].tolist(),
+            (float(t0), float(t1)),
+            self.measure("pair_lag")[j],
+            self.measure("pair_lock")[j],
         )
-        return [summarise(*r) for r in rows]
+
+    def measure(self, name: str) -> np.ndarray:
+        """One of the engine's gait measures of every window, by name.
+
+        ``"duty_factor"``, ``"phase_lag"``, ``"lock"``, ``"stride_period"``
+        (per leg, (n, 4)), ``"pair_lag"``, ``"pair_lock"`` (per pair),
+        ``"n_touchdowns"``.
+        """
+        return self.raw[f"gait_{name}"]
+
+    @cached_property
+    def gait_codes(self) -> np.ndarray:
+        """The gait of every trajectory, (n,) int8 codes into :data:`~gaitmodes.gait.GAITS`.
+
+        Classified on the measure arrays at once (a failed run gets its
+        window's code; :attr:`labels` says ``failed``).
+        """
+        codes, _ = classify_batch(
+            self.measure("phase_lag"),
+            lock=self.measure("lock"),
+            stride_periods=self.measure("stride_period"),
+            pair_lock=self.measure("pair_lock"),
+        )
+        return codes
+
+    @property
+    def stride_period(self) -> np.ndarray:
+        """Each window's stride period (n,): the mean over the legs that move."""
+        return mean_stride_period(self.measure("stride_period"))
+
+    @property
+    def limb_phase(self) -> np.ndarray:
+        """Each window's limb phase (n,) (:func:`~gaitmodes.gait.limb_phase`)."""
+        return limb_phases(self.measure("phase_lag"))
+
+    @property
+    def label_codes(self) -> np.ndarray:
+        """Codes into :data:`LABELS` (n,) int8: the gait, or ``failed``."""
+        return np.where(self.failed, np.int8(len(LABELS) - 1), self.gait_codes).astype(np.int8)
 
     @property
     def labels(self) -> np.ndarray:
         """Gait label per trajectory (``"failed"`` where the run went non-finite)."""
-        return np.array(
-            ["failed" if self.failed[j] else g.gait for j, g in enumerate(self.gaits)], dtype=object
-        )
+        return np.array(LABELS, dtype=object)[self.label_codes]
 
     def summary(self) -> dict[str, Any]:
         """Fraction of trajectories in each gait, with mean duty factor and stride period."""
@@ -457,7 +515,11 @@ class Simulation:
     @property
     def gait(self) -> GaitSummary:
         """Gait summary from the engine's online events."""
-        return self._ens.gaits[self.index]
+        return self._gait
+
+    @cached_property
+    def _gait(self) -> GaitSummary:
+        return self._ens.gait_of(self.index)
 
     @property
     def mode_amplitude(self) -> np.ndarray:

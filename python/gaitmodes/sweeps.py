@@ -441,14 +441,12 @@ def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.
         first_id=a * seeds,
         threads=threads,
     )
-    code = {g: c for c, g in enumerate(GAITS)}
-    gs = ens.gaits
     shape = (b - a, seeds)
     out = {
-        "gait": np.array([code[g.gait] for g in gs], dtype=np.int8).reshape(shape),
+        "gait": ens.gait_codes.copy().reshape(shape),
         "status": ens.status.astype(np.int8).reshape(shape),
-        "stride_period": np.array([g.stride_period for g in gs]).reshape(shape),
-        "limb_phase": np.array([g.limb_phase for g in gs]).reshape(shape),
+        "stride_period": ens.stride_period.reshape(shape),
+        "limb_phase": ens.limb_phase.reshape(shape),
         "mode_amplitude": ens.mode_amplitude.reshape((*shape, 3)),
     }
     # The engine's per-leg and per-pair measures, as it returned them.
