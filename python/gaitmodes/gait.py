@@ -351,7 +351,7 @@ def classify_batch(
     code = np.full(b, -1, dtype=np.int8)  # -1: not decided yet
     seq = np.zeros(b, dtype=np.int8)
 
-    def decide(mask: np.ndarray, label: str) -> None:
+    def decide(mask: Any, label: str) -> None:
         code[(code < 0) & mask] = _CODE[label]
 
     errs = np.errstate(invalid="ignore")
