@@ -6,6 +6,8 @@ import numpy as np
 import pytest
 
 import gaitmodes as gm
+from gaitmodes.fields import FIELDS
+from gaitmodes.fields import attrs as field_attrs
 
 
 def test_simulation_to_xarray():
@@ -19,7 +21,7 @@ def test_simulation_to_xarray():
     assert ds["time"].values[0] == pytest.approx(900.0) and ds["time"].values[-1] == pytest.approx(
         1000.0
     )
-    assert str(ds["gait"].values) == sim.gait.gait
+    assert gm.GAITS[int(ds["gait"].values)] == sim.gait.gait
     run = json.loads(ds.attrs["run"])
     assert run["params"]["gamma_T"] == 1.8 and run["dt"] == 0.01
 
@@ -28,11 +30,12 @@ def test_ensemble_to_xarray_and_vocabulary():
     ens = gm.ensemble("camel", 1.5, n=5, t_end=2000, seed=1)
     ds = ens.to_xarray()
     assert ds.sizes["trajectory"] == 5 and ds["duty_factor"].dims == ("trajectory", "leg")
-    vocab = json.loads(ds["gait_code"].attrs["vocabulary"])
-    assert vocab == list(gm.GAITS)
-    assert all(
-        vocab[c] == g for c, g in zip(ds["gait_code"].values, ds["gait"].values, strict=False)
-    )
+    # CF flags: the codes and their names, as the sweep store writes them.
+    meanings = ds["gait"].attrs["flag_meanings"].split()
+    assert ds["gait"].attrs["flag_values"] == [-1, *range(len(gm.GAITS))]
+    assert meanings[1:] == list(gm.GAITS)
+    codes = ds["gait"].values.tolist()
+    assert [meanings[1 + c] for c in codes] == list(ens.labels)
     assert "time" not in ds.dims
 
 
@@ -96,32 +99,12 @@ def test_event_buffer_overflow_shortens_window():
     assert all(n > 20 for n in sim._ens.raw["n_touchdown"][0])
 
 
-# The export's schema: every variable's dimensions, type and attributes.
+# The export's schema: every variable's dimensions, type and attributes; the
+# measures carry the sweep store's attributes (gaitmodes.fields).
+_FIELD = {name: (("trajectory", *more), np.dtype(t).name) for name, (more, t, *_) in FIELDS.items()}
 SCHEMA = {
-    "gait": (("trajectory",), "<U4", {}),
-    "gait_code": (("trajectory",), "int8", {"vocabulary": json.dumps(list(gm.GAITS))}),
-    "status": (("trajectory",), "int8", {"codes": json.dumps({"0": "ok", "1": "non-finite"})}),
-    "duty_factor": (("trajectory", "leg"), "float64", {}),
-    "phase_lag": (
-        ("trajectory", "leg"),
-        "float64",
-        {"units": "fraction of stride", "description": "touchdown lag behind LF"},
-    ),
-    "lock": (("trajectory", "leg"), "float64", {}),
-    "pair_lag": (
-        ("trajectory", "pair"),
-        "float64",
-        {"units": "fraction of stride", "long_name": "lag of a pair's second leg"},
-    ),
-    "pair_lock": (
-        ("trajectory", "pair"),
-        "float64",
-        {"units": "1", "long_name": "lock of a pair's lag"},
-    ),
-    "stride_period": (("trajectory",), "float64", {"units": "model time"}),
-    "limb_phase": (("trajectory",), "float64", {}),
+    **{name: (dims, dtype, field_attrs(name)) for name, (dims, dtype) in _FIELD.items()},
     "stance_time": (("trajectory", "leg"), "float64", {}),
-    "mode_amplitude": (("trajectory", "mode"), "float64", {}),
     "mode_rms": (("trajectory", "mode"), "float64", {}),
     "final_state": (("trajectory", "state"), "float64", {}),
     "theta": (
@@ -177,8 +160,8 @@ def test_ensemble_to_xarray_schema_and_values():
     assert ds["time"].attrs == {"units": "model time"}
     np.testing.assert_allclose(ds["time"].values, np.arange(200.0, 300.01, 0.1), rtol=1e-12)
     g = e.gaits
-    assert ds["gait"].values.tolist() == [x.gait for x in g] == list(e.labels)
-    assert ds["gait_code"].values.tolist() == [gm.GAITS.index(x.gait) for x in g]
+    assert ds["gait"].values.tolist() == [gm.GAITS.index(x.gait) for x in g]
+    assert [x.gait for x in g] == list(e.labels)
     assert ds["status"].values.tolist() == [0, 0]
     for name in ("duty_factor", "phase_lag", "lock", "stride_period", "limb_phase"):
         np.testing.assert_array_equal(ds[name].values, [getattr(x, name) for x in g], name)
@@ -198,7 +181,7 @@ def test_ensemble_to_xarray_schema_and_values():
     }
     # One trajectory: its slice, and ω along the record.
     one = e[1].to_xarray()
-    assert int(one["trajectory"]) == 6 and str(one["gait"].values) == g[1].gait
+    assert int(one["trajectory"]) == 6 and gm.GAITS[int(one["gait"].values)] == g[1].gait
     np.testing.assert_array_equal(one["theta"].values, ds["theta"].values[1])
     np.testing.assert_array_equal(one["omega_t"].values, np.full(1001, 0.7))
     assert one["omega_t"].dims == ("time",)
@@ -291,3 +274,21 @@ def test_simulation_json_document():
     assert b["status"] == "non-finite"
     assert b["mode_amplitude"] == {"P": None, "T": None, "B": None}
     assert bad.gait.to_dict()["stride_period"] is None
+
+
+def test_an_ensembles_dataset_holds_what_a_sweep_stores(tmp_path):
+    # The same runs, as an ensemble's dataset and as a stored sweep: the same
+    # variables, codes, values and attributes.
+    spec = {
+        "preset": "camel",
+        "grid": {"omega": [0.7, 1.5]},
+        "run": {"seeds": 3, "t_end": 300.0, "window": 100.0, "dt": 0.01, "seed": 2},
+    }
+    stored = gm.sweep(spec, tmp_path / "s")
+    ens = gm.ensemble("camel", [0.7] * 3 + [1.5] * 3, n=6, t_end=300, window=100, seed=2)
+    ds = ens.to_xarray()
+    assert set(ens.run_fields()) == set(FIELDS)
+    for name in FIELDS:
+        a = stored[name].values.reshape(ds[name].shape)
+        np.testing.assert_array_equal(a, ds[name].values, name)
+        assert {k: stored[name].attrs[k] for k in field_attrs(name)} == ds[name].attrs, name

@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _engine
+from .fields import FIELDS
+from .fields import attrs as field_attrs
 from .gait import (
     GAITS,
     PAIRS,
@@ -218,6 +220,27 @@ class Ensemble:
         """Each window's limb phase (n,) (:func:`~gaitmodes.gait.limb_phase`)."""
         return limb_phases(self.measure("phase_lag"))
 
+    def run_fields(self) -> dict[str, np.ndarray]:
+        """Each run's measures as :data:`gaitmodes.fields.FIELDS` names them, (n, ...).
+
+        The one table that a sweep's chunk stores and :meth:`to_xarray`
+        holds: gait code (−1 for a failed run, whose status says why),
+        status, stride period, limb phase, mode amplitude, and the engine's
+        per-leg and per-pair measures as it returned them.
+        """
+        gait = self.gait_codes.copy()
+        gait[self.failed] = -1
+        out = {
+            "gait": gait,
+            "status": self.status.astype(np.int8),
+            "stride_period": self.stride_period,
+            "limb_phase": self.limb_phase,
+            "mode_amplitude": self.mode_amplitude,
+        }
+        for name in ("duty_factor", "phase_lag", "lock", "pair_lag", "pair_lock"):
+            out[name] = self.measure(name)
+        return out
+
     @property
     def label_codes(self) -> np.ndarray:
         """Codes into :data:`LABELS` (n,) int8: the gait, or ``failed``."""
@@ -250,50 +273,24 @@ class Ensemble:
         return info
 
     def to_xarray(self) -> xr.Dataset:
-        """Per-trajectory results (and recorded states, if any) as an xarray Dataset."""
+        """Per-trajectory results (and recorded states, if any) as an xarray Dataset.
+
+        The measures are the variables of a sweep's store, with the same
+        names, codes and attributes (:data:`gaitmodes.fields.FIELDS`): ``gait``
+        is a code into :data:`~gaitmodes.gait.GAITS` with CF flag attributes
+        (−1 for a failed run), and ``labels`` gives the names.
+        """
         import xarray as xr
 
-        g = self.gaits
         n = len(self)
-        code = {name: c for c, name in enumerate(GAITS)}
+        data: dict[str, Any] = {
+            name: (("trajectory", *FIELDS[name][0]), arr, field_attrs(name))
+            for name, arr in self.run_fields().items()
+        }
         ds = xr.Dataset(
             {
-                "gait": (("trajectory",), np.array([x.gait for x in g], dtype=str)),
-                "gait_code": (
-                    ("trajectory",),
-                    np.array([code[x.gait] for x in g], dtype=np.int8),
-                    {"vocabulary": json.dumps(list(GAITS))},
-                ),
-                "status": (
-                    ("trajectory",),
-                    self.status.astype(np.int8),
-                    {"codes": json.dumps(STATUS)},
-                ),
-                "duty_factor": (("trajectory", "leg"), np.array([x.duty_factor for x in g])),
-                "phase_lag": (
-                    ("trajectory", "leg"),
-                    np.array([x.phase_lag for x in g]),
-                    {"units": "fraction of stride", "description": "touchdown lag behind LF"},
-                ),
-                "lock": (("trajectory", "leg"), np.array([x.lock for x in g])),
-                "pair_lag": (
-                    ("trajectory", "pair"),
-                    np.array([x.pair_lag for x in g]).reshape(-1, len(PAIRS)),
-                    {"units": "fraction of stride", "long_name": "lag of a pair's second leg"},
-                ),
-                "pair_lock": (
-                    ("trajectory", "pair"),
-                    np.array([x.pair_lock for x in g]).reshape(-1, len(PAIRS)),
-                    {"units": "1", "long_name": "lock of a pair's lag"},
-                ),
-                "stride_period": (
-                    ("trajectory",),
-                    np.array([x.stride_period for x in g]),
-                    {"units": "model time"},
-                ),
-                "limb_phase": (("trajectory",), np.array([x.limb_phase for x in g])),
+                **data,
                 "stance_time": (("trajectory", "leg"), self.raw["stance_time"]),
-                "mode_amplitude": (("trajectory", "mode"), self.mode_amplitude),
                 "mode_rms": (("trajectory", "mode"), self.raw["mode_rms"]),
                 "final_state": (("trajectory", "state"), self.raw["state"]),
             },

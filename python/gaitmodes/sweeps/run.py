@@ -1,0 +1,337 @@
+"""Running a sweep: chunks through the engine, locally or on Dask, resumable, planned up front."""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from ..checks import count, max_threads, refuse
+from ..fields import EXTRA_DIMS, FIELDS
+from ..simulate import ensemble
+from .spec import SweepSpec, load_spec
+from .store import (
+    PROGRESS,
+    STORE,
+    _create_store,
+    _damaged,
+    _open,
+    _read_progress,
+    _stored_spec,
+    _write_chunk,
+    _write_progress,
+    chunk_digest,
+)
+
+__all__ = ["MAX_RUNS", "MAX_STORE_BYTES", "plan", "run_chunk", "sweep"]
+
+Record = Callable[[int, int, dict[str, np.ndarray]], None]
+"""Stores one finished chunk ``(a, b, results)``."""
+
+
+SCHEDULER_TIMEOUT = 5
+"""Seconds to wait for a dask scheduler to answer."""
+
+
+def run_chunk(spec_json: str, a: int, b: int, threads: int = 0) -> dict[str, np.ndarray]:
+    """Integrate and analyse grid points ``a..b`` (all seeds): one engine call.
+
+    A pure function of the spec and the range, so any process may run it.
+    """
+    spec = SweepSpec.model_validate_json(spec_json)
+    seeds = spec.run.seeds
+    cases = [spec.params_at(p) for p in range(a, b)]
+    params = [c[0] for c in cases for _ in range(seeds)]
+    omegas = [c[1] for c in cases for _ in range(seeds)]
+    ens = ensemble(
+        params,
+        omegas,
+        n=len(params),
+        t_end=spec.run.t_end,
+        window=spec.run.window,
+        dt=spec.run.dt,
+        method=spec.run.method,
+        seed=spec.run.seed,
+        init=spec.run.init,
+        first_id=a * seeds,
+        threads=threads,
+    )
+    shape = (b - a, seeds)
+    return {
+        name: arr.reshape((*shape, *(EXTRA_DIMS[d] for d in FIELDS[name][0])))
+        for name, arr in ens.run_fields().items()
+    }
+
+
+MAX_RUNS = 10**7
+"""Sweeps of more runs than this need ``yes=True`` (``--yes``)."""
+
+
+MAX_STORE_BYTES = 10 * 10**9
+"""Sweeps whose store would exceed this need ``yes=True`` (``--yes``)."""
+
+
+_STEPS_PER_SECOND = 4.0e7
+"""Trajectory-steps per second per core, for the up-front time estimate: the
+slow phase of a noisy ensemble in benches/RESULTS.md (0.85·10⁸ on 2 cores),
+less the gait analysis. A sweep of examples/basin_omega.toml measured 6·10⁷."""
+
+
+def plan(spec: SweepSpec, threads: int = 0) -> dict[str, Any]:
+    """What a sweep will cost: runs, store size and an estimated time, before it starts."""
+    per_run = sum(
+        np.dtype(dtype).itemsize * math.prod(EXTRA_DIMS[d] for d in more)
+        for more, dtype, *_ in FIELDS.values()
+    )
+    steps = spec.n_runs * round(spec.run.t_end / spec.run.dt)
+    cores = threads or os.cpu_count() or 1
+    return {
+        "n_runs": spec.n_runs,
+        "n_chunks": math.prod(-(-n // b) for n, b in zip(spec.shape, spec.block(), strict=True)),
+        "store_bytes": per_run * spec.n_runs,
+        "estimated_s": steps / (_STEPS_PER_SECOND * cores),
+    }
+
+
+def _check_plan(cost: dict[str, Any], yes: bool) -> None:
+    if yes:
+        return
+    if cost["n_runs"] > MAX_RUNS:
+        raise refuse(
+            "grid",
+            f"{cost['n_runs']:.3g} runs",
+            f"at most {MAX_RUNS:.0e} runs without --yes (about "
+            f"{cost['store_bytes'] / 1e9:.3g} GB and {cost['estimated_s'] / 3600:.3g} h)",
+        )
+    if cost["store_bytes"] > MAX_STORE_BYTES:
+        raise refuse(
+            "grid",
+            f"{cost['store_bytes'] / 1e9:.3g} GB",
+            f"a store of at most {MAX_STORE_BYTES / 1e9:g} GB without --yes",
+        )
+
+
+def sweep(
+    spec: SweepSpec | str | Path | dict[str, Any],
+    out: str | Path = "sweep",
+    *,
+    resume: bool = False,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    threads: int = 0,
+    progress: bool | Callable[[int, int], None] = False,
+    format: Literal["zarr", "netcdf"] = "zarr",
+    yes: bool = False,
+) -> Any:
+    """Run a sweep into ``out/sweep.zarr`` and return it as an xarray Dataset.
+
+    Parameters
+    ----------
+    spec : SweepSpec, path, TOML text or dict
+        What to run.
+    out : path
+        Output folder: ``sweep.zarr`` and ``progress.json``. A new sweep needs
+        a new or empty folder.
+    resume : bool
+        Finish a sweep that was stopped: every chunk recorded as done is
+        checked against its checksum, and what is missing or damaged is
+        recomputed. A store written by a different spec is refused.
+    scheduler : str, optional
+        Address of a running dask.distributed scheduler (``tcp://host:8786``).
+    workers : int, optional
+        Start a local dask.distributed cluster of this many worker processes.
+    threads : int
+        Engine threads per chunk (0: all cores; under Dask, 1 per worker thread).
+    progress : bool or callable
+        A progress bar, or ``progress(runs_done, runs_total)`` after each chunk.
+    format : {"zarr", "netcdf"}
+        ``"netcdf"`` also writes the finished dataset to ``out/sweep.nc``
+        (the Zarr store stays, as the resumable working copy).
+    yes : bool
+        Run a sweep of more than :data:`MAX_RUNS` runs or a store over
+        :data:`MAX_STORE_BYTES` (refused otherwise, before anything is written).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions: one per swept parameter, ``seed``, ``leg``, ``mode``.
+    """
+    if format not in ("zarr", "netcdf"):
+        raise refuse("format", format, "'zarr', 'netcdf'")
+    threads = count("threads", threads, low=0, high=max_threads())
+    if workers is not None:
+        workers = count("workers", workers, low=1, high=max_threads())
+    if scheduler is not None and not (
+        isinstance(scheduler, str) and re.fullmatch(r"(tcp|tls|inproc|ws|wss)://\S+", scheduler)
+    ):
+        raise refuse("scheduler", scheduler, "an address such as tcp://host:8786")
+    spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
+    _check_plan(plan(spec, threads), yes)
+    out = Path(out)
+    store = out / STORE
+    if resume:
+        if not (store.exists() or (out / f".{STORE}.partial").exists()):
+            raise refuse("out", str(out), "a folder that holds a sweep to resume (none is here)")
+        if store.exists():
+            have = _stored_spec(out).digest()
+            if have != spec.digest():
+                raise refuse(
+                    "out",
+                    str(out),
+                    f"a sweep of this spec (the store there is of a different spec: digest "
+                    f"{have}, this spec {spec.digest()}); refusing to mix them",
+                )
+    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+        raise refuse(
+            "out", str(out), "a new or empty folder (or --resume to finish the sweep there)"
+        )
+    with _runner(scheduler, workers, threads) as run:  # connected before anything is written
+        out.mkdir(parents=True, exist_ok=True)
+        if not store.exists():
+            _create_store(out, spec)
+            if (out / PROGRESS).exists():
+                (out / PROGRESS).unlink()  # from a store that never was whole
+        prog = _read_progress(out)
+        damaged = set(_damaged(store, spec, prog)) if prog["done"] else set()
+        prog = {"digest": spec.digest(), **prog}
+        prog["done"] = [e for e in prog["done"] if (e[0], e[1]) not in damaged]
+        done = {(a, b) for a, b, _ in prog["done"]}
+        todo = [c for c in spec.chunks() if c not in done]
+        total = spec.n_runs
+        finished = sum((b - a) * spec.run.seeds for a, b in done)
+        tick = _bar(progress, total)
+        tick(finished)
+
+        def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
+            nonlocal finished
+            _write_chunk(store, spec, a, b, res)
+            prog["done"].append([a, b, chunk_digest(res)])
+            _write_progress(out, prog)  # after the data: a chunk marked done is stored
+            finished += (b - a) * spec.run.seeds
+            tick(finished)
+
+        try:
+            run(spec, todo, record)
+        finally:
+            tick(None)
+    ds = _open(store).load()
+    if format == "netcdf":
+        ds.to_netcdf(out / "sweep.nc", engine="scipy")
+    return ds
+
+
+class _runner:
+    """Runs chunks locally or on Dask; the connection is made on entry."""
+
+    def __init__(self, scheduler: str | None, workers: int | None, threads: int) -> None:
+        self.scheduler, self.workers, self.threads = scheduler, workers, threads
+        self.client: Any = None
+        self.cluster: Any = None
+
+    def __enter__(self) -> Callable[..., None]:
+        if not (self.scheduler or self.workers):
+            return self._local
+        from distributed import Client, LocalCluster
+
+        if self.scheduler:
+            try:
+                self.client = Client(self.scheduler, timeout=SCHEDULER_TIMEOUT)
+            except (OSError, TimeoutError) as exc:
+                raise refuse(
+                    "scheduler",
+                    self.scheduler,
+                    f"the address of a running dask scheduler (none answered within "
+                    f"{SCHEDULER_TIMEOUT} s: {type(exc).__name__})",
+                ) from None
+        else:
+            import logging
+
+            self.cluster = LocalCluster(
+                n_workers=self.workers,
+                threads_per_worker=1,
+                processes=True,
+                silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
+            )
+            self.client = Client(self.cluster)
+        return self._dask
+
+    def __exit__(self, kind: Any, *exc: Any) -> None:
+        if kind is not None and issubclass(kind, KeyboardInterrupt):
+            # Stopping the cluster mid-task: its cancelled tasks are expected.
+            import logging
+
+            logging.getLogger("distributed").setLevel(logging.ERROR)
+        if self.client is not None:
+            self.client.close()
+        if self.cluster is not None:
+            self.cluster.close()
+
+    def _local(self, spec: SweepSpec, todo: list[tuple[int, int]], record: Record) -> None:
+        spec_json = spec.model_dump_json()
+        for a, b in todo:
+            record(a, b, run_chunk(spec_json, a, b, self.threads))
+
+    def _dask(self, spec: SweepSpec, todo: list[tuple[int, int]], record: Record) -> None:
+        from distributed import as_completed
+
+        spec_json = spec.model_dump_json()
+        futures = {
+            self.client.submit(run_chunk, spec_json, a, b, 1, pure=False, key=f"chunk-{a}-{b}"): (
+                a,
+                b,
+            )
+            for a, b in todo
+        }
+        # On Ctrl-C, leaving the context closes the client and the cluster,
+        # which stops the tasks in flight; their chunks are never recorded.
+        for fut in as_completed(futures):
+            a, b = futures[fut]
+            record(a, b, fut.result())
+
+
+def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
+    if callable(progress):
+        return lambda done: None if done is None else progress(done, total)
+    if not progress:
+        return lambda done: None
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        ProgressColumn,
+        TextColumn,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+    from rich.text import Text
+
+    class Rate(ProgressColumn):
+        def render(self, task: Any) -> Text:
+            return Text(f"{task.speed:,.0f} runs/s" if task.speed else "")
+
+    from rich.console import Console
+
+    bar = Progress(
+        TextColumn("runs"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        Rate(),
+        TimeElapsedColumn(),
+        TimeRemainingColumn(),
+        console=Console(stderr=True),  # stdout carries the results (--json)
+    )
+    task = bar.add_task("sweep", total=total)
+    bar.start()
+
+    def tick(done: int | None) -> None:
+        if done is None:
+            bar.stop()
+        else:
+            bar.update(task, completed=done)
+
+    return tick
