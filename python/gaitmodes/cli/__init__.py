@@ -1,0 +1,14 @@
+"""The ``gaitmodes`` command line.
+
+Every model parameter is settable with ``--set NAME=VALUE`` (repeatable;
+names as in :class:`gaitmodes.Params`: ``g, gamma_P, gamma_T, gamma_B, k_P,
+k_T, k_B, sigma``, and ``n`` as a JSON 4x3 list). ``--sigma`` is a shorthand.
+``--omega`` takes a number or piecewise-linear knots ``t:omega,t:omega,...``.
+Values are parsed as numbers or JSON, never evaluated.
+"""
+
+from . import demo, ensemble, hysteresis, reproduce, simulate, sweep  # noqa: F401  (they register)
+from .app import main
+from .options import _clean, parse_init, parse_omega, parse_sets, plot_target
+
+__all__ = ["_clean", "main", "parse_init", "parse_omega", "parse_sets", "plot_target"]

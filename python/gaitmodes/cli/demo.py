@@ -1,0 +1,37 @@
+"""``gaitmodes demo``: three footfall diagrams of the horse."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from .app import main
+from .options import REAL, _clean, _fmt
+
+
+@main.command()
+@click.option("--out", type=click.Path(file_okay=False), default="demo", show_default=True)
+@click.option("--t-end", type=REAL, default=10_000.0, show_default=True)
+def demo(out: str, t_end: float) -> None:
+    """The horse at ω = 0.7, 1.5, 3.0: footfall diagrams and a summary."""
+    from ..plot import save_footfall
+    from ..simulate import simulate as run
+
+    path = Path(out)
+    path.mkdir(parents=True, exist_ok=True)
+    summary = []
+    for omega in (0.7, 1.5, 3.0):
+        sim = run("horse", omega, t_end=t_end, seed=1)
+        stem = path / f"horse_omega{omega:g}"
+        for ext in (".png", ".svg"):
+            save_footfall(sim, str(stem) + ext, window=(sim.spec.t_end - 30.0, sim.spec.t_end))
+        d = sim.to_dict()
+        summary.append(d)
+        click.echo(
+            f"horse ω = {omega}: {d['gait']}  duty factor {_fmt(sim.gait.duty_factor)}  "
+            f"lag {_fmt(sim.gait.phase_lag)}  -> {stem}.png"
+        )
+    (path / "summary.json").write_text(json.dumps(_clean(summary), indent=2))
+    click.echo(f"wrote {path / 'summary.json'}")

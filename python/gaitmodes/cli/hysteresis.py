@@ -1,0 +1,102 @@
+"""``gaitmodes hysteresis``: the paper's up-and-down sweep of ω and its transitions."""
+
+from __future__ import annotations
+
+import sys
+
+import click
+
+from .app import main
+from .options import (
+    COUNT,
+    METHOD_CHOICE,
+    PRESET_CHOICE,
+    REAL,
+    _emit_json,
+    _write_figure,
+    parse_init,
+    parse_sets,
+    plot_target,
+)
+
+
+@main.command()
+@click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
+@click.option("--sigma", type=REAL, default=None, help="noise intensity [default: 0.01]")
+@click.option("--seed", type=COUNT, default=1, show_default=True)
+@click.option("--rate", type=REAL, default=1e-4, show_default=True, help="dω/dt of the sweep")
+@click.option("--omega-min", type=REAL, default=0.35, show_default=True)
+@click.option("--omega-max", type=REAL, default=3.0, show_default=True)
+@click.option("--dt", type=REAL, default=0.01, show_default=True)
+@click.option("--method", type=METHOD_CHOICE, default="euler", show_default=True)
+@click.option("--width", type=REAL, default=200.0, show_default=True, help="analysis window")
+@click.option("--step", type=REAL, default=100.0, show_default=True, help="window spacing")
+@click.option("--init", "init", default="stance", show_default=True, help="as for simulate")
+@click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+@click.option("--plot", type=click.Path(dir_okay=False), help="sweep figure (.png/.svg/.pdf)")
+@click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
+def hysteresis(
+    preset: str,
+    sigma: float | None,
+    seed: int,
+    rate: float,
+    omega_min: float,
+    omega_max: float,
+    dt: float,
+    method: str,
+    width: float,
+    step: float,
+    init: str,
+    sets: tuple[str, ...],
+    as_json: bool,
+    plot: str | None,
+    progress: bool | None,
+) -> None:
+    """One up-and-down ω sweep: the gait along it and where it changes."""
+    from ..hysteresis import hysteresis as run
+
+    plot = plot_target("--plot", plot)
+    over = parse_sets(sets)
+    # --sigma wins over --set sigma=, as for simulate; 0.01 if neither is given.
+    set_sigma = over.pop("sigma", 0.01)
+    sigma = set_sigma if sigma is None else sigma
+    [sweep] = run(
+        preset,
+        sigma=sigma,
+        seed=seed,
+        rate=rate,
+        omega_min=omega_min,
+        omega_max=omega_max,
+        dt=dt,
+        method=method,
+        width=width,
+        step=step,
+        init=parse_init(init),
+        record_every=10 if plot else None,
+        progress=sys.stderr.isatty() if progress is None else progress,
+        **over,
+    )
+    d = {**sweep.to_dict(), "dt": dt, "method": method, "rate": rate}
+    if plot:
+        d["plot"] = plot
+    if as_json:
+        _emit_json(d)
+    if plot:
+        from ..plot import save_figure, sweep_figure
+
+        _write_figure(
+            "--plot", plot, lambda p: save_figure(sweep_figure(sweep, sweep.result[0]), p)
+        )
+    if as_json:
+        return
+    click.echo(
+        f"{sweep.params.label()}: ω {omega_min:g} → {omega_max:g} → {omega_min:g} at rate "
+        f"{rate:g}, σ = {sigma:g}, {method}, dt = {dt:g}, seed {seed}"
+    )
+    for tr in sweep.transitions:
+        click.echo(f"  {tr.direction:>4}  ω = {tr.omega:.3f}  {tr.from_gait} → {tr.to_gait}")
+    for w in sweep.widths():
+        click.echo(f"  hysteresis {w['gaits']}: width {w['width']:.3f}")
+    if not sweep.transitions:
+        click.echo("  no transition between stable gaits")

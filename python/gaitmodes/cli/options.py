@@ -1,0 +1,274 @@
+"""What the commands share: option types, parsing, output targets, errors and JSON."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import click
+
+from ..checks import MissingExtra, refuse, show
+from ..model import PRESETS, ConfigError, Params
+from ..result import IntegrationError
+from ..schedule import Schedule
+from ..simulate import INITS, METHODS
+
+REPORT = "https://github.com/gaitmodes/gaitmodes/issues"
+"""Where internal errors are to be reported."""
+
+
+MAX_SET_CHARS = 10_000
+"""The longest VALUE a ``--set NAME=VALUE`` may have."""
+
+
+PLOT_FORMATS = (".png", ".svg", ".pdf")
+
+
+class _Choice(click.Choice[str]):
+    """A choice whose refusal reads ``VALUE: allowed A, B, C``."""
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if value in self.choices:
+            return value
+        self.fail(f"{show(value)}: allowed {', '.join(map(repr, self.choices))}", param, ctx)
+
+
+class _Number(click.ParamType[Any]):
+    """A float (``real``) or an int (``count``) whose refusal reads ``VALUE: allowed …``."""
+
+    def __init__(self, kind: type) -> None:
+        self.kind = kind
+        self.name = "float" if kind is float else "integer"
+
+    def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        if isinstance(value, self.kind) and not isinstance(value, bool):
+            return value
+        try:
+            return self.kind(value)
+        except (TypeError, ValueError):
+            self.fail(
+                f"{show(value)}: allowed {'a number' if self.kind is float else 'an integer'}"
+            )
+
+
+REAL = _Number(float)
+
+
+COUNT = _Number(int)
+
+
+METHOD_CHOICE = _Choice(list(METHODS))
+
+
+PRESET_CHOICE = _Choice(sorted(PRESETS))
+
+
+_API_ALIASES = {"state": "from_state"}
+"""API names whose option goes by another name."""
+
+
+def _cli_name(message: str, ctx: click.Context) -> str:
+    """``t_end = …`` → ``--t-end = …`` where the API's name is one of this command's options."""
+    name, sep, rest = message.partition(" = ")
+    base, _, suffix = name.partition(" (")
+    if not sep or " " in base:
+        return message
+    api = _API_ALIASES.get(base, base)
+    for param in ctx.command.params:
+        if param.name == api and isinstance(param, click.Option):
+            base = param.opts[0]
+            return f"{base}{' (' + suffix if suffix else ''}{sep}{rest}"
+    return message
+
+
+def _fail(code: int, message: str) -> None:
+    click.echo(" ".join(message.split("\n")), err=True)
+    sys.exit(code)
+
+
+class _Command(click.Command):
+    """Maps the package's errors to one line and the brief's exit codes."""
+
+    def invoke(self, ctx: click.Context) -> Any:
+        try:
+            return super().invoke(ctx)
+        except ConfigError as exc:
+            _fail(2, f"error: {_cli_name(str(exc), ctx)}")
+        except IntegrationError as exc:
+            _fail(1, f"error: {exc}")
+        except MissingExtra as exc:
+            _fail(3, f"error: {exc}")
+
+
+def parse_omega(text: str) -> float | Schedule:
+    """``"1.5"`` or knots ``"0:0.35,26500:3.0,53000:0.35"``."""
+    text = text.strip()
+    if ":" not in text:
+        try:
+            return float(text)
+        except ValueError:
+            raise refuse("--omega", text, "a number or knots 't:omega,t:omega,...'") from None
+    knots = []
+    for part in text.split(","):
+        try:
+            t, w = part.split(":")
+            knots.append((float(t), float(w)))
+        except ValueError:
+            raise refuse("--omega", text, f"knots 't:omega,...' (not {show(part)})") from None
+    return Schedule(knots)
+
+
+def parse_sets(items: tuple[str, ...]) -> dict[str, Any]:
+    """``("gamma_P=1.9", "n=[[...]]")`` → overrides, checked against the parameter names."""
+    out: dict[str, Any] = {}
+    names = Params.field_names()
+    for item in items:
+        if "=" not in item:
+            raise refuse("--set", item, "NAME=VALUE")
+        key, value = (s.strip() for s in item.split("=", 1))
+        if key not in names:
+            raise refuse("--set NAME", key, f"one of {', '.join(names)}")
+        if len(value) > MAX_SET_CHARS:
+            raise refuse(f"--set {key}", value, f"a value of at most {MAX_SET_CHARS} characters")
+        try:
+            out[key] = json.loads(value) if key == "n" else float(value)
+        except (ValueError, RecursionError):
+            what = "a 4x3 JSON matrix" if key == "n" else "a number"
+            raise refuse(f"--set {key}", value, what) from None
+    return out
+
+
+def parse_init(text: str) -> Any:
+    """A name of :data:`~gaitmodes.simulate.INITS` or a phase in radians."""
+    if text in INITS:
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise refuse("--init", text, f"{', '.join(map(repr, INITS))}, or a phase") from None
+
+
+def plot_target(option: str, path: str | None) -> str | None:
+    """Check a figure's path before any work: its folder, and the format from its suffix.
+
+    A path without a suffix gets ``.png``; the path returned is the file written.
+    """
+    return out_target(option, path, PLOT_FORMATS)
+
+
+def out_target(option: str, path: str | None, suffixes: Sequence[str]) -> str | None:
+    """Check an output file's path before any work: its folder and its suffix.
+
+    A path without a suffix gets the first of ``suffixes``; the path returned
+    is the file written.
+    """
+    if path is None:
+        return None
+    target = Path(path)
+    if target.suffix == "":
+        target = target.with_name(target.name + suffixes[0])
+    if target.suffix.lower() not in suffixes:
+        raise refuse(option, path, f"a file ending in {', '.join(suffixes)}")
+    folder = target.parent
+    if not folder.is_dir():
+        raise refuse(option, path, f"a file in an existing folder ({show(str(folder))} is not one)")
+    if not os.access(folder, os.W_OK):
+        raise refuse(option, path, f"a file in a folder you can write ({show(str(folder))})")
+    if target.is_dir():
+        raise refuse(option, path, "a file name (this is a folder)")
+    return str(target)
+
+
+def _write_figure(option: str, path: str, draw: Any) -> None:
+    """Draw and save a figure; a failure to write names the option."""
+    try:
+        draw(path)
+    except OSError as exc:
+        raise refuse(option, path, f"a path that can be written ({exc.strerror or exc})") from None
+
+
+def _size(n: float) -> str:
+    for unit in ("B", "kB", "MB", "GB", "TB"):
+        if n < 1000 or unit == "TB":
+            return f"{n:.3g} {unit}"
+        n /= 1000
+    return f"{n:.3g} TB"  # pragma: no cover
+
+
+def _duration(s: float) -> str:
+    if s < 60:
+        return f"{max(s, 1):.0f} s"
+    if s < 3600:
+        return f"{s / 60:.0f} min"
+    return f"{s / 3600:.1f} h"
+
+
+def _clean(v: Any) -> Any:
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _clean(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_clean(x) for x in v]
+    return v
+
+
+def _emit_json(obj: dict[str, Any]) -> None:
+    click.echo(json.dumps(_clean(obj), allow_nan=False))
+
+
+def _fmt(xs: Any, nd: int = 2) -> str:
+    return "  ".join("—" if x is None or not math.isfinite(x) else f"{x:.{nd}f}" for x in xs)
+
+
+def common_options(f: Any) -> Any:
+    """Options shared by simulate and ensemble."""
+    opts = [
+        click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True),
+        click.option("--omega", default="1.5", show_default=True, help="number or knots t:w,t:w"),
+        click.option("--t-end", type=REAL, default=10_000.0, show_default=True),
+        click.option("--dt", type=REAL, default=0.01, show_default=True),
+        click.option("--sigma", type=REAL, default=None, help="noise intensity (default 0)"),
+        click.option("--seed", type=COUNT, default=None, help="noise seed [default: 0]"),
+        click.option(
+            "--window",
+            type=REAL,
+            default=None,
+            help="analyse the last W time units [default: 300]",
+        ),
+        click.option("--method", type=METHOD_CHOICE, default="euler", show_default=True),
+        click.option(
+            "--init",
+            "init",
+            default="random",
+            show_default=True,
+            help="random phases from the seed, 'stance' (all 3π/2), or a phase",
+        ),
+        click.option(
+            "--set",
+            "sets",
+            multiple=True,
+            metavar="NAME=VALUE",
+            help="override a parameter: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma, "
+            "n (JSON 4x3); repeatable",
+        ),
+        click.option("--json", "as_json", is_flag=True, help="print one JSON object"),
+    ]
+    for opt in reversed(opts):
+        f = opt(f)
+    return f
+
+
+def _overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
+    over = parse_sets(sets)
+    if sigma is not None:
+        over["sigma"] = sigma
+    if "n" in over:
+        # The API's `n` is ensemble's trajectory count; the matrix goes by `coupling`.
+        over["coupling"] = over.pop("n")
+    return over
