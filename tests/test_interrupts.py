@@ -133,7 +133,8 @@ def test_an_ensemble_without_a_bar_stops_within_a_second():
 
 def test_interrupted_ensemble_exits_130_and_prints_nothing():
     args = ["ensemble", "--n", "65536", "--t-end", "1000", "--json", "--progress"]
-    code, out, err, took = interrupt(args, rb"[1-9][0-9]*/65536")
+    # Past the first chunk of 256, so that there are finished runs to (not) print.
+    code, out, err, took = interrupt(args, rb"\b(?:[3-9]\d\d|\d{4,})/65536")
     assert code == 130
     assert out == ""
     assert "interrupted after" in err and "of 65536 trajectories" in err
