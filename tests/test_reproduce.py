@@ -236,7 +236,7 @@ def test_hysteresis_api_is_reproducible():
 
 
 def test_report_wording_contents_and_spreads():
-    from gaitmodes.reproduce import _contents, _pm, _slug, _spread
+    from gaitmodes.reproduce.render import _contents, _pm, _slug, _spread
 
     assert _spread({"mean": 0.694, "sd": 0.0, "min": 0.694, "max": 0.694}) == "0.694 (every run)"
     assert _spread({"mean": 0.6, "sd": 0.01, "min": 0.58, "max": 0.61}) == (

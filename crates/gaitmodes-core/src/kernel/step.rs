@@ -1,0 +1,253 @@
+//! One step of a block: the lanes' parameters, the drift, the integrators, and
+//! the tests that send lanes to the rare path.
+
+use super::*;
+
+/// Parameters of the lanes of a block.
+pub(super) struct LaneParams<const L: usize> {
+    pub(super) g: Lanes<L>,
+    pub(super) gamma: [Lanes<L>; MODES],
+    pub(super) k: [Lanes<L>; MODES],
+    pub(super) n: [[Lanes<L>; MODES]; LEGS],
+    pub(super) noise: Lanes<L>,
+}
+
+impl<const L: usize> LaneParams<L> {
+    pub(super) fn gather(ps: &[&Params], dt: f64) -> Self {
+        let mut out = Self {
+            g: [0.0; L],
+            gamma: [[0.0; L]; MODES],
+            k: [[0.0; L]; MODES],
+            n: [[[0.0; L]; MODES]; LEGS],
+            noise: [0.0; L],
+        };
+        for (l, p) in ps.iter().enumerate() {
+            out.g[l] = p.g;
+            out.noise[l] = p.sigma * dt.sqrt();
+            for x in 0..MODES {
+                out.gamma[x][l] = p.gamma[x];
+                out.k[x][l] = p.k[x];
+                for i in 0..LEGS {
+                    out.n[i][x][l] = p.n[i][x];
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Parameters of the lanes of one vector.
+pub(super) struct VecParams<V> {
+    pub(super) g: V,
+    pub(super) gamma: [V; MODES],
+    pub(super) k: [V; MODES],
+    pub(super) n: [[V; MODES]; LEGS],
+    pub(super) noise: V,
+}
+
+impl<const L: usize> LaneParams<L> {
+    /// The parameters of lanes `at..at + V::W`.
+    #[inline(always)]
+    pub(super) fn vector<V: Vector>(&self, at: usize) -> VecParams<V> {
+        let zero = V::splat(0.0);
+        let mut out = VecParams {
+            g: V::load(&self.g[at..]),
+            gamma: [zero; MODES],
+            k: [zero; MODES],
+            n: [[zero; MODES]; LEGS],
+            noise: V::load(&self.noise[at..]),
+        };
+        for x in 0..MODES {
+            out.gamma[x] = V::load(&self.gamma[x][at..]);
+            out.k[x] = V::load(&self.k[x][at..]);
+            for i in 0..LEGS {
+                out.n[i][x] = V::load(&self.n[i][x][at..]);
+            }
+        }
+        out
+    }
+}
+
+/// The drift of the model on the lanes of one vector.
+#[inline(always)]
+pub(super) fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM]) -> [V; DIM] {
+    // Written out: a loop this large would not be unrolled, and its arrays
+    // would stay in memory.
+    let sc = [
+        crate::vmath::sin_cos(y[0]),
+        crate::vmath::sin_cos(y[1]),
+        crate::vmath::sin_cos(y[2]),
+        crate::vmath::sin_cos(y[3]),
+    ];
+    let mut dy = [V::splat(0.0); DIM];
+    for i in 0..LEGS {
+        let n = &p.n[i];
+        // N_i = −g + Σ_X n_iX μ_X
+        let normal = n[0].mul_add(y[4], n[1].mul_add(y[5], n[2].mul_add(y[6], -p.g)));
+        dy[i] = normal.mul_add(sc[i].1, omega);
+    }
+    for x in 0..MODES {
+        let mut force = p.n[0][x] * sc[0].0;
+        for i in 1..LEGS {
+            force = p.n[i][x].mul_add(sc[i].0, force);
+        }
+        let v = y[LEGS + MODES + x];
+        dy[LEGS + x] = v;
+        dy[LEGS + MODES + x] = (-p.gamma[x]).mul_add(v, (-p.k[x]).mul_add(y[LEGS + x], force));
+    }
+    dy
+}
+
+/// The drift of one trajectory: [`drift`] on `f64`, the model's one
+/// right-hand side (behind [`Params::drift`](crate::model::Params::drift)).
+#[inline(always)]
+pub(crate) fn drift_one(p: &crate::model::Params, omega: f64, y: &[f64; DIM]) -> [f64; DIM] {
+    let vp = VecParams::<f64> {
+        g: p.g,
+        gamma: p.gamma,
+        k: p.k,
+        n: p.n,
+        noise: 0.0,
+    };
+    drift::<f64>(&vp, omega, y)
+}
+
+/// `y + h·k`.
+#[inline(always)]
+pub(super) fn axpy<V: Vector>(y: &[V; DIM], h: f64, k: &[V; DIM]) -> [V; DIM] {
+    let mut out = *y;
+    for j in 0..DIM {
+        out[j] = V::splat(h).mul_add(k[j], y[j]);
+    }
+    out
+}
+
+/// Method codes for the const parameter of [`step`].
+pub(super) const EULER: u8 = 0;
+pub(super) const HEUN: u8 = 1;
+pub(super) const RK4: u8 = 2;
+
+/// Which lanes need attention after a step.
+pub(super) struct Flags {
+    /// Per leg, the lanes (bit `l` for lane `l`) that reached their threshold
+    /// (a half-cycle level or 2π), went below 0 or are not finite: each has
+    /// an event, a wrap or a failure due.
+    pub(super) due: [u64; LEGS],
+    /// Some lane's body modes are not finite.
+    pub(super) bad: bool,
+}
+
+/// Where a step's noise comes from.
+#[derive(Clone, Copy)]
+pub(super) enum Noise<'a, const L: usize> {
+    /// σ = 0 in every lane.
+    Off,
+    /// Standard normals computed ahead, per leg and lane.
+    Given(&'a [Lanes<L>; LEGS]),
+}
+
+/// One step of every lane, one vector of `V::W` lanes at a time with its
+/// state in registers: mode statistics (when `sample`), the noise, the
+/// integrator `M`, the subnormal flush (when `flush`), and the tests that
+/// send lanes to the rare path: non-finite state, or a phase at or above its
+/// threshold `thr` or below 0. The phases before the step go to `old`; the
+/// phases after it stay unwrapped in `y` (the rare path wraps them).
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+pub(super) fn step<V: Vector, const L: usize, const M: u8>(
+    p: &LaneParams<L>,
+    w: &[Lanes<L>; 3],
+    dt: f64,
+    noise: Noise<'_, L>,
+    y: &mut State<L>,
+    thr: &Bounds<L>,
+    old: &mut [Lanes<L>; LEGS],
+    modes: &mut ModeStats<L>,
+    sample: bool,
+    flush: bool,
+) -> Flags {
+    let mut due = [0u64; LEGS];
+    let mut bad = false;
+    let splat = V::splat;
+    for at in (0..L).step_by(V::W) {
+        let pv = p.vector::<V>(at);
+        let mut s = [splat(0.0); DIM];
+        for j in 0..DIM {
+            s[j] = V::load(&y[j][at..]);
+        }
+        if sample {
+            modes.add::<V>(at, &s[LEGS..LEGS + MODES]);
+        }
+        // σ = 0 skips the additions (x + 0 is not x for x = −0, so the
+        // compiler could not drop them).
+        let dw: Option<[V; LEGS]> = match noise {
+            Noise::Off => None,
+            Noise::Given(z) => Some([
+                pv.noise * V::load(&z[0][at..]),
+                pv.noise * V::load(&z[1][at..]),
+                pv.noise * V::load(&z[2][at..]),
+                pv.noise * V::load(&z[3][at..]),
+            ]),
+        };
+        for i in 0..LEGS {
+            s[i].store(&mut old[i][at..]);
+        }
+        let w0 = V::load(&w[0][at..]);
+        match M {
+            EULER => {
+                let k1 = drift(&pv, w0, &s);
+                s = axpy(&s, dt, &k1);
+            }
+            HEUN => {
+                let k1 = drift(&pv, w0, &s);
+                let mut pred = axpy(&s, dt, &k1);
+                if let Some(dw) = dw {
+                    for i in 0..LEGS {
+                        pred[i] = pred[i] + dw[i];
+                    }
+                }
+                let k2 = drift(&pv, V::load(&w[2][at..]), &pred);
+                for j in 0..DIM {
+                    s[j] = splat(0.5 * dt).mul_add(k1[j] + k2[j], s[j]);
+                }
+            }
+            _ => {
+                let w1 = V::load(&w[1][at..]);
+                let k1 = drift(&pv, w0, &s);
+                let k2 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k1));
+                let k3 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k2));
+                let k4 = drift(&pv, V::load(&w[2][at..]), &axpy(&s, dt, &k3));
+                for j in 0..DIM {
+                    let sum = k2[j].mul_add(splat(2.0), k1[j]) + k3[j].mul_add(splat(2.0), k4[j]);
+                    s[j] = splat(dt / 6.0).mul_add(sum, s[j]);
+                }
+            }
+        }
+        if let Some(dw) = dw {
+            for i in 0..LEGS {
+                s[i] = s[i] + dw[i];
+            }
+        }
+        if flush {
+            for v in &mut s[LEGS..] {
+                *v = V::select(v.abs().lt(splat(FLUSH_BELOW)), splat(0.0), *v);
+            }
+        }
+        // A phase that is not finite is due (±∞ by the threshold tests, NaN
+        // by `!(θ ≥ low)`), so only the body modes need this test (6 values,
+        // not 10: 4 operations a vector fewer); the rare path catches the rest.
+        let mut acc = s[LEGS];
+        for v in &s[LEGS + 1..] {
+            acc = acc + *v;
+        }
+        bad |= !V::all(acc.abs().lt(splat(f64::INFINITY)));
+        for i in 0..LEGS {
+            let (lo, hi) = (V::load(&thr.low[i][at..]), V::load(&thr.high[i][at..]));
+            due[i] |= V::lanes(s[i].ge(hi) | s[i].nge(lo)) << at;
+        }
+        for j in 0..DIM {
+            s[j].store(&mut y[j][at..]);
+        }
+    }
+    Flags { due, bad }
+}

@@ -1,0 +1,105 @@
+"""The paper reproduced, claim by claim: ``gaitmodes reproduce`` / ``make reproduce``.
+
+Every number comes from the batch engine; every run is keyed by a seed and a
+trajectory id, so the report is reproducible bit for bit. The output folder
+holds ``index.html`` (self-contained), ``report.md``, ``report.json`` (every
+number in the report) and ``figures/*.png|svg``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from ..model import PRESETS, Params
+from .claims import CLAIMS, stage_claims
+from .render import _clean, render_html, render_markdown
+from .stages import CONFIGS, Plan, stage_gaits, stage_sensitivity, stage_sweeps
+
+__all__ = ["CLAIMS", "CONFIGS", "Plan", "render_html", "render_markdown", "reproduce"]
+
+
+def reproduce(
+    out: str | Path = "report",
+    *,
+    quick: bool = False,
+    progress: bool | Callable[[str, int, int], None] = False,
+) -> dict[str, Any]:
+    """Build the reproduction report in ``out``; returns every number in it.
+
+    Parameters
+    ----------
+    out : path
+        Output folder (created).
+    quick : bool
+        A reduced report (fewer seeds, shorter runs) in well under a minute.
+    progress : bool or callable
+        A progress bar, or ``progress(stage, done, total)`` after each stage.
+    """
+    from .. import __version__
+
+    plan = Plan.quick_plan() if quick else Plan.full()
+    out = Path(out)
+    figdir = out / "figures"
+    figdir.mkdir(parents=True, exist_ok=True)
+    stages = ["Fig. 1c–h", "Fig. 1i–j", "claims", "sensitivity", "report"]
+    tick = _stage_bar(progress, stages)
+    t0 = time.perf_counter()
+    tick(0)
+    gaits = stage_gaits(plan, figdir)
+    tick(1)
+    sweeps = stage_sweeps(plan, figdir)
+    tick(2)
+    claims = stage_claims(plan, gaits, sweeps)
+    tick(3)
+    sens = stage_sensitivity(plan)
+    tick(4)
+    data = {
+        "title": "gaitmodes: the paper reproduced",
+        "version": __version__,
+        "quick": plan.quick,
+        "plan": asdict(plan),
+        "presets": {k: Params.preset(k).as_dict() for k in PRESETS},
+        "fig1_gaits": gaits,
+        "fig1_sweeps": sweeps,
+        "claims": claims,
+        "sensitivity": sens,
+        "elapsed_s": None,
+    }
+    data["elapsed_s"] = round(time.perf_counter() - t0, 1)
+    md = render_markdown(data)
+    (out / "report.md").write_text(md)
+    (out / "index.html").write_text(render_html(md, out))
+    (out / "report.json").write_text(json.dumps(_clean(data), indent=1, allow_nan=False))
+    tick(5)
+    return data
+
+
+def _stage_bar(progress: Any, stages: list[str]) -> Callable[[int], None]:
+    if callable(progress):
+        return lambda k: progress(stages[min(k, len(stages) - 1)], k, len(stages))
+    if not progress:
+        return lambda k: None
+    from rich.console import Console
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+    bar = Progress(
+        TextColumn("{task.description:<14}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=Console(stderr=True),
+    )
+    task = bar.add_task(stages[0], total=len(stages))
+    bar.start()
+
+    def tick(k: int) -> None:
+        bar.update(task, completed=k, description=stages[min(k, len(stages) - 1)])
+        if k >= len(stages):
+            bar.stop()
+
+    return tick

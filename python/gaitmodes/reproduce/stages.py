@@ -1,0 +1,352 @@
+"""The reproduction's stages: the gaits of Fig. 1c–h, the sweeps of Fig. 1i–j, sensitivity."""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import asdict, dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..model import Params
+from ..result import Ensemble
+from ..simulate import ensemble
+
+__all__ = ["CONFIGS", "Plan", "stage_gaits", "stage_sensitivity", "stage_sweeps"]
+
+CONFIGS: tuple[tuple[str, float, str, str], ...] = (
+    ("horse", 0.7, "walk", "1c"),
+    ("horse", 1.5, "trot", "1d"),
+    ("horse", 3.0, "bound", "1e"),
+    ("camel", 0.7, "walk", "1f"),
+    ("camel", 1.5, "pace", "1g"),
+    ("camel", 3.0, "bound", "1h"),
+)
+"""(preset, ω, gait the paper reports, figure panel)."""
+
+
+PAPER_DUTY = {"walk": 0.69, "trot": 0.61, "bound": 0.60}
+
+
+DUTY_TOL = 0.02
+
+
+PAPER_DIAGONALITY = 0.2
+
+
+DIAGONALITY_TOL = 0.05
+
+
+@dataclass(frozen=True)
+class Plan:
+    """How much to run. ``Plan.full()`` is the report; ``Plan.quick()`` a short check."""
+
+    quick: bool
+    seeds: int
+    t_end: float
+    window: float
+    plot_span: float
+    sweep_rate: float
+    sweep_seeds: int
+    sweep_sigma: float
+    sweep_width: float
+    sweep_step: float
+    sens_seeds: int
+    sens_t_end: float
+    scan_t_end: float
+    dt: float = 0.01
+    method: str = "euler"
+    seed: int = 1
+
+    @classmethod
+    def full(cls) -> Plan:
+        """The report as ``make reproduce`` builds it (a few minutes on 2 cores)."""
+        return cls(
+            quick=False,
+            seeds=8,
+            t_end=10_000.0,
+            window=300.0,
+            plot_span=30.0,
+            sweep_rate=1e-4,
+            sweep_seeds=6,
+            sweep_sigma=0.01,
+            sweep_width=200.0,
+            sweep_step=100.0,
+            sens_seeds=4,
+            sens_t_end=5_000.0,
+            scan_t_end=5_000.0,
+        )
+
+    @classmethod
+    def quick_plan(cls) -> Plan:
+        """A reduced report in well under a minute (fewer seeds, shorter runs)."""
+        return cls(
+            quick=True,
+            seeds=3,
+            t_end=3_000.0,
+            window=300.0,
+            plot_span=30.0,
+            sweep_rate=5e-4,
+            sweep_seeds=2,
+            sweep_sigma=0.01,
+            sweep_width=100.0,
+            sweep_step=50.0,
+            sens_seeds=2,
+            sens_t_end=1_500.0,
+            scan_t_end=1_500.0,
+        )
+
+
+def _grid(
+    plan: Plan,
+    cases: list[tuple[Params, float]],
+    seeds: int,
+    *,
+    t_end: float | None = None,
+    window: float | None = None,
+    record: str | float = "none",
+    first_id: int = 0,
+    **kw: Any,
+) -> tuple[Ensemble, list[list[int]]]:
+    """One engine call for every (case, seed); returns the ensemble and the indices per case."""
+    # Seed-major order: seed 0 of every case comes first, so a one-seed grid of
+    # the same cases reproduces those runs exactly (same trajectory ids).
+    params = [p for _ in range(seeds) for p, _ in cases]
+    omegas = [w for _ in range(seeds) for _, w in cases]
+    run = {"dt": plan.dt, "method": plan.method, "seed": plan.seed, **kw}
+    ens = ensemble(
+        params,
+        omegas,
+        n=len(params),
+        t_end=t_end or plan.t_end,
+        window=window or plan.window,
+        record=record,
+        first_id=first_id,
+        **run,
+    )
+    return ens, [[k * len(cases) + c for k in range(seeds)] for c in range(len(cases))]
+
+
+def _stats(x: list[float] | np.ndarray) -> dict[str, float | None]:
+    a = np.asarray([v for v in x if v is not None and np.isfinite(v)], dtype=float)
+    if not len(a):
+        return {"mean": None, "sd": None, "min": None, "max": None, "n": 0}
+    return {
+        "mean": float(a.mean()),
+        "sd": float(a.std(ddof=1)) if len(a) > 1 else 0.0,
+        "min": float(a.min()),
+        "max": float(a.max()),
+        "n": len(a),
+    }
+
+
+def _fractions(labels: list[str]) -> dict[str, float]:
+    c = Counter(labels)
+    return {k: v / len(labels) for k, v in sorted(c.items(), key=lambda kv: -kv[1])}
+
+
+def _diagonality(limb_phase: float) -> float:
+    return float(min(limb_phase % 1.0, 1.0 - limb_phase % 1.0))
+
+
+def stage_gaits(plan: Plan, figdir: Path) -> dict[str, Any]:
+    """Fig. 1c–h: six runs from random phases, over several seeds, with footfall plots."""
+    from ..plot import footfall, save
+
+    cases = [(Params.preset(p), w) for p, w, _, _ in CONFIGS]
+    ens, groups = _grid(plan, cases, plan.seeds)
+    # The drawn run is seed 0 of each case again, recording the last plot_span.
+    shown, _ = _grid(plan, cases, 1, record=plan.plot_span)
+    out = []
+    for c, (preset, omega, expected, panel) in enumerate(CONFIGS):
+        gs = [ens.gaits[j] for j in groups[c]]
+        labels = [g.gait for g in gs]
+        sim = shown[c]
+        if not np.array_equal(sim.final_state, ens.raw["state"][groups[c][0]]):
+            raise RuntimeError("the drawn run differs from its ensemble member")
+        g0 = sim.gait
+        stem = str(figdir / f"fig{panel}_{preset}_omega{omega:g}")
+        t1 = sim.spec.t_end
+        fig = footfall(
+            sim,
+            window=(t1 - plan.plot_span, t1),
+            title=(
+                f"Fig. {panel}: {preset}, ω = {omega:g}, t ∈ [{t1 - plan.plot_span:g}, {t1:g}]"
+                f" → {g0.gait}{' (' + g0.sequence + ')' if g0.sequence else ''}\n"
+                f"duty [{', '.join(f'{x:.2f}' for x in g0.duty_factor)}]  "
+                f"lag behind LF [{', '.join(f'{x:.2f}' for x in g0.phase_lag)}]\n"
+                f"{plan.method}, dt = {plan.dt:g}, σ = 0, random initial phases "
+                f"(seed {plan.seed}, trajectory id {sim.trajectory_id})"
+            ),
+        )
+        paths = save(fig, stem)
+        out.append(
+            {
+                "panel": panel,
+                "preset": preset,
+                "omega": omega,
+                "paper_gait": expected,
+                "labels": labels,
+                "fraction_expected": labels.count(expected) / len(labels),
+                "duty_factor": _stats([float(np.mean(g.duty_factor)) for g in gs]),
+                "stride_period": _stats([g.stride_period for g in gs]),
+                "min_lock": float(min(min(g.lock) for g in gs)),
+                "shown": {
+                    **g0.to_dict(),
+                    "trajectory_id": sim.trajectory_id,
+                    "mode_amplitude": [float(x) for x in sim.mode_amplitude],
+                },
+                "diagonality": _stats([_diagonality(g.limb_phase) for g in gs if g.gait == "walk"]),
+                "sequences": dict(Counter(g.sequence for g in gs if g.sequence)),
+                "mode_amplitude": [
+                    _stats(
+                        [
+                            float(ens.raw["mode_max"][j, x] - ens.raw["mode_min"][j, x]) / 2
+                            for j in groups[c]
+                        ]
+                    )
+                    for x in range(3)
+                ],
+                "figure": [Path(p).name for p in paths],
+            }
+        )
+    return {"seeds": plan.seeds, "t_end": plan.t_end, "window": plan.window, "cases": out}
+
+
+def stage_sweeps(plan: Plan, figdir: Path) -> dict[str, Any]:
+    """Fig. 1i–j: up-and-down sweeps from θ = 3π/2, transitions and loop widths over seeds."""
+    from ..hysteresis import hysteresis
+    from ..plot import save, sweep_figure
+
+    common: dict[str, Any] = {
+        "rate": plan.sweep_rate,
+        "seed": plan.seed,
+        "dt": plan.dt,
+        "method": plan.method,
+        "width": plan.sweep_width,
+        "step": plan.sweep_step,
+    }
+    out: dict[str, Any] = {"sigma": plan.sweep_sigma, **common, "presets": {}}
+    for preset, panel in (("horse", "1i"), ("camel", "1j")):
+        shown = hysteresis(preset, sigma=plan.sweep_sigma, seeds=1, record_every=10, **common)[0]
+        rest = (
+            hysteresis(
+                preset, sigma=plan.sweep_sigma, seeds=plan.sweep_seeds - 1, first_id=1, **common
+            )
+            if plan.sweep_seeds > 1
+            else []
+        )
+        sweeps = [shown, *rest]
+        sim = shown.result[0]
+        paths = save(
+            sweep_figure(
+                shown,
+                sim,
+                title=(
+                    f"Fig. {panel}: {preset}, ω = 0.35 → 3.0 → 0.35 at rate {plan.sweep_rate:g}, "
+                    f"θ(0) = 3π/2, σ = {plan.sweep_sigma:g}, {plan.method}, dt = {plan.dt:g}, "
+                    f"seed {plan.seed}, trajectory 0"
+                ),
+            ),
+            str(figdir / f"fig{panel}_{preset}_sweep"),
+        )
+        table: dict[tuple[str, str, str], list[float]] = {}
+        for s in sweeps:
+            for tr in s.transitions:
+                table.setdefault((tr.direction, tr.from_gait, tr.to_gait), []).append(tr.omega)
+        widths: dict[str, list[float]] = {}
+        for s in sweeps:
+            for w in s.widths():
+                widths.setdefault(w["gaits"], []).append(w["width"])
+        out["presets"][preset] = {
+            "panel": panel,
+            "figure": [Path(p).name for p in paths],
+            "per_seed": [
+                {
+                    "trajectory_id": s.trajectory_id,
+                    "transitions": [t.to_dict() for t in s.transitions],
+                }
+                for s in sweeps
+            ],
+            "transitions": [
+                {"direction": d, "from": a, "to": b, **_stats(v), "seeds_found": len(v)}
+                for (d, a, b), v in sorted(
+                    table.items(),
+                    key=lambda kv: (
+                        kv[0][0] != "up",
+                        np.mean(kv[1]) * (1 if kv[0][0] == "up" else -1),
+                    ),
+                )
+            ],
+            "hysteresis": {k: _stats(v) for k, v in widths.items()},
+            "labels_shown": shown.to_dict()["windows"],
+            "n_sweeps": len(sweeps),
+        }
+    return out
+
+
+def stage_sensitivity(plan: Plan) -> dict[str, Any]:
+    """How the gaits depend on what the paper leaves open: dt, integrator, σ."""
+    cases = [(Params.preset(p), w) for p, w, _, _ in CONFIGS]
+    variants: list[tuple[str, dict[str, Any]]] = [
+        ("dt = 0.01 (euler, σ = 0)", {"dt": 0.01}),
+        ("dt = 0.001 (euler, σ = 0)", {"dt": 0.001}),
+        ("heun (dt = 0.01, σ = 0)", {"method": "heun"}),
+        ("rk4 (dt = 0.01, σ = 0)", {"method": "rk4"}),
+        ("σ = 0.01 (euler, dt = 0.01)", {"sigma": 0.01}),
+        ("σ = 0.05 (euler, dt = 0.01)", {"sigma": 0.05}),
+    ]
+    rows = []
+    for name, v in variants:
+        v = dict(v)
+        sigma = v.pop("sigma", 0.0)
+        sub = Plan(**{**asdict(plan), **v})
+        ens, groups = _grid(
+            sub,
+            [(p.replace(sigma=sigma), w) for p, w in cases],
+            plan.sens_seeds,
+            t_end=plan.sens_t_end,
+        )
+        for (preset, omega, expected, _), g in zip(CONFIGS, groups, strict=True):
+            gs = [ens.gaits[j] for j in g]
+            rows.append(
+                {
+                    "variant": name,
+                    "preset": preset,
+                    "omega": omega,
+                    "paper_gait": expected,
+                    "fractions": _fractions([x.gait for x in gs]),
+                    "duty_factor": _stats([float(np.mean(x.duty_factor)) for x in gs]),
+                    "stride_period": _stats([x.stride_period for x in gs]),
+                }
+            )
+    # The sweep from equal phases needs noise; σ = 0 keeps the legs together.
+    from ..hysteresis import hysteresis
+
+    sweep_rows = []
+    for sigma in (0.0, 0.01, 0.05):
+        sw = hysteresis(
+            "horse",
+            sigma=sigma,
+            seeds=1,
+            rate=max(plan.sweep_rate, 5e-4),
+            seed=plan.seed,
+            width=100.0,
+            step=50.0,
+        )[0]
+        sweep_rows.append(
+            {
+                "sigma": sigma,
+                "rate": max(plan.sweep_rate, 5e-4),
+                "gaits_seen": dict(Counter(sw.labels)),
+                "transitions": [t.to_dict() for t in sw.transitions],
+            }
+        )
+    return {
+        "seeds": plan.sens_seeds,
+        "t_end": plan.sens_t_end,
+        "window": plan.window,
+        "rows": rows,
+        "sweeps": sweep_rows,
+    }
