@@ -42,8 +42,28 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 OUT = ROOT / "target" / "mutants"
-PY_MODULES = ["gait.py", "model.py", "schedule.py", "simulate.py", "result.py", "sweeps.py"]
-RUST_FILES = ["model.rs", "schedule.rs", "integrate.rs", "window.rs", "kernel.rs"]
+PY_MODULES = [
+    "gait.py",
+    "model.py",
+    "schedule.py",
+    "simulate.py",
+    "state.py",
+    "result.py",
+    "sweeps/spec.py",
+    "sweeps/store.py",
+    "sweeps/run.py",
+]
+RUST_FILES = [
+    "model.rs",
+    "schedule.rs",
+    "integrate.rs",
+    "window.rs",
+    "run.rs",
+    "kernel.rs",
+    "kernel/step.rs",
+    "kernel/events.rs",
+    "kernel/draws.rs",
+]
 CORE = "crates/gaitmodes-core/src"
 
 
