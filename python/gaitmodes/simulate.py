@@ -733,8 +733,8 @@ def simulate(
     >>> sim.gait.gait
     'trot'
     >>> rest = gaitmodes.simulate("horse", omega=1.5, t_end=3000, window=200, state=sim.state)
-    >>> float(rest.t[0])
-    2000.0
+    >>> rest.state.step, rest.state.time  # on from t = 2000, to 3000
+    (300000, 3000.0)
     """
     if "coupling" in overrides:
         overrides["n"] = overrides.pop("coupling")
