@@ -6,8 +6,9 @@ use gaitmodes_core::engine::{
     Origin, Record, RunConfig, Simd, Start, Stats, CARRY_FIELDS,
 };
 use gaitmodes_core::integrate::{mode_step_limit, Method};
-use gaitmodes_core::model::{ModelError, Params, LEGS, MODES};
+use gaitmodes_core::model::{ModelError, Params, DIM, LEGS, MODES};
 use gaitmodes_core::noise;
+use gaitmodes_core::orbit;
 use gaitmodes_core::schedule::Schedule;
 use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
 use pyo3::exceptions::PyValueError;
@@ -348,6 +349,96 @@ fn measure_windows<'py>(
     Ok(d)
 }
 
+/// The one parameter row of an orbit call.
+fn one_params(table: &PyReadonlyArray2<f64>, n: &PyReadonlyArray3<f64>) -> PyResult<Params> {
+    let rows = params_rows(table, n)?;
+    match rows.as_slice() {
+        [p] => Ok(*p),
+        _ => Err(PyValueError::new_err("params: expected one row")),
+    }
+}
+
+fn orbit_error(e: ModelError) -> PyErr {
+    match e {
+        ModelError::NonFinite(s) => pyo3::exceptions::PyArithmeticError::new_err(s),
+        other => value_error(other),
+    }
+}
+
+fn state_of(y: &PyReadonlyArray1<f64>) -> PyResult<[f64; DIM]> {
+    let y = y.as_array();
+    if y.len() != DIM {
+        return Err(PyValueError::new_err(format!(
+            "state: expected {DIM} values, got {}",
+            y.len()
+        )));
+    }
+    Ok(std::array::from_fn(|i| y[i]))
+}
+
+/// The flow of one deterministic trajectory over `period` in `steps` steps,
+/// with its variational equations; see `gaitmodes/_engine.pyi`.
+#[pyfunction]
+#[pyo3(signature = (params, n, omega, y0, period, steps, *, method, variations=true, sample=false))]
+#[allow(clippy::too_many_arguments)]
+fn orbit_flow<'py>(
+    py: Python<'py>,
+    params: PyReadonlyArray2<'py, f64>,
+    n: PyReadonlyArray3<'py, f64>,
+    omega: f64,
+    y0: PyReadonlyArray1<'py, f64>,
+    period: f64,
+    steps: usize,
+    method: &str,
+    variations: bool,
+    sample: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = one_params(&params, &n)?;
+    let y = state_of(&y0)?;
+    let m = Method::parse(method).map_err(value_error)?;
+    let f = py
+        .detach(|| orbit::flow(&p, omega, &y, period, steps, m, variations, sample))
+        .map_err(orbit_error)?;
+    let d = PyDict::new(py);
+    d.set_item(
+        "end",
+        ndarray::Array1::from(f.end.to_vec()).into_pyarray(py),
+    )?;
+    let mono = ndarray::Array2::from_shape_fn((DIM, DIM), |(a, b)| f.monodromy[a][b]);
+    d.set_item("monodromy", mono.into_pyarray(py))?;
+    d.set_item(
+        "d_period",
+        ndarray::Array1::from(f.d_period.to_vec()).into_pyarray(py),
+    )?;
+    let samples = ndarray::Array2::from_shape_fn((f.samples.len(), DIM), |(k, c)| f.samples[k][c]);
+    d.set_item("samples", samples.into_pyarray(py))?;
+    Ok(d)
+}
+
+/// From `y0`, the first state on the section `θ_LF ≡ 0 (mod 2π)` and the
+/// time to it, or None within `max_time`.
+#[pyfunction]
+#[pyo3(signature = (params, n, omega, y0, dt, max_time, *, method))]
+#[allow(clippy::too_many_arguments)]
+fn orbit_section<'py>(
+    py: Python<'py>,
+    params: PyReadonlyArray2<'py, f64>,
+    n: PyReadonlyArray3<'py, f64>,
+    omega: f64,
+    y0: PyReadonlyArray1<'py, f64>,
+    dt: f64,
+    max_time: f64,
+    method: &str,
+) -> PyResult<Option<(Bound<'py, numpy::PyArray1<f64>>, f64)>> {
+    let p = one_params(&params, &n)?;
+    let y = state_of(&y0)?;
+    let m = Method::parse(method).map_err(value_error)?;
+    let r = py
+        .detach(|| orbit::to_section(&p, omega, &y, dt, m, max_time))
+        .map_err(orbit_error)?;
+    Ok(r.map(|(end, t)| (ndarray::Array1::from(end.to_vec()).into_pyarray(py), t)))
+}
+
 /// One Philox4x32-10 block (exposed for tests of the noise).
 #[pyfunction]
 fn philox4x32_10(ctr: [u32; 4], key: [u32; 2]) -> [u32; 4] {
@@ -387,6 +478,8 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(initial_phases, m)?)?;
     m.add_function(wrap_pyfunction!(step_limit, m)?)?;
     m.add_function(wrap_pyfunction!(measure_windows, m)?)?;
+    m.add_function(wrap_pyfunction!(orbit_flow, m)?)?;
+    m.add_function(wrap_pyfunction!(orbit_section, m)?)?;
     m.add_function(wrap_pyfunction!(philox4x32_10, m)?)?;
     m.add_function(wrap_pyfunction!(normals4, m)?)?;
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;

@@ -14,6 +14,7 @@ from importlib.metadata import PackageNotFoundError, version
 
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
 from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, preset
+from .orbit import ConvergenceError, Orbit, orbit
 from .result import Ensemble, IntegrationError, Simulation
 from .schedule import Schedule
 from .simulate import Interrupted, ensemble, simulate
@@ -32,10 +33,12 @@ __all__ = [
     "PAPER_COUPLING",
     "PRESETS",
     "ConfigError",
+    "ConvergenceError",
     "Ensemble",
     "GaitSummary",
     "IntegrationError",
     "Interrupted",
+    "Orbit",
     "Params",
     "RunState",
     "Schedule",
@@ -50,6 +53,7 @@ __all__ = [
     "gait_fractions",
     "load_spec",
     "open_sweep",
+    "orbit",
     "preset",
     "simulate",
     "sweep",

@@ -20,6 +20,8 @@ __all__ = [
     "initial_phases",
     "measure_windows",
     "normals4",
+    "orbit_flow",
+    "orbit_section",
     "philox4x32_10",
     "run_batch",
     "simd_level",
@@ -137,3 +139,35 @@ def measure_windows(
     ``PAIRS`` ``pair_lag``/``pair_lock`` ``(B, 4)``, with the definitions of
     :func:`gaitmodes.gait.analyse_events`.
     """
+
+def orbit_flow(
+    params: npt.NDArray[np.float64],
+    n: npt.NDArray[np.float64],
+    omega: float,
+    y0: npt.NDArray[np.float64],
+    period: float,
+    steps: int,
+    *,
+    method: str,
+    variations: bool = True,
+    sample: bool = False,
+) -> dict[str, np.ndarray]:
+    """One deterministic trajectory over ``[0, period]`` in ``steps`` equal steps.
+
+    ``params`` is ``(1, 8)`` and ``n`` ``(1, 4, 3)``. Returns ``end (10,)``,
+    ``monodromy (10, 10)`` (``∂y(T)/∂y(0)``, exact for the discrete map),
+    ``d_period (10,)`` (``∂y(T)/∂T``) and, with ``sample``, ``samples
+    (steps + 1, 10)``. Raises ArithmeticError if the state goes non-finite.
+    """
+
+def orbit_section(
+    params: npt.NDArray[np.float64],
+    n: npt.NDArray[np.float64],
+    omega: float,
+    y0: npt.NDArray[np.float64],
+    dt: float,
+    max_time: float,
+    *,
+    method: str,
+) -> tuple[npt.NDArray[np.float64], float] | None:
+    """The first state with ``θ_LF`` on the next multiple of 2π, and the time to it."""

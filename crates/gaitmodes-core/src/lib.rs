@@ -43,6 +43,7 @@ pub mod integrate;
 mod kernel;
 pub mod model;
 pub mod noise;
+pub mod orbit;
 pub mod run;
 pub mod schedule;
 pub mod simd;

@@ -144,6 +144,8 @@ pub enum ModelError {
     /// The run was stopped by [`crate::engine::interrupt`] (Ctrl-C); its
     /// partial results were discarded.
     Interrupted,
+    /// A numerical failure: a state that went non-finite.
+    NonFinite(String),
 }
 
 impl fmt::Display for ModelError {
@@ -156,6 +158,7 @@ impl fmt::Display for ModelError {
             } => write!(f, "{name} = {value}: allowed {allowed}"),
             ModelError::Shape(s) => write!(f, "{s}"),
             ModelError::Interrupted => write!(f, "interrupted"),
+            ModelError::NonFinite(s) => write!(f, "{s}"),
         }
     }
 }

@@ -1,0 +1,560 @@
+r"""Periodic orbits of the deterministic model and their Floquet stability.
+
+A gait is a periodic orbit on which each phase winds by :math:`2\pi k_i` per
+stride (:math:`k = (1, 1, 1, 1)` for every gait of the paper). :func:`orbit`
+finds one by Newton shooting on the Poincaré section
+:math:`\theta_{LF} \equiv 0 \pmod{2\pi}`: the unknowns are the other nine
+state variables and the period :math:`T`, the equations
+:math:`y(T) = y(0) + 2\pi k` (phases lifted, so that winding is part of the
+equations, not a wrap-around). The flow and its variational equations are
+integrated in the Rust engine (``orbit_flow``: the analytic Jacobian of the
+drift, ``steps`` equal steps of the method over one period); the Jacobian
+of the discrete map is exact, so Newton converges quadratically.
+
+The Floquet multipliers are the eigenvalues of the monodromy matrix. One of
+them is 1 (a shift along the orbit); it is identified, and its distance
+from 1 is reported as computed, never deflated first: a check of the
+integration (below 1e-8 with rk4 at the default steps; for euler and heun
+it shrinks at the method's order as ``steps`` grows). The orbit is stable
+when every other multiplier lies inside the unit circle.
+
+Symmetry: the body's coupling is unchanged by the left↔right, fore↔hind and
+diagonal swaps of legs (each flips the sign of some modes). An orbit has a
+spatio-temporal symmetry :math:`(\sigma, s)` when
+:math:`\theta_{\sigma(i)}(t + sT) \equiv \theta_i(t)` and
+:math:`\mu_X(t + sT) = \pm\mu_X(t)`, with :math:`s \in \{0, \tfrac12\}`;
+e.g. the trot has the left↔right and fore↔hind swaps with half a period and
+the diagonal swap with none. Each multiplier is sorted by whether its
+eigenvector keeps the symmetry or breaks it: for a half-period symmetry,
+:math:`M = G^2` with :math:`G = S\,\Phi(T/2)`, and an eigenvalue
+:math:`\gamma` of :math:`G` gives the multiplier :math:`\gamma^2`, kept when
+:math:`\operatorname{Re}\gamma > 0`; for a symmetry without shift, :math:`M`
+commutes with :math:`S` and the multipliers of its even and odd subspaces
+are kept and broken. A symmetry-breaking bifurcation is then told apart
+from a fold.
+
+The leg load of the orbit is the time mean over one period of
+:math:`\sum_i |r_i|^2/2`, :math:`r_i = (-\cos\theta_i, N_i - \sin\theta_i)`
+(``load``), and its integral over the stride (``load_per_stride``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import _engine
+from .checks import count, real, refuse
+from .gait import PHASE_TOL, classify
+from .model import LEGS, MODES, Params, as_params
+from .result import IntegrationError
+
+__all__ = [
+    "GUESSES",
+    "SWAPS",
+    "ConvergenceError",
+    "Orbit",
+    "orbit",
+]
+
+ORBIT_METHODS = ("rk4", "heun", "euler")
+"""The methods an orbit is computed with (deterministic), the default first."""
+LAG_SNAP = 1e-5
+"""Lags within this of 1 are reported as 0 (the precision of the interpolated crossings)."""
+DEFAULT_STEPS = 1000
+"""Steps per period of the orbit solver (rk4: trivial multiplier within 1e-8)."""
+
+GUESSES: dict[str, tuple[float, float, float, float]] = {
+    "walk": (0.0, 0.5, 0.75, 0.25),
+    "trot": (0.0, 0.5, 0.5, 0.0),
+    "pace": (0.0, 0.5, 0.0, 0.5),
+    "bound": (0.0, 0.0, 0.5, 0.5),
+    "pronk": (0.0, 0.0, 0.0, 0.0),
+    "half-bound": (0.0, 0.0, 0.4, 0.6),
+    "transverse-gallop": (0.0, 0.1, 0.5, 0.6),
+    "rotary-gallop": (0.0, 0.1, 0.6, 0.5),
+}
+"""Symmetric starting guesses: each leg's touchdown lag behind LF (a fraction of the stride)."""
+
+SWAPS: dict[str, tuple[int, int, int, int]] = {
+    "left-right": (1, 0, 3, 2),
+    "fore-hind": (2, 3, 0, 1),
+    "diagonal": (3, 2, 1, 0),
+}
+"""The leg swaps of the body (leg ``i`` goes to ``SWAPS[name][i]``), in leg order LF, RF, LH, RH."""
+
+
+class ConvergenceError(IntegrationError):
+    """Newton's iteration found no periodic orbit (a numerical failure: exit 1)."""
+
+
+@dataclass(frozen=True)
+class Symmetry:
+    """A spatio-temporal symmetry of an orbit and the multipliers it sorts."""
+
+    swap: str
+    """The leg swap (a key of :data:`SWAPS`)."""
+    shift: float
+    """The time shift as a fraction of the period (0 or 0.5)."""
+    keeps: list[complex]
+    """Multipliers whose eigenvectors keep the symmetry."""
+    breaks: list[complex]
+    """Multipliers whose eigenvectors break it."""
+
+    @property
+    def name(self) -> str:
+        """E.g. ``"left-right, half period"``."""
+        return f"{self.swap}, {'half period' if self.shift else 'no shift'}"
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A periodic orbit with its stability, symmetry, gait and load."""
+
+    params: Params
+    omega: float
+    method: str
+    steps: int
+    state: np.ndarray
+    """The state on the section (θ_LF = 0), phases in [0, 2π)."""
+    period: float
+    winding: tuple[int, ...]
+    multipliers: np.ndarray
+    """Every Floquet multiplier, the trivial one included, by decreasing modulus."""
+    trivial_index: int
+    """Index into ``multipliers`` of the trivial one (nearest 1)."""
+    newton_iterations: int
+    residual: float
+    """The largest equation residual at the end of Newton's iteration."""
+    gait: str
+    sequence: str | None
+    phase_lag: tuple[float, ...]
+    duty_factor: tuple[float, ...]
+    amplitude: tuple[float, ...]
+    """Half the peak-to-peak range of each body mode over the period."""
+    load: float
+    load_per_stride: float
+    symmetries: list[Symmetry] = field(default_factory=list)
+    samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 10)), repr=False)
+    """The states at ``steps + 1`` equally spaced times over one period (lifted)."""
+
+    @property
+    def trivial_multiplier(self) -> complex:
+        """The multiplier nearest 1 (a shift along the orbit)."""
+        return complex(self.multipliers[self.trivial_index])
+
+    @property
+    def trivial_multiplier_error(self) -> float:
+        """``|λ_trivial − 1|``, as computed: a check of the integration."""
+        return abs(self.trivial_multiplier - 1.0)
+
+    @property
+    def nontrivial(self) -> np.ndarray:
+        """The multipliers without the trivial one."""
+        return np.delete(self.multipliers, self.trivial_index)
+
+    @property
+    def leading_multiplier(self) -> complex:
+        """The non-trivial multiplier of largest modulus."""
+        rest = self.nontrivial
+        return complex(rest[np.argmax(np.abs(rest))])
+
+    @property
+    def stable(self) -> bool:
+        """Every non-trivial multiplier inside the unit circle."""
+        return bool(abs(self.leading_multiplier) < 1.0)
+
+    @property
+    def decay_rate(self) -> float:
+        """The slowest decay rate ``−ln|λ_leading| / T`` (negative: growth)."""
+        return -math.log(abs(self.leading_multiplier)) / self.period
+
+    @property
+    def times(self) -> np.ndarray:
+        """The times of :attr:`samples`."""
+        return np.linspace(0.0, self.period, self.steps + 1)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the fields of ``gaitmodes orbit --json``."""
+
+        def pair(z: complex) -> list[float]:
+            return [float(z.real), float(z.imag)]
+
+        return {
+            "gait": self.gait,
+            "sequence": self.sequence,
+            "period": self.period,
+            "winding": list(self.winding),
+            "multipliers": [pair(z) for z in self.multipliers],
+            "leading_multiplier": pair(self.leading_multiplier),
+            "leading_modulus": abs(self.leading_multiplier),
+            "trivial_multiplier_error": self.trivial_multiplier_error,
+            "stable": self.stable,
+            "decay_rate": self.decay_rate,
+            "symmetry": [
+                {
+                    "swap": s.swap,
+                    "shift": s.shift,
+                    "keeps": [pair(z) for z in s.keeps],
+                    "breaks": [pair(z) for z in s.breaks],
+                }
+                for s in self.symmetries
+            ],
+            "phase_lag": list(self.phase_lag),
+            "duty_factor": list(self.duty_factor),
+            "amplitude": dict(zip(MODES, self.amplitude, strict=True)),
+            "load": self.load,
+            "load_per_stride": self.load_per_stride,
+            "state": self.state.tolist(),
+            "omega": self.omega,
+            "method": self.method,
+            "steps": self.steps,
+            "newton_iterations": self.newton_iterations,
+            "residual": self.residual,
+            "params": self.params.as_dict(),
+            "legs": list(LEGS),
+        }
+
+    def to_xarray(self) -> Any:
+        """The orbit over one period and its multipliers as an xarray Dataset."""
+        import xarray as xr
+
+        s = self.samples
+        return xr.Dataset(
+            {
+                "theta": (("time", "leg"), s[:, :4], {"units": "rad", "long_name": "lifted phase"}),
+                "mu": (("time", "mode"), s[:, 4:7], {"long_name": "body mode"}),
+                "dmu": (("time", "mode"), s[:, 7:10], {"long_name": "body mode velocity"}),
+                "multiplier": (
+                    ("k",),
+                    self.multipliers,
+                    {"long_name": "Floquet multiplier (by decreasing modulus)"},
+                ),
+            },
+            coords={"time": self.times, "leg": list(LEGS), "mode": list(MODES)},
+            attrs={
+                "gait": self.gait,
+                "period": self.period,
+                "stable": int(self.stable),
+                "trivial_multiplier_error": self.trivial_multiplier_error,
+                "omega": self.omega,
+                "method": self.method,
+                "steps": self.steps,
+                "load": self.load,
+            },
+        )
+
+
+class _Model:
+    """One parameter set at one ω, as the engine's orbit functions take it."""
+
+    def __init__(self, p: Params, omega: float, method: str, steps: int) -> None:
+        self.p, self.omega, self.method, self.steps = p, omega, method, steps
+        self.table = p.row().reshape(1, -1)
+        self.coupling = np.asarray(p.coupling, dtype=float).reshape(1, 4, 3)
+
+    def flow(
+        self, y: np.ndarray, period: float, steps: int | None = None, sample: bool = False
+    ) -> dict[str, np.ndarray]:
+        try:
+            return _engine.orbit_flow(
+                self.table,
+                self.coupling,
+                self.omega,
+                np.ascontiguousarray(y, dtype=float),
+                float(period),
+                self.steps if steps is None else steps,
+                method=self.method,
+                sample=sample,
+            )
+        except ArithmeticError as exc:
+            raise ConvergenceError(f"no periodic orbit: {exc}") from None
+
+    def section(self, y: np.ndarray, max_time: float) -> tuple[np.ndarray, float] | None:
+        try:
+            return _engine.orbit_section(
+                self.table,
+                self.coupling,
+                self.omega,
+                np.ascontiguousarray(y, dtype=float),
+                0.01,
+                max_time,
+                method="rk4",
+            )
+        except ArithmeticError as exc:
+            raise ConvergenceError(f"no periodic orbit: {exc}") from None
+
+
+def _swap_matrix(p: Params, perm: tuple[int, ...]) -> np.ndarray | None:
+    """The linear action of a leg swap on the state, or None if the coupling lacks it."""
+    n = np.asarray(p.coupling, dtype=float)
+    signs = []
+    for x in range(3):
+        col, moved = n[:, x], n[list(perm), x]
+        if np.array_equal(moved, col):
+            signs.append(1.0)
+        elif np.array_equal(moved, -col):
+            signs.append(-1.0)
+        else:
+            return None
+    s = np.zeros((10, 10))
+    for i, j in enumerate(perm):
+        s[j, i] = 1.0
+    for x in range(3):
+        s[4 + x, 4 + x] = s[7 + x, 7 + x] = signs[x]
+    return s
+
+
+def _wrap(x: np.ndarray) -> np.ndarray:
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def _crossings(t: np.ndarray, theta: np.ndarray, level0: float) -> list[float]:
+    """Times where ``theta`` crosses ``level0 + 2πj`` upwards (linear interpolation)."""
+    j = np.floor((theta - level0) / (2 * np.pi))
+    idx = np.flatnonzero(j[1:] > j[:-1])
+    out = []
+    for k in idx:
+        level = level0 + 2 * np.pi * j[k + 1]
+        a, b = theta[k], theta[k + 1]
+        out.append(float(t[k] + (level - a) / (b - a) * (t[k + 1] - t[k])))
+    return out
+
+
+def _measures(
+    p: Params, samples: np.ndarray, period: float, winding: np.ndarray
+) -> tuple[tuple[float, ...], tuple[float, ...], tuple[float, ...], float]:
+    """Phase lags, duty factors, mode amplitudes and the mean load over one period."""
+    t = np.linspace(0.0, period, len(samples))
+    # Two periods of samples, so that every leg's first touchdown has its lift-off.
+    again = samples[1:].copy()
+    again[:, :4] += 2 * np.pi * winding
+    two = np.concatenate([samples, again])
+    tt = np.concatenate([t, t[1:] + period])
+    lags, duty = [], []
+    td0 = None
+    for i in range(4):
+        td = _crossings(tt, two[:, i], np.pi)
+        lo = _crossings(tt, two[:, i], 2 * np.pi)
+        if not td:
+            return (math.nan,) * 4, (math.nan,) * 4, (math.nan,) * 3, math.nan
+        first = td[0]
+        if td0 is None:
+            td0 = first
+        lag = ((first - td0) / period) % 1.0
+        # Crossing times are linear interpolations (to about 1e-6 of a
+        # stride at the default steps): a lag that close to 1 is 0.
+        lags.append(0.0 if lag > 1.0 - LAG_SNAP else float(lag))
+        after = [x for x in lo if x > first]
+        duty.append(float((after[0] - first) / period) if after else math.nan)
+    mu = samples[:-1, 4:7]
+    amp = tuple(float(x) for x in (mu.max(axis=0) - mu.min(axis=0)) / 2)
+    theta = samples[:-1, :4]
+    normal = -p.g + mu @ np.asarray(p.coupling, dtype=float).T
+    r2 = np.cos(theta) ** 2 + (normal - np.sin(theta)) ** 2
+    load = float((r2.sum(axis=1) / 2).mean())
+    return tuple(lags), tuple(duty), amp, load
+
+
+def _symmetries(
+    m: _Model, y0: np.ndarray, samples: np.ndarray, period: float, mono: np.ndarray
+) -> list[Symmetry]:
+    """The swaps (with no shift or half a period) the orbit has, each sorting the multipliers."""
+    out = []
+    steps = len(samples) - 1
+    half = steps // 2
+    body = samples[:-1]
+    for name, perm in SWAPS.items():
+        s = _swap_matrix(m.p, perm)
+        if s is None:
+            continue
+        for shift in (0.0, 0.5):
+            if shift and steps % 2:
+                continue
+            k = half if shift else 0
+            moved = np.roll(body, -k, axis=0)
+            image = body @ s.T
+            d_phase = np.abs(_wrap(moved[:, :4] - image[:, :4])).max()
+            d_body = np.abs(moved[:, 4:] - image[:, 4:]).max()
+            if max(d_phase, d_body) > 1e-6:
+                continue
+            if shift:
+                h = m.flow(y0, period / 2, steps=half)["monodromy"]
+                gamma = np.linalg.eigvals(s @ h)
+                lam = gamma**2
+                keeps = [complex(z) for z, g in zip(lam, gamma, strict=True) if g.real >= 0]
+                breaks = [complex(z) for z, g in zip(lam, gamma, strict=True) if g.real < 0]
+            else:
+                w, v = np.linalg.eigh(s)
+                even, odd = v[:, w > 0], v[:, w < 0]
+                keeps = [complex(z) for z in np.linalg.eigvals(even.T @ mono @ even)]
+                breaks = [complex(z) for z in np.linalg.eigvals(odd.T @ mono @ odd)]
+            out.append(
+                Symmetry(
+                    name, shift, sorted(keeps, key=lambda z: -abs(z)), sorted(breaks, key=abs)[::-1]
+                )
+            )
+    return out
+
+
+def _start(m: _Model, gait: str | None, seed: int, settle: float) -> np.ndarray:
+    """A starting state: the gait's symmetric guess, or a settled random start."""
+    if gait is not None:
+        y = np.zeros(10)
+        y[:4] = [-2 * np.pi * lag for lag in GUESSES[gait]]
+        return y % (2 * np.pi) * (np.arange(10) < 4) + y * (np.arange(10) >= 4)
+    from .simulate import simulate
+
+    sim = simulate(
+        m.p, m.omega, t_end=settle, dt=0.01, method="rk4", seed=seed, record="none", window=100.0
+    )
+    return np.array(sim.final_state)
+
+
+def orbit(
+    model: Params | str = "horse",
+    omega: float = 1.5,
+    *,
+    gait: str | None = None,
+    method: str = "rk4",
+    steps: int = DEFAULT_STEPS,
+    seed: int = 0,
+    settle: float = 1000.0,
+    init: Any = None,
+    tol: float = 1e-10,
+    max_iter: int = 30,
+    **overrides: Any,
+) -> Orbit:
+    """Find a periodic orbit at constant ω and compute its Floquet multipliers.
+
+    Parameters
+    ----------
+    model, **overrides
+        A preset name or :class:`Params`, and parameter overrides (σ is
+        ignored: orbits are of the deterministic model).
+    omega : float
+        The leg frequency.
+    gait : str, optional
+        Start from this gait's symmetric guess (a key of :data:`GUESSES`);
+        by default from a random start (``seed``) simulated for ``settle``
+        time units, which finds a stable orbit.
+    init : array, optional
+        A state to start from instead (10 values).
+    method, steps
+        The integrator of the flow and its steps per period.
+    tol, max_iter
+        Newton's tolerance on the equations' residual and its iteration cap.
+
+    Raises :class:`ConvergenceError` (a numerical failure) if Newton's
+    iteration does not converge, or the legs do not move round.
+    """
+    if not isinstance(method, str) or method not in ORBIT_METHODS:
+        raise refuse("method", method, ", ".join(map(repr, ORBIT_METHODS)))
+    if gait is not None and gait not in GUESSES:
+        raise refuse("gait", gait, ", ".join(map(repr, GUESSES)))
+    omega = real("omega", omega, low=0.0, low_open=True, high=1e3)
+    steps = count("steps", steps, low=4, high=10**7)
+    seed = count("seed", seed, low=0, high=2**64 - 1, high_text="2**64 - 1")
+    settle = real("settle", settle, low=0.0, low_open=True, high=1e7)
+    tol = real("tol", tol, low=0.0, low_open=True, high=1.0)
+    max_iter = count("max_iter", max_iter, low=1, high=1000)
+    if "coupling" in overrides:
+        overrides["n"] = overrides.pop("coupling")
+    overrides.pop("sigma", None)
+    p = as_params(model, overrides)
+    p = Params(**{**p.model_dump(), "sigma": 0.0})
+    m = _Model(p, omega, method, int(steps))
+    if init is not None:
+        y = np.asarray(init, dtype=float)
+        if y.shape != (10,) or not np.all(np.isfinite(y)):
+            raise refuse("init", init, "10 finite values (4 phases, 3 modes, 3 velocities)")
+    else:
+        y = _start(m, gait, int(seed), float(settle))
+    stride_max = 50.0 * 2 * np.pi / omega
+    first = m.section(y, stride_max)
+    if first is None:
+        raise ConvergenceError(
+            f"no periodic orbit at omega = {omega:g}: the front left leg does not come round "
+            f"within {stride_max:.3g} time units (the legs stop)"
+        )
+    y0 = first[0].copy()
+    y0[0] = 0.0
+    y0[1:4] %= 2 * np.pi
+    nxt = m.section(y0, stride_max)
+    if nxt is None:
+        raise ConvergenceError(f"no periodic orbit at omega = {omega:g}: no return to the section")
+    period = nxt[1]
+    winding = np.rint((nxt[0][:4] - y0[:4]) / (2 * np.pi)).astype(int)
+    winding[0] = 1
+    lift = np.zeros(10)
+    lift[:4] = 2 * np.pi * winding
+    iterations, res = 0, math.inf
+    for k in range(1, max_iter + 1):
+        iterations = k
+        f = m.flow(y0, period)
+        r = f["end"] - y0 - lift
+        res = float(np.abs(r).max())
+        if res < tol:
+            break
+        jac = f["monodromy"] - np.eye(10)
+        a = np.column_stack([jac[:, 1:], f["d_period"]])
+        try:
+            du = np.linalg.solve(a, -r)
+        except np.linalg.LinAlgError:
+            raise ConvergenceError("no periodic orbit: a singular Newton step") from None
+        # Damped: halve the step while the residual grows.
+        lam = 1.0
+        for _ in range(20):
+            y1 = y0.copy()
+            y1[1:] += lam * du[:9]
+            t1 = period + lam * du[9]
+            if t1 > 0:
+                try:
+                    r1 = m.flow(y1, t1)["end"] - y1 - lift
+                    if np.abs(r1).max() < res or lam < 1e-3:
+                        break
+                except ConvergenceError:
+                    pass
+            lam /= 2
+        y0, period = y1, t1
+    else:
+        raise ConvergenceError(
+            f"no periodic orbit: Newton's iteration did not converge in {max_iter} steps "
+            f"(residual {res:.3g} > tol = {tol:g})"
+        )
+    f = m.flow(y0, period, sample=True)
+    mono = f["monodromy"]
+    mult = np.linalg.eigvals(mono)
+    mult = mult[np.argsort(-np.abs(mult), kind="stable")]
+    trivial = int(np.argmin(np.abs(mult - 1.0)))
+    samples = f["samples"]
+    lags, duty, amp, load = _measures(p, samples, period, winding)
+    label, seq = classify(lags, tol=PHASE_TOL)
+    if not all(k == 1 for k in winding):
+        label, seq = "irregular", None
+    sym = _symmetries(m, y0, samples, period, mono)
+    return Orbit(
+        params=p,
+        omega=float(omega),
+        method=method,
+        steps=int(steps),
+        state=y0,
+        period=float(period),
+        winding=tuple(int(k) for k in winding),
+        multipliers=mult,
+        trivial_index=trivial,
+        newton_iterations=iterations,
+        residual=res,
+        gait=label,
+        sequence=seq,
+        phase_lag=lags,
+        duty_factor=duty,
+        amplitude=amp,
+        load=load,
+        load_per_stride=load * float(period),
+        symmetries=sym,
+        samples=samples,
+    )

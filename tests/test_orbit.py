@@ -1,0 +1,281 @@
+"""Periodic orbits and their Floquet multipliers (gaitmodes.orbit).
+
+Checked against the equations written out here in NumPy, against scipy's
+DOP853 limit cycles (tests/reference.py), against the analytic pronk, against
+the engine's own simulations, and by convergence at each method's order.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import gaitmodes as gm
+import reference as ref
+from gaitmodes import _engine
+from gaitmodes.cli import main
+from gaitmodes.orbit import ConvergenceError, orbit
+
+
+def numpy_jacobian(y: np.ndarray, p: dict) -> np.ndarray:
+    """∂f/∂y from MODEL.md's equations, by hand."""
+    n = ref.COUPLING
+    theta, mu = y[:4], y[4:7]
+    normal = -p["g"] + n @ mu
+    j = np.zeros((10, 10))
+    for i in range(4):
+        j[i, i] = -normal[i] * np.sin(theta[i])
+        j[i, 4:7] = n[i] * np.cos(theta[i])
+        j[7:10, i] = n[i] * np.cos(theta[i])
+    j[4:7, 7:10] = np.eye(3)
+    j[7:10, 4:7] = -np.diag([p["k_P"], p["k_T"], p["k_B"]])
+    j[7:10, 7:10] = -np.diag([p["gamma_P"], p["gamma_T"], p["gamma_B"]])
+    return j
+
+
+def engine_jacobian(y: np.ndarray, preset: str, h: float = 1e-4) -> np.ndarray:
+    """One Euler step of length h of the variational equations: Φ = I + h·J exactly."""
+    p = gm.Params.preset(preset)
+    f = _engine.orbit_flow(
+        p.row().reshape(1, -1),
+        np.asarray(p.coupling, dtype=float).reshape(1, 4, 3),
+        1.3,
+        y,
+        h,
+        1,
+        method="euler",
+    )
+    return (f["monodromy"] - np.eye(10)) / h
+
+
+@pytest.mark.parametrize("preset", ["horse", "camel"])
+def test_the_engines_jacobian_is_the_equations(preset: str) -> None:
+    rng = np.random.default_rng(3)
+    p = ref.params(preset)
+    for _ in range(5):
+        y = rng.uniform(-3, 3, 10)
+        j = engine_jacobian(y, preset)
+        np.testing.assert_allclose(j, numpy_jacobian(y, p), atol=1e-9)
+        # And central differences of the paper's drift, term by term.
+        fd = np.zeros((10, 10))
+        for c in range(10):
+            e = np.zeros(10)
+            e[c] = 1e-6
+            fd[:, c] = (ref.paper_drift(y + e, 1.3, p) - ref.paper_drift(y - e, 1.3, p)) / 2e-6
+        np.testing.assert_allclose(j, fd, atol=1e-7)
+
+
+CASES = [
+    ("horse", 0.7, "walk"),
+    ("horse", 1.5, "trot"),
+    ("camel", 1.5, "pace"),
+    ("horse", 3.0, "bound"),
+]
+
+
+@pytest.fixture(scope="module")
+def orbits() -> dict[tuple[str, float, str], gm.Orbit]:
+    return {c: orbit(c[0], c[1], gait=c[2]) for c in CASES}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_the_paper_gaits_are_stable_orbits(case, orbits) -> None:
+    o = orbits[case]
+    assert o.gait == case[2] and o.winding == (1, 1, 1, 1)
+    assert o.stable and abs(o.leading_multiplier) < 0.95
+    # The trivial multiplier, as computed, at rk4's documented steps.
+    assert o.trivial_multiplier_error < 1e-8
+    assert o.residual < 1e-10 and o.state[0] == 0.0
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_an_orbit_is_scipys_limit_cycle(case, orbits) -> None:
+    # DOP853 from the orbit's state: it is periodic, with the same stride
+    # period, lags and duty factors.
+    o = orbits[case]
+    d = ref.orbit(ref.params(case[0]), case[1], o.state, strides=3, rtol=1e-11)
+    assert d["periodicity"] < 1e-6
+    assert d["stride_period"] == pytest.approx(o.period, rel=1e-7)
+    lag = np.array(d["phase_lag"])
+    np.testing.assert_allclose(
+        np.cos(2 * np.pi * lag), np.cos(2 * np.pi * np.array(o.phase_lag)), atol=1e-4
+    )
+    np.testing.assert_allclose(d["duty_factor"], o.duty_factor, atol=1e-4)
+
+
+def test_the_pronk_is_analytic_and_unstable() -> None:
+    # Every leg together leaves the body at rest (each column of n sums to
+    # zero): θ' = ω − g cos θ, period 2π/√(ω² − g²).
+    for omega in (1.5, 3.0):
+        o = orbit("horse", omega, gait="pronk")
+        assert o.period == pytest.approx(2 * np.pi / math.sqrt(omega**2 - 0.25), rel=1e-10)
+        assert max(o.amplitude) < 1e-12 and o.gait == "pronk"
+        assert not o.stable and o.decay_rate < 0
+        assert {(s.swap, s.shift) for s in o.symmetries} == {
+            ("left-right", 0.0),
+            ("fore-hind", 0.0),
+            ("diagonal", 0.0),
+        }
+
+
+def _rates_in_simulation(o, eps: float, periods: int) -> np.ndarray:
+    """Per-period growth of a perturbation along the leading eigenvector, simulated."""
+    w, v = np.linalg.eig(_engine_monodromy(o))
+    k = int(np.argmax(np.where(np.abs(w - 1) < 1e-6, 0, np.abs(w))))
+    assert abs(abs(w[k]) - abs(o.leading_multiplier)) < 1e-12
+    direction = np.real(v[:, k]) / np.linalg.norm(np.real(v[:, k]))
+    dt = o.period / o.steps
+    sim = gm.simulate(
+        o.params,
+        o.omega,
+        t_end=periods * o.steps * dt,
+        dt=dt,
+        method="rk4",
+        init=o.state + eps * direction,
+        record="all",
+        record_every=o.steps,
+        window=o.period,
+    )
+    lift = np.r_[2 * np.pi * np.ones(4), np.zeros(6)]
+    rec = sim._ens.raw["records"][0]
+    dist = [np.linalg.norm(rec[j] - (o.state + j * lift)) for j in range(periods + 1)]
+    return np.array(dist[1:]) / np.array(dist[:-1])
+
+
+def test_a_perturbed_orbit_returns_at_the_leading_multipliers_rate_in_simulation(orbits) -> None:
+    o = orbits[("horse", 1.5, "trot")]
+    rates = _rates_in_simulation(o, 1e-5, 6)
+    # Real leading multiplier: each period shrinks the distance by it.
+    assert np.allclose(rates[1:], abs(o.leading_multiplier), rtol=0.02), rates
+
+
+def test_an_unstable_orbit_is_left_at_its_multipliers_rate() -> None:
+    o = orbit("horse", 1.5, gait="pronk")
+    rates = _rates_in_simulation(o, 1e-10, 5)
+    assert np.allclose(rates[1:], abs(o.leading_multiplier), rtol=0.02), rates
+
+
+def _engine_monodromy(o) -> np.ndarray:
+    p = o.params
+    f = _engine.orbit_flow(
+        p.row().reshape(1, -1),
+        np.asarray(p.coupling, dtype=float).reshape(1, 4, 3),
+        o.omega,
+        o.state,
+        o.period,
+        o.steps,
+        method=o.method,
+    )
+    return f["monodromy"]
+
+
+@pytest.mark.parametrize(("method", "order"), [("euler", 1), ("heun", 2), ("rk4", 4)])
+def test_the_multipliers_converge_at_the_methods_order(method: str, order: int) -> None:
+    exact = orbit("horse", 1.5, gait="trot", steps=8000, tol=1e-12)
+    lead = abs(exact.leading_multiplier)
+    base = {"euler": 2000, "heun": 400, "rk4": 400}[method]
+    errs, trivial = [], []
+    for steps in (base, 2 * base, 4 * base):
+        o = orbit(
+            "horse", 1.5, gait="trot", method=method, steps=steps, init=exact.state, tol=1e-12
+        )
+        errs.append(abs(abs(o.leading_multiplier) - lead))
+        trivial.append(o.trivial_multiplier_error)
+    ratios = np.array(errs[:-1]) / np.array(errs[1:])
+    # rk4's observed order approaches 4 from below (3.7, 3.8 here: an h^5
+    # term still shows at these steps, and below them rounding does).
+    slack = 0.5 if method == "rk4" else 0.3
+    assert np.all(np.abs(np.log2(ratios) - order) < slack), (errs, ratios)
+    # The trivial multiplier does not shrink at the method's order: it is 1
+    # to rounding for every method and step. Newton solves for the period of
+    # the discrete map itself, and a one-step method's map is the time-h flow
+    # of a modified vector field to every order in h (backward error
+    # analysis), whose periodic orbit has an exact multiplier 1. What does
+    # converge at the method's order is the rest of the spectrum (above).
+    assert max(trivial) < 1e-9, trivial
+    if method != "rk4":
+        assert max(trivial) < 1e-3 * min(errs), (trivial, errs)
+
+
+EXPECTED_SYMMETRY = {
+    "walk": {("left-right", 0.5)},
+    "trot": {("left-right", 0.5), ("fore-hind", 0.5), ("diagonal", 0.0)},
+    "pace": {("left-right", 0.5), ("fore-hind", 0.0), ("diagonal", 0.5)},
+    "bound": {("left-right", 0.0), ("fore-hind", 0.5), ("diagonal", 0.5)},
+}
+
+
+@pytest.mark.parametrize("case", CASES)
+def test_each_orbit_has_its_gaits_symmetry(case, orbits) -> None:
+    o = orbits[case]
+    assert {(s.swap, s.shift) for s in o.symmetries} == EXPECTED_SYMMETRY[case[2]]
+    for s in o.symmetries:
+        both = sorted(s.keeps + s.breaks, key=lambda z: (round(abs(z), 9), z.imag))
+        mine = sorted(o.multipliers, key=lambda z: (round(abs(z), 9), z.imag))
+        np.testing.assert_allclose(np.abs(both), np.abs(mine), atol=1e-8)
+        # The trivial multiplier (a shift along the orbit) keeps every symmetry.
+        assert min(abs(z - 1) for z in s.keeps) < 1e-8
+    # Checked on the orbit itself: the swapped legs' phases, a shift apart.
+    t = o.samples
+    half = o.steps // 2
+    if case[2] == "trot":
+        np.testing.assert_allclose(np.cos(t[half:, 1]), np.cos(t[: half + 1, 0]), atol=1e-9)
+        np.testing.assert_allclose(t[half:, 5], -t[: half + 1, 5], atol=1e-9)  # μ_T flips
+
+
+def test_load_is_the_time_mean_of_the_springs(orbits) -> None:
+    o = orbits[("horse", 1.5, "trot")]
+    s = o.samples[:-1]
+    normal = -0.5 + s[:, 4:7] @ ref.COUPLING.T
+    r2 = np.cos(s[:, :4]) ** 2 + (normal - np.sin(s[:, :4])) ** 2
+    assert o.load == pytest.approx((r2.sum(axis=1) / 2).mean(), rel=1e-12)
+    assert o.load_per_stride == pytest.approx(o.load * o.period)
+    ds = o.to_xarray()
+    assert ds["theta"].shape == (o.steps + 1, 4) and ds.attrs["gait"] == "trot"
+
+
+def cli(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def test_the_cli_prints_an_orbit_and_exits_by_the_brief() -> None:
+    r = cli("orbit", "--preset", "horse", "--omega", 1.5, "--gait", "trot", "--json")
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    for key in (
+        "gait",
+        "period",
+        "multipliers",
+        "leading_multiplier",
+        "trivial_multiplier_error",
+        "stable",
+        "symmetry",
+        "phase_lag",
+        "duty_factor",
+        "load",
+    ):
+        assert key in d, key
+    assert d["gait"] == "trot" and d["stable"] is True and len(d["multipliers"]) == 10
+    assert all(len(z) == 2 for z in d["multipliers"])
+    # An unstable orbit is a result; no orbit is a numerical failure; bad input is 2.
+    assert cli("orbit", "--gait", "pronk", "--json").exit_code == 0
+    r = cli("orbit", "--omega", 0.2)
+    assert r.exit_code == 1 and r.stderr.startswith("error: no periodic orbit at omega = 0.2")
+    assert r.stderr.count("\n") == 1
+    for args, fragment in [
+        (["--omega", "-1"], "error: --omega = -1.0: allowed"),
+        (["--gait", "gallop"], "error: --gait = 'gallop'"),
+        (["--steps", "2"], "error: --steps = 2: allowed"),
+        (["--method", "rk5"], "error: --method = 'rk5'"),
+    ]:
+        r = cli("orbit", *args)
+        assert r.exit_code == 2 and r.stderr.startswith(fragment), r.stderr
+
+
+def test_no_orbit_raises_a_convergence_error() -> None:
+    with pytest.raises(ConvergenceError, match="the legs stop"):
+        orbit("horse", 0.2)
