@@ -367,6 +367,7 @@ def _symmetries(
     steps = len(samples) - 1
     half = steps // 2
     body = samples[:-1]
+    half_mono: list[np.ndarray] = []  # Φ(T/2), computed once if a symmetry needs it
     for name, perm in SWAPS.items():
         s = _swap_matrix(m.p, perm)
         if s is None:
@@ -382,8 +383,9 @@ def _symmetries(
             if max(d_phase, d_body) > 1e-6:
                 continue
             if shift:
-                h = m.flow(y0, period / 2, steps=half)["monodromy"]
-                gamma = np.linalg.eigvals(s @ h)
+                if not half_mono:
+                    half_mono.append(m.flow(y0, period / 2, steps=half)["monodromy"])
+                gamma = np.linalg.eigvals(s @ half_mono[0])
                 lam = gamma**2
                 keeps = [complex(z) for z, g in zip(lam, gamma, strict=True) if g.real >= 0]
                 breaks = [complex(z) for z, g in zip(lam, gamma, strict=True) if g.real < 0]
@@ -492,9 +494,9 @@ def orbit(
     lift = np.zeros(10)
     lift[:4] = 2 * np.pi * winding
     iterations, res = 0, math.inf
+    f = m.flow(y0, period, sample=True)
     for k in range(1, max_iter + 1):
         iterations = k
-        f = m.flow(y0, period)
         r = f["end"] - y0 - lift
         res = float(np.abs(r).max())
         if res < tol:
@@ -505,27 +507,29 @@ def orbit(
             du = np.linalg.solve(a, -r)
         except np.linalg.LinAlgError:
             raise ConvergenceError("no periodic orbit: a singular Newton step") from None
-        # Damped: halve the step while the residual grows.
-        lam = 1.0
+        # Damped: halve the step while the residual grows. The trial's flow
+        # (with its variations and samples) is the next iteration's.
+        step = 1.0
         for _ in range(20):
             y1 = y0.copy()
-            y1[1:] += lam * du[:9]
-            t1 = period + lam * du[9]
+            y1[1:] += step * du[:9]
+            t1 = period + step * du[9]
             if t1 > 0:
                 try:
-                    r1 = m.flow(y1, t1)["end"] - y1 - lift
-                    if np.abs(r1).max() < res or lam < 1e-3:
+                    f1 = m.flow(y1, t1, sample=True)
+                    if np.abs(f1["end"] - y1 - lift).max() < res or step < 1e-3:
                         break
                 except ConvergenceError:
                     pass
-            lam /= 2
-        y0, period = y1, t1
+            step /= 2
+        else:
+            raise ConvergenceError("no periodic orbit: no Newton step lowers the residual")
+        y0, period, f = y1, t1, f1
     else:
         raise ConvergenceError(
             f"no periodic orbit: Newton's iteration did not converge in {max_iter} steps "
             f"(residual {res:.3g} > tol = {tol:g})"
         )
-    f = m.flow(y0, period, sample=True)
     mono = f["monodromy"]
     mult = np.linalg.eigvals(mono)
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
