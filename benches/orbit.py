@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -112,9 +113,9 @@ def main() -> None:
         o = gm.orbit(preset, omega, gait=gait)
         start = o.state.copy()
         start[1:4] += 1e-3  # both start a little off the orbit
-        ours = median_time(lambda: gm.orbit(preset, omega, init=start), a.rounds)
+        ours = median_time(partial(gm.orbit, preset, omega, init=start), a.rounds)
         got = scipy_orbit(o.params, omega, start, o.period)
-        theirs = median_time(lambda: scipy_orbit(o.params, omega, start, o.period), a.rounds)
+        theirs = median_time(partial(scipy_orbit, o.params, omega, start, o.period), a.rounds)
         d_period = abs(got[0] - o.period)
         d_lead = abs(abs(got[1]) - abs(o.leading_multiplier))
         lines.append(
