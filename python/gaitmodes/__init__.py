@@ -12,6 +12,7 @@ pace, and bound as the leg frequency ω rises.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from .continuation import Continuation, continuation
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
 from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, preset
 from .orbit import ConvergenceError, Orbit, orbit
@@ -33,6 +34,7 @@ __all__ = [
     "PAPER_COUPLING",
     "PRESETS",
     "ConfigError",
+    "Continuation",
     "ConvergenceError",
     "Ensemble",
     "GaitSummary",
@@ -47,6 +49,7 @@ __all__ = [
     "__version__",
     "analyse_events",
     "classify",
+    "continuation",
     "ensemble",
     "events_from_phases",
     "gait_along",

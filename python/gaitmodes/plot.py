@@ -378,3 +378,47 @@ def hildebrand(ds: Any) -> Figure:
     _legend_outside(ax)
     fig.tight_layout()
     return fig
+
+
+def bifurcation_diagram(cont: Any, *, title: str | None = None) -> Figure:
+    """Parameter against the largest body mode's amplitude, one line per branch.
+
+    Coloured by gait (the colours of every figure), stable solid, unstable
+    dashed, bifurcation points marked (a pronk excites no mode: zero).
+    """
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    markers = {"fold": "o", "period-doubling": "s", "torus": "D", "branch-point": "^"}
+    for k, b in enumerate(cont.branches):
+        x = np.array([p.value for p in b.points])
+        y = np.array([max(p.amplitude) for p in b.points])
+        st = np.array([p.stable for p in b.points])
+        color = GAIT_COLORS.get(b.gait, (0.3, 0.3, 0.3))
+        # Runs of equal stability, each drawn with its style (joined at the ends).
+        edges = np.flatnonzero(st[1:] != st[:-1]) + 1
+        for a, z in zip(np.r_[0, edges], np.r_[edges, len(x)], strict=True):
+            seg = slice(max(a - 1, 0), z)
+            ax.plot(
+                x[seg], y[seg], color=color, ls="-" if st[a] else "--", lw=1.8 if st[a] else 1.0
+            )
+        for bif in cont.bifurcations:
+            if bif["branch"] == k and bif["type"] in markers:
+                v = bif[cont.param]
+                j = int(np.argmin(np.abs(x - v)))
+                ax.plot(v, y[j], markers[bif["type"]], color=color, mec="black", ms=6)
+    from matplotlib.lines import Line2D
+
+    handles = [
+        Line2D([], [], color=GAIT_COLORS.get(b.gait, "k"), label=b.gait) for b in cont.branches
+    ]
+    handles += [Line2D([], [], color="black", ls="-", label="stable")]
+    handles += [Line2D([], [], color="black", ls="--", label="unstable")]
+    handles += [
+        Line2D([], [], color="white", marker=m, mec="black", mfc="grey", label=t)
+        for t, m in markers.items()
+    ]
+    ax.set_xlabel(cont.param)
+    ax.set_ylabel("amplitude of the largest body mode")
+    ax.set_title(title or "branches of periodic orbits")
+    _legend_outside(ax, handles=handles)
+    return fig

@@ -1,0 +1,106 @@
+"""``gaitmodes continue``: branches of periodic orbits against a parameter, with bifurcations."""
+
+from __future__ import annotations
+
+import click
+
+from .app import main
+from .options import (
+    COUNT,
+    PRESET_CHOICE,
+    REAL,
+    _Choice,
+    _emit_json,
+    _write_figure,
+    parse_sets,
+    plot_target,
+)
+
+
+@main.command(name="continue")
+@click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
+@click.option(
+    "--param",
+    type=_Choice(["omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B"]),
+    default="omega",
+    show_default=True,
+)
+@click.option("--from", "lo", type=REAL, default=0.3, show_default=True)
+@click.option("--to", "hi", type=REAL, default=5.0, show_default=True)
+@click.option("--step", type=REAL, default=0.1, show_default=True, help="first arclength step")
+@click.option(
+    "--omega", type=REAL, default=1.5, show_default=True, help="when --param is not omega"
+)
+@click.option("--method", type=_Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
+@click.option("--steps", type=COUNT, default=400, show_default=True, help="steps per period")
+@click.option("--threads", type=COUNT, default=2, show_default=True)
+@click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+@click.option(
+    "--plot", type=click.Path(dir_okay=False), help="bifurcation diagram (.png/.svg/.pdf)"
+)
+def continue_(
+    preset: str,
+    param: str,
+    lo: float,
+    hi: float,
+    step: float,
+    omega: float,
+    method: str,
+    steps: int,
+    threads: int,
+    sets: tuple[str, ...],
+    as_json: bool,
+    plot: str | None,
+) -> None:
+    """Follow each gait's branch of orbits in --param from --from to --to."""
+    from ..continuation import continuation
+
+    plot = plot_target("--plot", plot)
+    over = parse_sets(sets)
+    if "n" in over:
+        over["coupling"] = over.pop("n")
+    c = continuation(
+        preset,
+        param=param,
+        lo=lo,
+        hi=hi,
+        step=step,
+        omega=omega,
+        method=method,
+        steps=steps,
+        threads=threads,
+        **over,
+    )
+    d = c.to_dict()
+    if plot:
+        from ..plot import bifurcation_diagram, save_figure
+
+        d["plot"] = plot
+        if as_json:
+            _emit_json(d)
+        _write_figure(
+            "--plot", plot, lambda p: save_figure(bifurcation_diagram(c, title=preset), p)
+        )
+        if as_json:
+            return
+    if as_json:
+        _emit_json(d)
+        return
+    from rich.console import Console
+
+    console = Console()
+    for k, b in enumerate(c.branches):
+        stable = [p.value for p in b.points if p.stable]
+        span = (
+            f"stable for {param} in [{min(stable):.4g}, {max(stable):.4g}]"
+            if stable
+            else "never stable"
+        )
+        console.print(f"[bold]{b.gait}[/bold]: {len(b.points)} points, {span}")
+        for x in c.bifurcations:
+            if x["branch"] == k:
+                extra = f" ({x['reason']})" if "reason" in x else ""
+                console.print(f"  {x['type']} at {param} = {x[param]:.5g}{extra}")
+    if plot:
+        console.print(f"bifurcation diagram: {plot}")

@@ -1,0 +1,105 @@
+"""Continuation of periodic orbits: branches, stability windows, bifurcations, against simulation."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import gaitmodes as gm
+from gaitmodes.cli import main
+from gaitmodes.continuation import BIFURCATIONS, continuation
+
+
+@pytest.fixture(scope="module")
+def horse():
+    return continuation("horse", lo=1.0, hi=2.8, gaits=("trot", "pace", "bound"))
+
+
+def stable_span(branch) -> tuple[float, float]:
+    v = [p.value for p in branch.points if p.stable]
+    return min(v), max(v)
+
+
+def test_the_horses_branches_and_where_they_are_stable(horse) -> None:
+    by = {b.gait: b for b in horse.branches}
+    assert set(by) == {"trot", "pace", "bound"}
+    lo, hi = stable_span(by["trot"])
+    assert 1.1 < lo < 1.3 and 2.2 < hi < 2.5  # trot, the horse's middle gait
+    assert not any(p.stable for p in by["pace"].points)  # the horse never paces
+    lo, hi = stable_span(by["bound"])
+    assert 1.8 < lo < 2.1  # bistable with the trot: the hysteresis loop
+    types = {b["type"] for b in horse.bifurcations}
+    assert types <= set(BIFURCATIONS) and "end" in types
+    # The trot loses its stability at a symmetry-breaking branch point.
+    trot = [b for b in horse.bifurcations if b["branch"] == 0 and b["type"] == "branch-point"]
+    assert any(2.2 < b["omega"] < 2.5 for b in trot), trot
+
+
+def test_the_branch_is_the_orbits_found_one_by_one(horse) -> None:
+    trot = next(b for b in horse.branches if b.gait == "trot")
+    for p in trot.points[:: max(1, len(trot.points) // 4)]:
+        o = gm.orbit("horse", p.value, init=p.state, steps=400)
+        assert o.period == pytest.approx(p.period, rel=1e-8)
+        assert o.stable == p.stable
+
+
+def test_simulation_settles_only_on_stable_branches(horse) -> None:
+    # At ω = 2.1 both the trot and the bound are stable: random starts find
+    # one of them, never the unstable pace.
+    ens = gm.ensemble("horse", 2.1, n=16, t_end=2000, window=200, method="rk4", seed=3)
+    found = set(ens.labels)
+    stable_here = {
+        b.gait
+        for b in horse.branches
+        if any(p.stable and abs(p.value - 2.1) < 0.05 for p in b.points)
+    }
+    assert stable_here == {"trot", "bound"}
+    assert found <= stable_here | {"fore-hind-unlocked", "irregular"}, found
+    assert found & stable_here
+
+
+def test_the_cli_prints_branches_and_bifurcations(tmp_path) -> None:
+    r = CliRunner().invoke(
+        main,
+        [
+            "continue",
+            "--preset",
+            "camel",
+            "--from",
+            "1.2",
+            "--to",
+            "1.8",
+            "--json",
+            "--plot",
+            str(tmp_path / "b.png"),
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["param"] == "omega" and d["branches"]
+    for b in d["branches"]:
+        assert b["gait"] in gm.GAITS
+        for p in b["points"]:
+            assert {"omega", "period", "leading_multiplier", "stable", "amplitude", "load"} <= set(
+                p
+            )
+    for x in d["bifurcations"]:
+        assert x["type"] in BIFURCATIONS and "omega" in x and "branch" in x
+    assert (tmp_path / "b.png").stat().st_size > 10_000
+    pace = next(b for b in d["branches"] if b["gait"] == "pace")
+    assert all(p["stable"] for p in pace["points"])  # the camel paces here
+    ds = continuation("camel", lo=1.4, hi=1.6, gaits=("pace",)).to_xarray()
+    assert np.all(ds["stable"].values) and ds.attrs["branch_gaits"] == "pace"
+
+
+def test_bad_input_is_refused() -> None:
+    for args, fragment in [
+        (["--param", "n"], "error: --param = 'n'"),
+        (["--from", "2", "--to", "1"], "error: --to = 1.0: allowed"),
+        (["--step", "0"], "error: --step = 0.0: allowed"),
+    ]:
+        r = CliRunner().invoke(main, ["continue", *args])
+        assert r.exit_code == 2 and r.stderr.startswith(fragment), r.stderr
