@@ -40,7 +40,8 @@ def claim(data, cid):
 def test_report_files(report):
     out, data = report
     html = (out / "index.html").read_text()
-    assert html.count("data:image/png;base64,") == 8  # six footfalls, two sweeps, all embedded
+    # six footfalls, two sweeps, two bifurcation diagrams, all embedded
+    assert html.count("data:image/png;base64,") == 10
     assert 'src="figures/' not in html  # nothing loaded from disk or network
     md = (out / "report.md").read_text()
     assert "## Claim by claim" in md and "does not hold" in md
@@ -103,6 +104,7 @@ def test_full_report_claims(full_report):
         "hysteresis": "holds",
         "walk-diagonality": "holds",
         "resonance": "holds",
+        "transitions-at-stability-loss": "holds",
     }
     assert (out / "index.html").stat().st_size > 100_000
 
@@ -251,3 +253,20 @@ def test_report_wording_contents_and_spreads():
         "- [C](#c)",
         "",
     ]
+
+
+def test_the_report_explains_the_transitions_by_the_branches(report):
+    _, data = report
+    st = data["stability"]["presets"]
+    for preset, middle in (("horse", "trot"), ("camel", "pace")):
+        w = st[preset]["windows"]
+        assert w[middle] and w["bound"] and w["walk"]
+        # The middle gait and the bound are both stable somewhere: the loop.
+        (lo_m, hi_m), (lo_b, _) = max(w[middle], key=lambda x: x[1] - x[0]), w["bound"][0]
+        assert lo_b < hi_m
+        for t in st[preset]["transitions"]:
+            if t["from"] == middle and t["direction"] == "up":
+                assert t["omega_c"] == pytest.approx(hi_m) and t["mean"] > hi_m
+    claim = next(c for c in data["claims"] if c["id"] == "transitions-at-stability-loss")
+    assert claim["verdict"] in ("holds", "partly", "does not hold")
+    assert "predicted" in claim["measured"]

@@ -5,6 +5,7 @@ matplotlib is imported only when a plot is drawn.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -380,11 +381,15 @@ def hildebrand(ds: Any) -> Figure:
     return fig
 
 
-def bifurcation_diagram(cont: Any, *, title: str | None = None) -> Figure:
+def bifurcation_diagram(
+    cont: Any, *, title: str | None = None, transitions: Sequence[tuple[str, float, str, str]] = ()
+) -> Figure:
     """Parameter against the largest body mode's amplitude, one line per branch.
 
     Coloured by gait (the colours of every figure), stable solid, unstable
     dashed, bifurcation points marked (a pronk excites no mode: zero).
+    ``transitions`` ``(direction, omega, from, to)`` of sweeps are overlaid as
+    vertical lines (▲ up, ▼ down).
     """
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
@@ -406,6 +411,22 @@ def bifurcation_diagram(cont: Any, *, title: str | None = None) -> Figure:
                 v = bif[cont.param]
                 j = int(np.argmin(np.abs(x - v)))
                 ax.plot(v, y[j], markers[bif["type"]], color=color, mec="black", ms=6)
+    top = ax.get_ylim()[1]
+    for direction, w, a, b in transitions:
+        if w is None:
+            continue
+        ax.axvline(w, color="grey", lw=0.8, ls=":")
+        mark = "▲" if direction == "up" else "▼"
+        ax.text(
+            w,
+            top,
+            f"{mark} {a}→{b}",
+            rotation=90,
+            va="top",
+            ha="right",
+            fontsize=7,
+            color="dimgrey",
+        )
     from matplotlib.lines import Line2D
 
     handles = [

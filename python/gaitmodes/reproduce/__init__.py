@@ -18,7 +18,7 @@ from typing import Any
 from ..model import PRESETS, Params
 from .claims import CLAIMS, stage_claims
 from .render import _clean, render_html, render_markdown
-from .stages import CONFIGS, Plan, stage_gaits, stage_sensitivity, stage_sweeps
+from .stages import CONFIGS, Plan, stage_gaits, stage_sensitivity, stage_stability, stage_sweeps
 
 __all__ = ["CLAIMS", "CONFIGS", "Plan", "render_html", "render_markdown", "reproduce"]
 
@@ -46,7 +46,7 @@ def reproduce(
     out = Path(out)
     figdir = out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
-    stages = ["Fig. 1c–h", "Fig. 1i–j", "claims", "sensitivity", "report"]
+    stages = ["Fig. 1c–h", "Fig. 1i–j", "stability", "claims", "sensitivity", "report"]
     tick = _stage_bar(progress, stages)
     t0 = time.perf_counter()
     tick(0)
@@ -54,10 +54,12 @@ def reproduce(
     tick(1)
     sweeps = stage_sweeps(plan, figdir)
     tick(2)
-    claims = stage_claims(plan, gaits, sweeps)
+    stability = stage_stability(plan, figdir, sweeps)
     tick(3)
-    sens = stage_sensitivity(plan)
+    claims = stage_claims(plan, gaits, sweeps, stability)
     tick(4)
+    sens = stage_sensitivity(plan)
+    tick(5)
     data = {
         "title": "gaitmodes: the paper reproduced",
         "version": __version__,
@@ -66,6 +68,7 @@ def reproduce(
         "presets": {k: Params.preset(k).as_dict() for k in PRESETS},
         "fig1_gaits": gaits,
         "fig1_sweeps": sweeps,
+        "stability": stability,
         "claims": claims,
         "sensitivity": sens,
         "elapsed_s": None,
@@ -75,7 +78,7 @@ def reproduce(
     (out / "report.md").write_text(md)
     (out / "index.html").write_text(render_html(md, out))
     (out / "report.json").write_text(json.dumps(_clean(data), indent=1, allow_nan=False))
-    tick(5)
+    tick(6)
     return data
 
 

@@ -36,6 +36,7 @@ class Context:
     plan: Plan
     cases: dict[tuple[str, float], dict[str, Any]]
     sweeps: dict[str, Any]
+    stability: dict[str, Any] | None = None
 
     @property
     def n(self) -> int:
@@ -62,7 +63,12 @@ def claim(f: Claim) -> Claim:
     return f
 
 
-def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> list[dict[str, Any]]:
+def stage_claims(
+    plan: Plan,
+    gaits: dict[str, Any],
+    sweeps: dict[str, Any],
+    stability: dict[str, Any] | None = None,
+) -> list[dict[str, Any]]:
     """Every claim of MODEL.md: what the paper says, what was measured, whether it holds."""
     claims: list[dict[str, Any]] = []
 
@@ -82,7 +88,7 @@ def stage_claims(plan: Plan, gaits: dict[str, Any], sweeps: dict[str, Any]) -> l
             }
         )
 
-    ctx = Context(plan, {(c["preset"], c["omega"]): c for c in gaits["cases"]}, sweeps)
+    ctx = Context(plan, {(c["preset"], c["omega"]): c for c in gaits["cases"]}, sweeps, stability)
     for f in CLAIMS:
         f(ctx, add)
     return claims
@@ -361,4 +367,35 @@ def resonance(ctx: Context, add: Add) -> None:
         ", ".join(f"{k}: μ_{v}" for k, v in dominant.items()),
         n,
         all(dominant[k] == v for k, v in expect.items()),
+    )
+
+
+@claim
+def transitions_at_stability_loss(ctx: Context, add: Add) -> None:
+    """Each sweep transition comes where the gait it leaves loses its stability.
+
+    Within the delay of a slow passage through the bifurcation, which
+    stage_stability derives.
+    """
+    if ctx.stability is None:
+        return
+    rows = [(p, t) for p, d in ctx.stability["presets"].items() for t in d["transitions"]]
+    bad = [f"{p} {t['direction']} {t['from']}→{t['to']}" for p, t in rows if not t["explained"]]
+    add(
+        "transitions-at-stability-loss",
+        "each sweep transition falls where the gait it leaves loses stability, within the "
+        "delay the ramp explains",
+        "(not in the paper: why the gaits switch)",
+        "; ".join(
+            f"{p} {t['direction']} {t['from']}→{t['to']}: ω = {t['mean']:.3f} observed, "
+            + (
+                f"{t['predicted']:.3f} predicted (ω_c = {t['omega_c']:.3f} + delay {t['lag']:.3f})"
+                if t["predicted"] is not None
+                else "no stability loss of that branch nearby"
+            )
+            for p, t in rows
+        )
+        + (f"; not explained: {', '.join(bad)}" if bad else ""),
+        sum(int(d.get("n_sweeps", 0)) for d in ctx.sweeps["presets"].values()),
+        not bad or ("partly" if len(bad) < len(rows) else False),
     )

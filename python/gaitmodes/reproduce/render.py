@@ -222,6 +222,53 @@ def render_markdown(d: dict[str, Any]) -> str:
             ),
             "",
         ]
+    st = d.get("stability")
+    if st:
+        parts += [
+            "## Why the gaits switch: branches of periodic orbits",
+            "",
+            "Each gait's periodic orbit followed in ω (rk4, "
+            f"{st['steps']} steps a period; docs/stability.md): stable solid, unstable dashed, "
+            "bifurcations marked, the sweeps' mean transitions dotted (▲ up, ▼ down). A sweep "
+            "at rate r leaves a gait after its branch loses stability at ω_c, by the delay of a "
+            "slow passage, √(2 r ln(1/σ) / a) with a the slope of the growth rate "
+            "ln|λ|/T past ω_c, plus r·W/2 for the label window W.",
+            "",
+        ]
+        for preset, p in st["presets"].items():
+            parts += [f"### {preset}", "", f"![{preset}](figures/{p['figure'][0]})", ""]
+            parts += [
+                _table(
+                    ["gait", "stable for ω in"],
+                    [
+                        [g, ", ".join(f"[{a:.3f}, {b:.3f}]" for a, b in ws) or "never"]
+                        for g, ws in p["windows"].items()
+                    ],
+                ),
+                "",
+                _table(
+                    [
+                        "sweep",
+                        "ω observed",
+                        "ω_c (stability lost)",
+                        "delay",
+                        "ω predicted",
+                        "explained",
+                    ],
+                    [
+                        [
+                            f"{t['direction']} {t['from']} → {t['to']}",
+                            _num(t["mean"]),
+                            _num(t["omega_c"]),
+                            _num(t.get("lag")),
+                            _num(t["predicted"]),
+                            "yes" if t["explained"] else "no",
+                        ]
+                        for t in p["transitions"]
+                    ],
+                ),
+                "",
+            ]
     sens = d["sensitivity"]
     parts += [
         "## What the paper leaves open: time step, integrator, noise",

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections import Counter
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -350,3 +351,94 @@ def stage_sensitivity(plan: Plan) -> dict[str, Any]:
         "rows": rows,
         "sweeps": sweep_rows,
     }
+
+
+def _stable_windows(branch: Any) -> list[tuple[float, float]]:
+    """The runs of stable points of a branch, as parameter intervals (sorted)."""
+    out, run = [], []
+    for p in sorted(branch.points, key=lambda p: p.value):
+        if p.stable:
+            run.append(p.value)
+        elif run:
+            out.append((min(run), max(run)))
+            run = []
+    if run:
+        out.append((min(run), max(run)))
+    return out
+
+
+def _growth_slope(branch: Any, omega_c: float, direction: float) -> float | None:
+    """d(ln|λ_lead| / T)/dω just past ``omega_c`` in ``direction``.
+
+    How fast the perturbation's growth rate rises once the branch is unstable.
+    """
+    pts = [
+        (p.value - omega_c, math.log(abs(p.leading)) / p.period)
+        for p in branch.points
+        if 0 < (p.value - omega_c) * direction < 0.3
+    ]
+    if len(pts) < 2:
+        return None
+    x = np.array([a for a, _ in pts])
+    y = np.array([b for _, b in pts])
+    slope = float((x @ y) / (x @ x))  # through (ω_c, 0)
+    return abs(slope) if slope * direction > 0 else None
+
+
+def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[str, Any]:
+    """Branches, stability windows and bifurcations per preset; the sweep transitions against them.
+
+    A transition of a sweep at rate r should come after the branch it leaves
+    loses its stability at ω_c, by the delay of a slow passage: past ω_c the
+    perturbation grows at a rate a·|ω − ω_c| (a measured on the branch), so
+    from the noise floor δ₀ ≈ σ it needs ∫ a·r·t dt = ln(1/δ₀), i.e.
+    Δω = √(2 r ln(1/δ₀) / a); the windowed label adds r·W/2 (window W).
+    """
+    from ..continuation import continuation
+    from ..plot import bifurcation_diagram, save
+
+    steps = 200 if plan.quick else 400
+    out: dict[str, Any] = {"steps": steps, "presets": {}}
+    log_floor = math.log(1.0 / plan.sweep_sigma)
+    for preset in ("horse", "camel"):
+        c = continuation(preset, lo=0.3, hi=5.0, steps=steps, step=0.15 if plan.quick else 0.1)
+        sw = sweeps["presets"][preset]
+        marks = [(t["direction"], t["mean"], t["from"], t["to"]) for t in sw["transitions"]]
+        fig = bifurcation_diagram(
+            c, title=f"{preset}: branches of periodic orbits", transitions=marks
+        )
+        paths = save(fig, str(figdir / f"stability_{preset}"))
+        windows = {b.gait: _stable_windows(b) for b in c.branches}
+        rows = []
+        for t in sw["transitions"]:
+            branch = next((b for b in c.branches if b.gait == t["from"]), None)
+            up = t["direction"] == "up"
+            ends = [hi if up else lo for lo, hi in windows.get(t["from"], [])]
+            cand = [e for e in ends if (e <= t["mean"] + 0.05 if up else e >= t["mean"] - 0.05)]
+            row: dict[str, Any] = {**t, "omega_c": None, "predicted": None, "explained": False}
+            if branch is not None and cand and t["mean"] is not None:
+                omega_c = max(cand) if up else min(cand)
+                a = _growth_slope(branch, omega_c, 1.0 if up else -1.0)
+                lag = plan.sweep_rate * plan.sweep_width / 2
+                if a:
+                    lag += math.sqrt(2 * plan.sweep_rate * log_floor / a)
+                pred = omega_c + lag if up else omega_c - lag
+                row.update(
+                    omega_c=omega_c,
+                    slope=a,
+                    lag=lag,
+                    predicted=pred,
+                    explained=abs(t["mean"] - pred) <= max(lag, 0.05),
+                )
+            rows.append(row)
+        out["presets"][preset] = {
+            "figure": [Path(p).name for p in paths],
+            "windows": {g: [list(w) for w in ws] for g, ws in windows.items()},
+            "bifurcations": [
+                {k: v for k, v in x.items() if k != "period"}
+                | {"gait": c.branches[x["branch"]].gait}
+                for x in c.bifurcations
+            ],
+            "transitions": rows,
+        }
+    return out
