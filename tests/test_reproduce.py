@@ -262,7 +262,7 @@ def test_the_report_explains_the_transitions_by_the_branches(report):
         w = st[preset]["windows"]
         assert w[middle] and w["bound"] and w["walk"]
         # The middle gait and the bound are both stable somewhere: the loop.
-        (lo_m, hi_m), (lo_b, _) = max(w[middle], key=lambda x: x[1] - x[0]), w["bound"][0]
+        (_, hi_m), (lo_b, _) = max(w[middle], key=lambda x: x[1] - x[0]), w["bound"][0]
         assert lo_b < hi_m
         for t in st[preset]["transitions"]:
             if t["from"] == middle and t["direction"] == "up":
