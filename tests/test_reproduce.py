@@ -105,6 +105,9 @@ def test_full_report_claims(full_report):
         "walk-diagonality": "holds",
         "resonance": "holds",
         "transitions-at-stability-loss": "holds",
+        # Up, the sweep keeps the middle gait where the bound's load is lower;
+        # down, it takes the lower load: inside the loop it cannot hold both ways.
+        "lowest-load": "partly",
     }
     assert (out / "index.html").stat().st_size > 100_000
 
@@ -270,3 +273,24 @@ def test_the_report_explains_the_transitions_by_the_branches(report):
     claim = next(c for c in data["claims"] if c["id"] == "transitions-at-stability-loss")
     assert claim["verdict"] in ("holds", "partly", "does not hold")
     assert "predicted" in claim["measured"]
+
+
+def test_the_report_weighs_the_load_and_counts_the_basins(report):
+    _, data = report
+    for preset, d in data["stability"]["presets"].items():
+        for direction in ("up", "down"):
+            v = d["load"][direction]
+            assert 0 <= v["lowest_load"] <= v["windows_with_a_choice"]
+            assert len(v["not"]) == v["windows_with_a_choice"] - v["lowest_load"]
+        for row in d["basins"]["rows"]:
+            fr = row["fractions"]
+            assert sum(f["fraction"] for f in fr.values()) == pytest.approx(1.0)
+            for f in fr.values():
+                lo, hi = f["ci95"]
+                assert 0 <= lo <= f["fraction"] <= hi <= 1
+        # At ω = 1.4 the middle gait is the only stable one: every start ends in it.
+        at = next(r for r in d["basins"]["rows"] if r["omega"] == 1.4)
+        middle = {"horse": "trot", "camel": "pace"}[preset]
+        assert at["fractions"][middle]["fraction"] == 1.0
+    claim = next(c for c in data["claims"] if c["id"] == "lowest-load")
+    assert claim["verdict"] in ("holds", "partly", "does not hold")

@@ -399,3 +399,26 @@ def transitions_at_stability_loss(ctx: Context, add: Add) -> None:
         sum(int(d.get("n_sweeps", 0)) for d in ctx.sweeps["presets"].values()),
         not bad or ("partly" if len(bad) < len(rows) else False),
     )
+
+
+@claim
+def lowest_load(ctx: Context, add: Add) -> None:
+    """The paper's argument that the body selects the gait of least load, per sweep direction."""
+    if ctx.stability is None:
+        return
+    parts, total, good = [], 0, 0
+    for preset, d in ctx.stability["presets"].items():
+        for direction, v in d["load"].items():
+            n, k = v["windows_with_a_choice"], v["lowest_load"]
+            total, good = total + n, good + k
+            miss = sorted({round(m["omega"], 2) for m in v["not"]})
+            where = f" (not at ω ≈ {miss[0]:g}–{miss[-1]:g})" if miss else ""
+            parts.append(f"{preset} {direction}: lowest load in {k} of {n} windows{where}")
+    add(
+        "lowest-load",
+        "where two gaits are stable, the sweep settles into the one of lower leg load",
+        "the body selects an energy-efficient gait",
+        "; ".join(parts) + " (load: the time mean of Σ|r_i|²/2 over the orbit)",
+        sum(int(d.get("n_sweeps", 0)) for d in ctx.sweeps["presets"].values()),
+        True if good == total else ("partly" if good else False),
+    )

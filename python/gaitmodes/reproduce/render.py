@@ -269,6 +269,54 @@ def render_markdown(d: dict[str, Any]) -> str:
                 ),
                 "",
             ]
+    if st:
+        parts += [
+            "## Load and basins",
+            "",
+            "Where two or more gaits are stable at the same ω, the paper's argument says the "
+            "body takes the one of least leg load (the time mean of Σ|r_i|²/2 over the orbit). "
+            "Each window of the shown sweep, per direction: is its gait the stable one of lowest "
+            "load? And from random starts (deterministic, rk4 or the report's method), the "
+            "fraction that ends in each gait, with Wilson 95 % intervals.",
+            "",
+        ]
+        for preset, p in st["presets"].items():
+            rows = [
+                [
+                    direction,
+                    v["windows_with_a_choice"],
+                    v["lowest_load"],
+                    ", ".join(
+                        f"{m['omega']:.2f} ({m['gait']}, not {m['lowest']})" for m in v["not"][:6]
+                    )
+                    + (" …" if len(v["not"]) > 6 else ""),
+                ]
+                for direction, v in p["load"].items()
+            ]
+            parts += [
+                f"### {preset}",
+                "",
+                _table(["direction", "windows with a choice", "lowest load", "where not"], rows),
+                "",
+            ]
+            b = p["basins"]
+            gaits = sorted({g for r in b["rows"] for g in r["fractions"]})
+
+            def cell(r: dict[str, Any], g: str) -> str:
+                if g not in r["fractions"]:
+                    return "—"
+                f = r["fractions"][g]
+                return f"{f['fraction']:.2f} [{f['ci95'][0]:.2f}, {f['ci95'][1]:.2f}]"
+
+            parts += [
+                f"Basins: {b['n']} random starts per ω, t_end = {b['t_end']:g}.",
+                "",
+                _table(
+                    ["ω", *gaits],
+                    [[f"{r['omega']:g}"] + [cell(r, g) for g in gaits] for r in b["rows"]],
+                ),
+                "",
+            ]
     sens = d["sensitivity"]
     parts += [
         "## What the paper leaves open: time step, integrator, noise",

@@ -434,6 +434,8 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
         out["presets"][preset] = {
             "figure": [Path(p).name for p in paths],
             "windows": {g: [list(w) for w in ws] for g, ws in windows.items()},
+            "load": load_comparison(c, sw["labels_shown"]),
+            "basins": basins(plan, preset),
             "bifurcations": [
                 {k: v for k, v in x.items() if k != "period"}
                 | {"gait": c.branches[x["branch"]].gait}
@@ -441,4 +443,71 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
             ],
             "transitions": rows,
         }
+    return out
+
+
+def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """The Wilson score interval of a fraction k/n (95 % by default)."""
+    if n == 0:
+        return (math.nan, math.nan)
+    p = k / n
+    den = 1 + z * z / n
+    mid = (p + z * z / (2 * n)) / den
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
+    return (max(0.0, mid - half), min(1.0, mid + half))
+
+
+def basins(plan: Plan, preset: str) -> dict[str, Any]:
+    """The fraction of random starts that end in each gait against ω, with Wilson 95 % intervals."""
+    omegas = [round(float(w), 2) for w in np.arange(0.4, 3.21, 0.2)]
+    n = 16 if plan.quick else 64
+    cases = [(Params.preset(preset), w) for w in omegas]
+    ens, groups = _grid(plan, cases, n, t_end=plan.scan_t_end)
+    rows = []
+    for w, g in zip(omegas, groups, strict=True):
+        c = Counter(str(ens.labels[j]) for j in g)
+        rows.append(
+            {
+                "omega": w,
+                "n": len(g),
+                "fractions": {
+                    gait: {"fraction": k / len(g), "ci95": list(_wilson(k, len(g)))}
+                    for gait, k in c.most_common()
+                },
+            }
+        )
+    return {"n": n, "t_end": plan.scan_t_end, "rows": rows}
+
+
+def _nearest(branch: Any, omega: float, tol: float = 0.05) -> Any:
+    best = min(branch.points, key=lambda p: abs(p.value - omega))
+    return best if abs(best.value - omega) <= tol else None
+
+
+def load_comparison(cont: Any, windows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Whether each window of a sweep settled into the stable gait of lowest load at its ω.
+
+    Counted per direction over the windows where two or more gaits are
+    stable (where the body has a choice); the ω where it is not, listed.
+    """
+    out: dict[str, Any] = {}
+    for direction in ("up", "down"):
+        choice, lowest, misses = 0, 0, []
+        for win in windows:
+            if win["direction"] != direction:
+                continue
+            stable = {}
+            for b in cont.branches:
+                p = _nearest(b, win["omega"])
+                if p is not None and p.stable:
+                    stable[b.gait] = p.load
+            if len(stable) < 2 or win["gait"] not in stable:
+                continue
+            choice += 1
+            best = min(stable, key=lambda g: stable[g])
+            if best == win["gait"]:
+                lowest += 1
+            else:
+                misses.append({"omega": win["omega"], "gait": win["gait"], "lowest": best})
+        out[direction] = {"windows_with_a_choice": choice, "lowest_load": lowest, "not": misses}
     return out
