@@ -279,3 +279,37 @@ def test_the_cli_prints_an_orbit_and_exits_by_the_brief() -> None:
 def test_no_orbit_raises_a_convergence_error() -> None:
     with pytest.raises(ConvergenceError, match="the legs stop"):
         orbit("horse", 0.2)
+
+
+def test_the_lasting_state_near_2_2_is_quasi_periodic() -> None:
+    # The fore pair in phase, the hind pair alternating, each at its own
+    # frequency: a 2-torus. Evidence: a rotation number of the hind legs
+    # against the fore legs of about 0.766 (no small-denominator ratio), the
+    # section θ_LF ≡ 0 met at ever new values of the LH−LF offset (no cycle),
+    # and the forelegs locked together throughout.
+    ens = gm.ensemble("horse", 2.2, n=16, t_end=2000, window=200, method="rk4", seed=3)
+    j = list(ens.labels).index("fore-hind-unlocked")
+    sim = gm.simulate(
+        "horse",
+        2.2,
+        t_end=6000,
+        dt=0.01,
+        method="rk4",
+        init=ens.raw["state"][j],
+        record="all",
+        record_every=2,
+        window=5000,
+    )
+    th = sim.theta_unwrapped
+    d = th[-1] - th[len(th) // 6]
+    rho = d[2] / d[0]
+    assert 0.76 < rho < 0.772 and abs(d[1] / d[0] - 1) < 1e-4 and abs(d[3] / d[2] - 1) < 1e-4
+    lf = np.floor(th[:, 0] / (2 * np.pi))
+    at = np.flatnonzero(lf[1:] > lf[:-1])[200:]
+    offset = np.mod(th[at, 2] - th[at, 0], 2 * np.pi) / (2 * np.pi)
+    assert len(np.unique(np.round(offset, 3))) > 0.3 * len(offset)  # no cycle: a curve
+    fore = np.mod(th[at, 1] - th[at, 0] + np.pi, 2 * np.pi) - np.pi
+    assert np.abs(fore).max() < 0.1  # the forelegs stay together
+    assert sim.gait.gait == "fore-hind-unlocked"
+    # It is none of the branches of winding (1, 1, 1, 1): they give 1.
+    assert abs(rho - 1) > 0.2
