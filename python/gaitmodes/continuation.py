@@ -137,6 +137,8 @@ class _Family:
 
     def __init__(self, p: Params, omega: float, param: str, method: str, steps: int) -> None:
         self.p, self.omega, self.param, self.method, self.steps = p, omega, param, method, steps
+        self.last: tuple[np.ndarray, dict[str, np.ndarray]] | None = None
+        """The last flow with its variations and samples, and the x it was at."""
 
     def model(self, value: float) -> _Model:
         if self.param == "omega":
@@ -150,12 +152,14 @@ class _Family:
         """The orbit equations at ``x = (y[1:], T, value)`` and their Jacobian (10 × 11)."""
         y = np.r_[0.0, x[:9]]
         m = self.model(x[10])
-        f = m.flow(y, x[9])
+        period = x[9]
+        f = m.flow(y, period, sample=True)
+        self.last = (x.copy(), f)
         r = f["end"] - y - lift
         if not variations:
             return r, None
         eps = 1e-7 * max(1.0, abs(x[10]))
-        g = self.model(x[10] + eps).flow(y, x[9])["end"] - y - lift
+        g = self.model(x[10] + eps).flow(y, period)["end"] - y - lift
         jac = np.column_stack([(f["monodromy"] - np.eye(10))[:, 1:], f["d_period"], (g - r) / eps])
         return r, jac
 
@@ -191,7 +195,7 @@ def _correct(
             x = x + np.linalg.solve(big, rhs)
         except np.linalg.LinAlgError:
             return None
-        if not (x[9] > 0 and np.all(np.isfinite(x))):
+        if not (1e-3 < x[9] < 1e6 and np.all(np.isfinite(x))):
             return None
     return None
 
@@ -199,15 +203,21 @@ def _correct(
 def _point(fam: _Family, x: np.ndarray, lift: np.ndarray) -> Point:
     m = fam.model(x[10])
     y = np.r_[0.0, x[:9]]
-    f = m.flow(y, x[9], sample=True)
+    # The corrector's last flow was at this very point: its monodromy and
+    # samples are the point's.
+    if fam.last is not None and np.array_equal(fam.last[0], x):
+        f = fam.last[1]
+    else:
+        f = m.flow(y, x[9], sample=True)
     mult = np.linalg.eigvals(f["monodromy"])
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
     trivial = int(np.argmin(np.abs(mult - 1.0)))
-    lags, _, amp, load = _measures(m.p, f["samples"], x[9], np.rint(lift[:4] / (2 * np.pi)))
+    period = float(x[9])
+    lags, _, amp, load = _measures(m.p, f["samples"], period, np.rint(lift[:4] / (2 * np.pi)))
     from .gait import classify
 
     gait, _ = classify(lags)
-    return Point(float(x[10]), float(x[9]), mult, trivial, amp, load, gait, y)
+    return Point(float(x[10]), period, mult, trivial, amp, load, gait, y)
 
 
 def _crossing_type(fam: _Family, x: np.ndarray, a: Point, b: Point, lift: np.ndarray) -> str:
@@ -220,8 +230,9 @@ def _crossing_type(fam: _Family, x: np.ndarray, a: Point, b: Point, lift: np.nda
     # Through +1: does the crossing eigenvector keep the orbit's symmetries?
     m = fam.model(x[10])
     y = np.r_[0.0, x[:9]]
-    f = m.flow(y, x[9], sample=True)
-    for s in _symmetries(m, y, f["samples"], x[9], f["monodromy"]):
+    period = float(x[9])
+    f = m.flow(y, period, sample=True)
+    for s in _symmetries(m, y, f["samples"], period, f["monodromy"]):
         if any(abs(w - z) < 1e-3 for w in s.breaks) and not any(abs(w - z) < 1e-3 for w in s.keeps):
             return "branch-point"
     return "fold"
@@ -249,6 +260,7 @@ def _follow(
     points = [_point(fam, x, lift)]
     h, h_min, h_max = step, step / 64, step * 8
     period0 = start.period
+    visited = [x.copy()]
     reason = f"reached the end of the range ({lo:g}, {hi:g})"
     while len(points) < max_points:
         got = _correct(fam, x + h * t, t, x + h * t, lift)
@@ -268,12 +280,20 @@ def _follow(
             )
         if a.stable != p.stable:
             kind = _crossing_type(fam, x_new, a, p, lift)
-            value = _bisect_stability(fam, x, t, h, lift, a.stable)
+            value, bracket = _bisect_stability(fam, x, t, h, lift, a.stable)
             bifurcations.append(
                 {"type": kind, fam.param: value, "branch": branch_id, "period": p.period}
             )
+            points += bracket
         points.append(p)
         x, t = x_new, t_new
+        visited.append(x.copy())
+        # Back where the branch has been (a closed loop of orbits): stop.
+        if len(visited) > 10:
+            old = np.array(visited[:-10])
+            if np.min(np.linalg.norm(old - x, axis=1)) < 0.5 * h:
+                reason = "the branch closes on itself (a loop of orbits)"
+                break
         if p.period > 20 * period0:
             reason = f"the period grows without bound ({p.period:.3g}, from {period0:.3g})"
             break
@@ -291,10 +311,16 @@ def _follow(
 
 def _bisect_stability(
     fam: _Family, x: np.ndarray, t: np.ndarray, h: float, lift: np.ndarray, stable_at_a: bool
-) -> float:
-    """The parameter where stability changes between ``x`` and ``x + h·t``, by bisection."""
+) -> tuple[float, list[Point]]:
+    """Where stability changes between ``x`` and ``x + h·t``, by bisection.
+
+    Returns the parameter and the two points that bracket it closest (one
+    on each side; none where a correction failed), which join the branch so
+    that its stability windows end where the stability changes.
+    """
     a, b = 0.0, h
     value = float((x + h * t)[10])
+    near: dict[bool, Point] = {}
     for _ in range(30):
         mid = (a + b) / 2
         got = _correct(fam, x + mid * t, t, x + mid * t, lift)
@@ -302,13 +328,14 @@ def _bisect_stability(
             break
         p = _point(fam, got[0], lift)
         value = p.value
+        near[p.stable] = p
         if p.stable == stable_at_a:
             a = mid
         else:
             b = mid
         if b - a < 1e-7:
             break
-    return value
+    return value, [near[k] for k in (stable_at_a, not stable_at_a) if k in near]
 
 
 STARTS = {"walk": 0.7, "trot": 1.5, "pace": 1.5, "bound": 3.0, "pronk": 1.5}
@@ -372,16 +399,22 @@ def continuation(
             return None
         return o if o.gait == g else None
 
-    def follow(k: int, g: str, o: Orbit) -> tuple[Branch, list[dict[str, Any]]]:
-        p = o.params
-        fam = _Family(p, o.omega, param, method, int(steps))
+    def follow(task: tuple[int, Orbit, float]) -> tuple[list[Point], list[dict[str, Any]]]:
+        k, o, direction = task
+        fam = _Family(o.params, o.omega, param, method, int(steps))
         bif: list[dict[str, Any]] = []
-        up = _follow(fam, o, lo, hi, +1.0, step, max_points, bif, k)
-        down = _follow(fam, o, lo, hi, -1.0, step, max_points, bif, k)
-        return Branch(g, param, down[::-1] + up[1:]), bif
+        return _follow(fam, o, lo, hi, direction, step, max_points, bif, k), bif
 
     with ThreadPoolExecutor(threads) as pool:
         starts = list(pool.map(found, gaits))
         todo = [(g, o) for g, o in zip(gaits, starts, strict=True) if o is not None]
-        done = list(pool.map(lambda a: follow(a[0], *a[1]), enumerate(todo)))
-    return Continuation(param, [b for b, _ in done], [x for _, bif in done for x in bif])
+        # Each branch's two directions are tasks of their own.
+        tasks = [(k, o, d) for k, (_, o) in enumerate(todo) for d in (+1.0, -1.0)]
+        done = list(pool.map(follow, tasks))
+    branches: list[Branch] = []
+    bifurcations: list[dict[str, Any]] = []
+    for k, (g, _) in enumerate(todo):
+        (up, b_up), (down, b_down) = done[2 * k], done[2 * k + 1]
+        branches.append(Branch(g, param, down[::-1] + up[1:]))
+        bifurcations += b_up + b_down
+    return Continuation(param, branches, bifurcations)
