@@ -103,3 +103,15 @@ def test_bad_input_is_refused() -> None:
     ]:
         r = CliRunner().invoke(main, ["continue", *args])
         assert r.exit_code == 2 and r.stderr.startswith(fragment), r.stderr
+
+
+def test_a_model_parameter_is_continued_within_its_allowed_range() -> None:
+    # γ_P down to (almost) 0: the branch stops at the end of the range or
+    # where γ_P would leave [0, ∞), never with a refusal from the model.
+    c = continuation("horse", param="gamma_P", lo=0.05, hi=3.0, gaits=("trot",), omega=1.5)
+    (trot,) = c.branches
+    at = min(trot.points, key=lambda p: abs(p.value - 2.0))
+    assert abs(at.value - 2.0) < 0.2 and at.stable  # the horse's own trot
+    assert all(p.value >= 0 for p in trot.points)
+    ends = [b for b in c.bifurcations if b["type"] == "end"]
+    assert len(ends) == 2 and all("reason" in b for b in ends)

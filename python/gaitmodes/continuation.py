@@ -24,14 +24,24 @@ points the code locates, by bisection along the arclength:
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .checks import count, real, refuse
-from .model import MODES, Params, as_params
-from .orbit import GUESSES, ConvergenceError, Orbit, _measures, _Model, _symmetries, orbit
+from .model import MODES, ConfigError, Params, as_params
+from .orbit import (
+    GUESSES,
+    MAX_STEPS,
+    ConvergenceError,
+    Orbit,
+    _measures,
+    _Model,
+    _symmetries,
+    orbit,
+)
 
 __all__ = ["BIFURCATIONS", "Branch", "Continuation", "continuation"]
 
@@ -140,8 +150,18 @@ class _Family:
         self.last: tuple[np.ndarray, dict[str, np.ndarray]] | None = None
         """The last flow with its variations and samples, and the x it was at."""
 
+    def valid(self, value: float) -> bool:
+        """Whether the parameter may take ``value`` (the model's own checks)."""
+        try:
+            self.model(value)
+        except ConfigError:
+            return False
+        return True
+
     def model(self, value: float) -> _Model:
         if self.param == "omega":
+            if not (math.isfinite(value) and value > 0):
+                raise ConfigError(f"omega = {value}: allowed > 0")
             return _Model(self.p, value, self.method, self.steps)
         q = Params(**{**self.p.model_dump(), self.param: value})
         return _Model(q, self.omega, self.method, self.steps)
@@ -173,6 +193,15 @@ def _tangent(jac: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
 
 
 def _correct(
+    fam: _Family, guess: np.ndarray, t: np.ndarray, anchor: np.ndarray, lift: np.ndarray
+) -> tuple[np.ndarray, int, np.ndarray] | None:
+    try:
+        return _newton(fam, guess, t, anchor, lift)
+    except ConfigError:  # a Newton iterate outside the parameter's range
+        return None
+
+
+def _newton(
     fam: _Family, guess: np.ndarray, t: np.ndarray, anchor: np.ndarray, lift: np.ndarray
 ) -> tuple[np.ndarray, int, np.ndarray] | None:
     """Newton on the orbit equations plus ``t · (x − anchor) = 0``.
@@ -263,7 +292,14 @@ def _follow(
     visited = [x.copy()]
     reason = f"reached the end of the range ({lo:g}, {hi:g})"
     while len(points) < max_points:
-        got = _correct(fam, x + h * t, t, x + h * t, lift)
+        guess = x + h * t
+        if not fam.valid(guess[10]):
+            if h / 2 < h_min:
+                reason = f"{fam.param} leaves its allowed range (at {guess[10]:.4g})"
+                break
+            h /= 2
+            continue
+        got = _correct(fam, guess, t, guess, lift)
         if got is None:
             if h / 2 < h_min:
                 reason = "Newton's iteration fails at the smallest step"
@@ -374,7 +410,7 @@ def continuation(
     hi = real("hi", hi, low=lo, low_open=True, high=1e3)
     step = real("step", step, low=0.0, low_open=True, high=10.0)
     max_points = count("max_points", max_points, low=2, high=100_000)
-    steps = count("steps", steps, low=8, high=10**6)
+    steps = count("steps", steps, low=8, high=MAX_STEPS)
     threads = count("threads", threads, low=1, high=64)
     if start is not None:
         start = real("start", start, low=lo, high=hi)

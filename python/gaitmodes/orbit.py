@@ -62,6 +62,11 @@ __all__ = [
 
 ORBIT_METHODS = ("rk4", "heun", "euler")
 """The methods an orbit is computed with (deterministic), the default first."""
+MAX_STEPS = 100_000
+"""The most steps per period: one flow with its variations then takes about 0.2 s
+(an engine call is not interrupted inside; Ctrl-C stops between calls)."""
+MAX_SECTION_TIME = 2000.0
+"""How long the search for the section waits for the front left leg to come round."""
 LAG_SNAP = 1e-5
 """Lags within this of 1 are reported as 0 (the precision of the interpolated crossings)."""
 DEFAULT_STEPS = 1000
@@ -458,7 +463,7 @@ def orbit(
     if gait is not None and gait not in GUESSES:
         raise refuse("gait", gait, ", ".join(map(repr, GUESSES)))
     omega = real("omega", omega, low=0.0, low_open=True, high=1e3)
-    steps = count("steps", steps, low=4, high=10**7)
+    steps = count("steps", steps, low=4, high=MAX_STEPS)
     seed = count("seed", seed, low=0, high=2**64 - 1, high_text="2**64 - 1")
     settle = real("settle", settle, low=0.0, low_open=True, high=1e7)
     tol = real("tol", tol, low=0.0, low_open=True, high=1.0)
@@ -475,7 +480,7 @@ def orbit(
             raise refuse("init", init, "10 finite values (4 phases, 3 modes, 3 velocities)")
     else:
         y = _start(m, gait, int(seed), float(settle))
-    stride_max = 50.0 * 2 * np.pi / omega
+    stride_max = min(50.0 * 2 * np.pi / omega, MAX_SECTION_TIME)
     first = m.section(y, stride_max)
     if first is None:
         raise ConvergenceError(
