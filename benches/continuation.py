@@ -13,6 +13,8 @@ import statistics
 import time
 from pathlib import Path
 
+from tables import append
+
 import gaitmodes as gm
 
 
@@ -42,9 +44,7 @@ def main() -> None:
         bifs = sum(1 for x in c.bifurcations if x["type"] != "end")
         lines.append(f"| {preset} | {statistics.median(times):.1f} | {points} | {bifs} |")
         print(lines[-1], flush=True)
-    if a.write:
-        with a.write.open("a") as f:
-            f.write("\n".join(lines) + "\n")
+    append(a.write, lines)
 
 
 if __name__ == "__main__":

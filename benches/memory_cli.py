@@ -17,6 +17,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+from tables import append
+
 EXE = Path(sys.executable).parent / "gaitmodes"
 CASES = [(100_000, 1000.0, 400), (1_000_000, 100.0, 1000)]
 
@@ -61,9 +63,7 @@ def main() -> None:
         mb, s = peak_mb(n, t_end)
         lines.append(f"| {n:,} | {t_end:g} | {mb:.0f} | ≤ {goal} | {s:.0f} |")
         print(lines[-1], flush=True)
-    if a.write:
-        with a.write.open("a") as f:
-            f.write("\n".join(lines) + "\n")
+    append(a.write, lines)
 
 
 if __name__ == "__main__":

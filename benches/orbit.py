@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 from scipy.integrate import solve_ivp
+from tables import append
 
 import gaitmodes as gm
 
@@ -123,9 +124,7 @@ def main() -> None:
             f"{theirs / ours:.0f}× | {got[2]} | {d_period:.1e} | {d_lead:.1e} |"
         )
         print(lines[-1], flush=True)
-    if a.write:
-        with a.write.open("a") as f:
-            f.write("\n".join(lines) + "\n")
+    append(a.write, lines)
 
 
 if __name__ == "__main__":

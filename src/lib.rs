@@ -376,6 +376,20 @@ fn state_of(y: &PyReadonlyArray1<f64>) -> PyResult<[f64; DIM]> {
     Ok(std::array::from_fn(|i| y[i]))
 }
 
+/// The parameters, the state and the method of an orbit call, checked.
+fn orbit_inputs(
+    params: &PyReadonlyArray2<f64>,
+    n: &PyReadonlyArray3<f64>,
+    y0: &PyReadonlyArray1<f64>,
+    method: &str,
+) -> PyResult<(Params, [f64; DIM], Method)> {
+    Ok((
+        one_params(params, n)?,
+        state_of(y0)?,
+        Method::parse(method).map_err(value_error)?,
+    ))
+}
+
 /// The flow of one deterministic trajectory over `period` in `steps` steps,
 /// with its variational equations; see `gaitmodes/_engine.pyi`.
 #[pyfunction]
@@ -393,9 +407,7 @@ fn orbit_flow<'py>(
     variations: bool,
     sample: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let p = one_params(&params, &n)?;
-    let y = state_of(&y0)?;
-    let m = Method::parse(method).map_err(value_error)?;
+    let (p, y, m) = orbit_inputs(&params, &n, &y0, method)?;
     let f = py
         .detach(|| orbit::flow(&p, omega, &y, period, steps, m, variations, sample))
         .map_err(orbit_error)?;
@@ -430,9 +442,7 @@ fn orbit_section<'py>(
     max_time: f64,
     method: &str,
 ) -> PyResult<Option<(Bound<'py, numpy::PyArray1<f64>>, f64)>> {
-    let p = one_params(&params, &n)?;
-    let y = state_of(&y0)?;
-    let m = Method::parse(method).map_err(value_error)?;
+    let (p, y, m) = orbit_inputs(&params, &n, &y0, method)?;
     let r = py
         .detach(|| orbit::to_section(&p, omega, &y, dt, m, max_time))
         .map_err(orbit_error)?;

@@ -115,3 +115,24 @@ def test_a_model_parameter_is_continued_within_its_allowed_range() -> None:
     assert all(p.value >= 0 for p in trot.points)
     ends = [b for b in c.bifurcations if b["type"] == "end"]
     assert len(ends) == 2 and all("reason" in b for b in ends)
+
+
+@pytest.mark.subprocess
+def test_ctrl_c_stops_a_continuation_within_a_second() -> None:
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    exe = Path(sys.executable).parent / "gaitmodes"
+    p = subprocess.Popen(
+        [exe, "continue", "--preset", "horse"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    time.sleep(2.5)  # the branches are being followed on two threads
+    t0 = time.perf_counter()
+    p.send_signal(signal.SIGINT)
+    out, err = p.communicate(timeout=30)
+    assert p.returncode == 130 and time.perf_counter() - t0 < 1.0
+    # click ends the line the terminal echoed ^C on, then the one line.
+    assert out == b"" and err.decode().strip() == "interrupted"

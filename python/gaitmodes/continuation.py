@@ -25,12 +25,14 @@ points the code locates, by bisection along the arclength:
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from .checks import count, real, refuse
+from .gait import classify
 from .model import MODES, ConfigError, Params, as_params
 from .orbit import (
     GUESSES,
@@ -45,6 +47,8 @@ from .orbit import (
 
 __all__ = ["BIFURCATIONS", "Branch", "Continuation", "continuation"]
 
+STOP = threading.Event()
+"""Set on Ctrl-C: the branches being followed on other threads stop at their next point."""
 BIFURCATIONS = ("fold", "period-doubling", "torus", "branch-point", "end")
 """The bifurcation types a continuation reports."""
 PARAMS = ("omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B")
@@ -243,8 +247,6 @@ def _point(fam: _Family, x: np.ndarray, lift: np.ndarray) -> Point:
     trivial = int(np.argmin(np.abs(mult - 1.0)))
     period = float(x[9])
     lags, _, amp, load = _measures(m.p, f["samples"], period, np.rint(lift[:4] / (2 * np.pi)))
-    from .gait import classify
-
     gait, _ = classify(lags)
     return Point(float(x[10]), period, mult, trivial, amp, load, gait, y)
 
@@ -292,6 +294,8 @@ def _follow(
     visited = [x.copy()]
     reason = f"reached the end of the range ({lo:g}, {hi:g})"
     while len(points) < max_points:
+        if STOP.is_set():
+            raise KeyboardInterrupt
         guess = x + h * t
         if not fam.valid(guess[10]):
             if h / 2 < h_min:
@@ -441,12 +445,21 @@ def continuation(
         bif: list[dict[str, Any]] = []
         return _follow(fam, o, lo, hi, direction, step, max_points, bif, k), bif
 
-    with ThreadPoolExecutor(threads) as pool:
+    pool = ThreadPoolExecutor(threads)
+    try:
         starts = list(pool.map(found, gaits))
         todo = [(g, o) for g, o in zip(gaits, starts, strict=True) if o is not None]
         # Each branch's two directions are tasks of their own.
         tasks = [(k, o, d) for k, (_, o) in enumerate(todo) for d in (+1.0, -1.0)]
         done = list(pool.map(follow, tasks))
+    except KeyboardInterrupt:
+        # Ctrl-C: every branch in flight stops at its next point.
+        STOP.set()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        pool.shutdown()
+        STOP.clear()
     branches: list[Branch] = []
     bifurcations: list[dict[str, Any]] = []
     for k, (g, _) in enumerate(todo):

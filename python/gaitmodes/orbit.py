@@ -264,33 +264,37 @@ class _Model:
     def flow(
         self, y: np.ndarray, period: float, steps: int | None = None, sample: bool = False
     ) -> dict[str, np.ndarray]:
-        try:
-            return _engine.orbit_flow(
-                self.table,
-                self.coupling,
-                self.omega,
-                np.ascontiguousarray(y, dtype=float),
-                float(period),
-                self.steps if steps is None else steps,
-                method=self.method,
-                sample=sample,
-            )
-        except ArithmeticError as exc:
-            raise ConvergenceError(f"no periodic orbit: {exc}") from None
+        return _no_orbit_if_nonfinite(
+            _engine.orbit_flow,
+            self.table,
+            self.coupling,
+            self.omega,
+            np.ascontiguousarray(y, dtype=float),
+            float(period),
+            self.steps if steps is None else steps,
+            method=self.method,
+            sample=sample,
+        )
 
     def section(self, y: np.ndarray, max_time: float) -> tuple[np.ndarray, float] | None:
-        try:
-            return _engine.orbit_section(
-                self.table,
-                self.coupling,
-                self.omega,
-                np.ascontiguousarray(y, dtype=float),
-                0.01,
-                max_time,
-                method="rk4",
-            )
-        except ArithmeticError as exc:
-            raise ConvergenceError(f"no periodic orbit: {exc}") from None
+        return _no_orbit_if_nonfinite(
+            _engine.orbit_section,
+            self.table,
+            self.coupling,
+            self.omega,
+            np.ascontiguousarray(y, dtype=float),
+            0.01,
+            max_time,
+            method="rk4",
+        )
+
+
+def _no_orbit_if_nonfinite(call: Any, *args: Any, **kwargs: Any) -> Any:
+    """An engine orbit call, its non-finite state (ArithmeticError) a ConvergenceError."""
+    try:
+        return call(*args, **kwargs)
+    except ArithmeticError as exc:
+        raise ConvergenceError(f"no periodic orbit: {exc}") from None
 
 
 def _swap_matrix(p: Params, perm: tuple[int, ...]) -> np.ndarray | None:
@@ -410,9 +414,9 @@ def _symmetries(
 def _start(m: _Model, gait: str | None, seed: int, settle: float) -> np.ndarray:
     """A starting state: the gait's symmetric guess, or a settled random start."""
     if gait is not None:
-        y = np.zeros(10)
-        y[:4] = [-2 * np.pi * lag for lag in GUESSES[gait]]
-        return y % (2 * np.pi) * (np.arange(10) < 4) + y * (np.arange(10) >= 4)
+        y = np.zeros(10)  # the body at rest
+        y[:4] = np.mod(-2 * np.pi * np.array(GUESSES[gait]), 2 * np.pi)
+        return y
     from .simulate import simulate
 
     sim = simulate(

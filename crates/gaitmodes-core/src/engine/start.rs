@@ -73,7 +73,10 @@ pub(super) fn check_start(
     let rows: Vec<Carry> = carried
         .rows
         .outer_iter()
-        .map(|r| Carry::from_row(&r.to_vec()))
+        .map(|r| match r.as_slice() {
+            Some(row) => Carry::from_row(row),
+            None => Carry::from_row(&r.to_vec()),
+        })
         .collect::<Result<_, _>>()?;
     if let Some(s) = goes_on {
         for rings in [carried.touchdown, carried.liftoff] {
