@@ -24,7 +24,7 @@ def stable_span(branch) -> tuple[float, float]:
 
 
 def test_the_horses_branches_and_where_they_are_stable(horse) -> None:
-    by = {b.gait: b for b in horse.branches}
+    by = {b.gait: b for b in horse.branches if b.parent is None}
     assert set(by) == {"trot", "pace", "bound"}
     lo, hi = stable_span(by["trot"])
     assert 1.1 < lo < 1.3 and 2.2 < hi < 2.5  # trot, the horse's middle gait
@@ -39,7 +39,7 @@ def test_the_horses_branches_and_where_they_are_stable(horse) -> None:
 
 
 def test_the_branch_is_the_orbits_found_one_by_one(horse) -> None:
-    trot = next(b for b in horse.branches if b.gait == "trot")
+    trot = next(b for b in horse.branches if b.gait == "trot" and b.parent is None)
     for p in trot.points[:: max(1, len(trot.points) // 4)]:
         o = gm.orbit("horse", p.value, init=p.state, steps=400)
         assert o.period == pytest.approx(p.period, rel=1e-8)
@@ -54,7 +54,7 @@ def test_simulation_settles_only_on_stable_branches(horse) -> None:
     stable_here = {
         b.gait
         for b in horse.branches
-        if any(p.stable and abs(p.value - 2.1) < 0.05 for p in b.points)
+        if b.parent is None and any(p.stable and abs(p.value - 2.1) < 0.05 for p in b.points)
     }
     assert stable_here == {"trot", "bound"}
     assert found <= stable_here | {"fore-hind-unlocked", "irregular"}, found
@@ -109,11 +109,12 @@ def test_a_model_parameter_is_continued_within_its_allowed_range() -> None:
     # γ_P down to (almost) 0: the branch stops at the end of the range or
     # where γ_P would leave [0, ∞), never with a refusal from the model.
     c = continuation("horse", param="gamma_P", lo=0.05, hi=3.0, gaits=("trot",), omega=1.5)
-    (trot,) = c.branches
+    trot = c.branches[0]
+    assert [b.parent for b in c.branches[1:]] == [0] * (len(c.branches) - 1)
     at = min(trot.points, key=lambda p: abs(p.value - 2.0))
     assert abs(at.value - 2.0) < 0.2 and at.stable  # the horse's own trot
-    assert all(p.value >= 0 for p in trot.points)
-    ends = [b for b in c.bifurcations if b["type"] == "end"]
+    assert all(p.value >= 0 for b in c.branches for p in b.points)
+    ends = [b for b in c.bifurcations if b["type"] == "end" and b["branch"] == 0]
     assert len(ends) == 2 and all("reason" in b for b in ends)
 
 
@@ -136,3 +137,45 @@ def test_ctrl_c_stops_a_continuation_within_a_second() -> None:
     assert p.returncode == 130 and time.perf_counter() - t0 < 1.0
     # click ends the line the terminal echoed ^C on, then the one line.
     assert out == b"" and err.decode().strip() == "interrupted"
+
+
+def test_the_branch_off_the_trots_end_joins_the_bounds_start(horse) -> None:
+    # The hysteresis loop's skeleton: the trot loses its stability at a
+    # symmetry-breaking branch point near ω = 2.38, the bound gains its own
+    # at one near 1.89, and the branch switched to at the first is the
+    # unstable branch that ends at the second.
+    by = {b.gait: k for k, b in enumerate(horse.branches) if b.parent is None}
+    trot_end = next(
+        x
+        for x in horse.bifurcations
+        if x["branch"] == by["trot"] and x["type"] == "branch-point" and 2.2 < x["omega"] < 2.5
+    )
+    k = trot_end["switches_to"]
+    off = horse.branches[k]
+    assert off.parent == by["trot"] and off.switched_at == trot_end["omega"]
+    assert not any(p.stable for p in off.points[1:-1])
+    end = next(x for x in horse.bifurcations if x["branch"] == k and x["type"] == "end")
+    assert end["joins"] == by["bound"], end
+    bound_start = next(
+        x
+        for x in horse.bifurcations
+        if x["branch"] == by["bound"] and x["type"] == "branch-point" and 1.8 < x["omega"] < 2.0
+    )
+    assert bound_start["switches_to"] == k  # found once, from both ends
+    assert min(p.value for p in off.points) == pytest.approx(bound_start["omega"], abs=2e-3)
+    # Its orbits are orbits (found again one by one) and have lost the
+    # trot's left-right symmetry (the one its crossing eigenvector broke).
+    mid = off.points[len(off.points) // 2]
+    o = gm.orbit("horse", mid.value, init=mid.state, steps=400)
+    assert o.period == pytest.approx(mid.period, rel=1e-8) and not o.stable
+    trot = gm.orbit("horse", 2.3, gait="trot", steps=400)
+    assert "left-right, half period" in {s.name for s in trot.symmetries}
+    assert "left-right, half period" not in {s.name for s in o.symmetries}
+
+
+def test_switching_can_be_turned_off() -> None:
+    c = continuation("horse", lo=2.0, hi=2.6, gaits=("trot",), switch=False)
+    assert [b.parent for b in c.branches] == [None]
+    assert all("switches_to" not in x for x in c.bifurcations)
+    with pytest.raises(gm.ConfigError, match="switch"):
+        continuation("horse", switch="yes")

@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import math
 import threading
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -47,6 +49,9 @@ from .orbit import (
 
 __all__ = ["BIFURCATIONS", "Branch", "Continuation", "continuation"]
 
+_Followed = tuple[
+    "_Family", np.ndarray, tuple[list["Point"], list[dict[str, Any]], list["_Crossing"]]
+]
 STOP = threading.Event()
 """Set on Ctrl-C: the branches being followed on other threads stop at their next point."""
 BIFURCATIONS = ("fold", "period-doubling", "torus", "branch-point", "end")
@@ -79,6 +84,17 @@ class Point:
         """Every non-trivial multiplier inside the unit circle."""
         return abs(self.leading) < 1.0
 
+    @property
+    def unstable_count(self) -> int:
+        """How many non-trivial multipliers lie outside the unit circle."""
+        return int(np.sum(np.abs(np.delete(self.multipliers, self.trivial_index)) > 1.0))
+
+    @property
+    def critical(self) -> complex:
+        """The non-trivial multiplier nearest the unit circle."""
+        rest = np.delete(self.multipliers, self.trivial_index)
+        return complex(rest[np.argmin(np.abs(np.abs(rest) - 1.0))])
+
 
 @dataclass
 class Branch:
@@ -87,11 +103,17 @@ class Branch:
     gait: str
     param: str
     points: list[Point] = field(default_factory=list)
+    parent: int | None = None
+    """The branch this one was switched from at a branch point (None: found from a gait)."""
+    switched_at: float | None = None
+    """The parameter value of that branch point."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the gait and every point."""
         return {
             "gait": self.gait,
+            "parent": self.parent,
+            "switched_at": self.switched_at,
             "points": [
                 {
                     self.param: p.value,
@@ -142,6 +164,12 @@ class Continuation:
             attrs={
                 "param": self.param,
                 "branch_gaits": " ".join(b.gait for b in self.branches),
+                "branch_parents": np.array(
+                    [-1 if b.parent is None else b.parent for b in self.branches], dtype=np.int32
+                ),
+                "branch_switched_at": np.array(
+                    [math.nan if b.switched_at is None else b.switched_at for b in self.branches]
+                ),
             },
         )
 
@@ -193,7 +221,8 @@ def _tangent(jac: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
     t = vt[-1]
     if prev is not None and t @ prev < 0:
         t = -t
-    return t / np.linalg.norm(t)
+    out: np.ndarray = t / np.linalg.norm(t)
+    return out
 
 
 def _correct(
@@ -251,49 +280,91 @@ def _point(fam: _Family, x: np.ndarray, lift: np.ndarray) -> Point:
     return Point(float(x[10]), period, mult, trivial, amp, load, gait, y)
 
 
-def _crossing_type(fam: _Family, x: np.ndarray, a: Point, b: Point, lift: np.ndarray) -> str:
-    """The kind of a stability change between two points: by the multiplier that crossed."""
-    z = b.leading if abs(b.leading) >= 1 else a.leading
-    if abs(z.imag) > 1e-6:
-        return "torus"
-    if z.real < 0:
-        return "period-doubling"
-    # Through +1: does the crossing eigenvector keep the orbit's symmetries?
+def _symmetries_at(fam: _Family, x: np.ndarray, lift: np.ndarray) -> tuple[Point, list[Any]]:
+    """The point at ``x`` and its orbit's symmetries (each sorting the multipliers)."""
+    p = _point(fam, x, lift)
     m = fam.model(x[10])
     y = np.r_[0.0, x[:9]]
-    period = float(x[9])
-    f = m.flow(y, period, sample=True)
-    for s in _symmetries(m, y, f["samples"], period, f["monodromy"]):
-        if any(abs(w - z) < 1e-3 for w in s.breaks) and not any(abs(w - z) < 1e-3 for w in s.keeps):
-            return "branch-point"
-    return "fold"
+    f = m.flow(y, p.period, sample=True)
+    return p, _symmetries(m, y, f["samples"], p.period, f["monodromy"])
+
+
+def _crossing_type(
+    fam: _Family, xc: np.ndarray, x: np.ndarray, lift: np.ndarray
+) -> tuple[str, frozenset[str]]:
+    """The kind of the stability change at ``xc`` (a bisected point), ``x`` the step past it.
+
+    The multiplier on the unit circle at ``xc`` gives the kind: complex
+    (``torus``), −1 (``period-doubling``) or +1. Through +1, the crossing
+    multiplier at ``x`` (the non-trivial one nearest 1) is sorted by the
+    orbit's symmetries there: a ``branch-point`` where it breaks one, a
+    ``fold`` where it keeps them all. (At ``xc`` itself the equations are
+    near singular in the breaking direction, and Newton leaves the orbit
+    asymmetric by about the residual over that distance: too much to test.)
+    Also returns the names of the symmetries at ``x``.
+    """
+    p, syms = _symmetries_at(fam, x, lift)
+    names = frozenset(s.name for s in syms)
+    z = _point(fam, xc, lift).critical
+    if abs(z.imag) > 1e-6:
+        return "torus", names
+    if z.real < 0:
+        return "period-doubling", names
+    trivial = p.multipliers[p.trivial_index]
+    rest = np.delete(p.multipliers, p.trivial_index)
+    w = complex(rest[np.argmin(np.abs(rest - 1.0))])
+    for s in syms:
+        keeps = list(s.keeps)
+        keeps.pop(int(np.argmin(np.abs(np.array(keeps) - trivial))))
+        if min(abs(v - w) for v in s.breaks) < min((abs(v - w) for v in keeps), default=np.inf):
+            return "branch-point", names
+    return "fold", names
+
+
+@dataclass
+class _Crossing:
+    """A located stability change: where, and the branch's tangent there."""
+
+    kind: str
+    x: np.ndarray
+    tangent: np.ndarray
+    value: float
+    period: float
+    load: float = math.nan
+    symmetries: frozenset[str] = frozenset()
+    """The names of the branch's symmetries there."""
+    record: dict[str, Any] = field(default_factory=dict)
+    """Its entry in the bifurcations."""
 
 
 def _follow(
     fam: _Family,
-    start: Orbit,
+    x: np.ndarray,
+    t: np.ndarray,
+    lift: np.ndarray,
     lo: float,
     hi: float,
-    direction: float,
     step: float,
     max_points: int,
-    bifurcations: list[dict[str, Any]],
-    branch_id: int,
-) -> list[Point]:
-    lift = np.r_[2 * np.pi * np.asarray(start.winding), np.zeros(6)]
-    value = start.omega if fam.param == "omega" else float(getattr(start.params, fam.param))
-    x = np.r_[start.state[1:], start.period, value]
-    _, jac = fam.residual(x, lift)
-    assert jac is not None
-    t = _tangent(jac, None)
-    if t[10] * direction < 0:
-        t = -t
+    known: _Known | None = None,
+) -> tuple[list[Point], list[dict[str, Any]], list[_Crossing]]:
+    """Follow a branch from ``x`` along the tangent ``t``.
+
+    Returns its points, its bifurcations (``branch`` not yet set) and the
+    located stability changes. A branch stops where it meets a ``known``
+    branch point or joins a known branch (its ``end`` records which as
+    ``joins``, and the branch point's key as ``_meets``).
+    """
+    known = known or _Known()
+    armed = False
     points = [_point(fam, x, lift)]
+    bifurcations: list[dict[str, Any]] = []
+    crossings: list[_Crossing] = []
     h, h_min, h_max = step, step / 64, step * 8
-    period0 = start.period
-    visited = [x.copy()]
+    period0 = float(x[9])
     reason = f"reached the end of the range ({lo:g}, {hi:g})"
-    while len(points) < max_points:
+    met: tuple[float, str, int | None, int] | None = None
+    while len(points) < max_points and met is None:
         if STOP.is_set():
             raise KeyboardInterrupt
         guess = x + h * t
@@ -315,25 +386,41 @@ def _follow(
         p = _point(fam, x_new, lift)
         a = points[-1]
         if t[10] * t_new[10] < 0:
-            bifurcations.append(
-                {"type": "fold", fam.param: p.value, "branch": branch_id, "period": p.period}
-            )
-        if a.stable != p.stable:
-            kind = _crossing_type(fam, x_new, a, p, lift)
-            value, bracket = _bisect_stability(fam, x, t, h, lift, a.stable)
-            bifurcations.append(
-                {"type": kind, fam.param: value, "branch": branch_id, "period": p.period}
-            )
+            # The parameter turns back: a fold, where the tangent's parameter
+            # component changes sign.
+            f, near = _bisect(fam, x, t, h, lift, _heading(t))
+            at = f if f is not None else _Crossing("", x_new, t, p.value, p.period, p.load)
+            bifurcations.append({"type": "fold", fam.param: at.value, "period": at.period})
+            # A branch that arrives at a branch point of another turns back
+            # there as its own mirror image: it meets that branch.
+            met = _meeting(known, [*points[-2:], *near, p])
+        if a.unstable_count != p.unstable_count:
+            c, bracket = _bisect(fam, x, t, h, lift, _unstable(a.unstable_count))
+            if c is not None:
+                c.kind, c.symmetries = _crossing_type(fam, c.x, x_new, lift)
+                crossings.append(c)
+                bifurcations.append(c.record)
+                c.record.update(type=c.kind, period=c.period)
+                c.record[fam.param] = c.value
+                met = met or _meeting(known, [a, *bracket, p])
             points += bracket
         points.append(p)
         x, t = x_new, t_new
-        visited.append(x.copy())
-        # Back where the branch has been (a closed loop of orbits): stop.
-        if len(visited) > 10:
-            old = np.array(visited[:-10])
-            if np.min(np.linalg.norm(old - x, axis=1)) < 0.5 * h:
-                reason = "the branch closes on itself (a loop of orbits)"
-                break
+        if known.paths and met is None:
+            # On a known branch (off its branch points): joined it. Armed
+            # once the branch has left the one it started on.
+            d, k = known.nearest(points[0], p)
+            if armed and d < 1e-3:
+                gait, branch = known.paths[k][0], known.paths[k][1]
+                # Near one of that branch's branch points: met there.
+                bp = _meeting(known, points[-3:], branch=branch, tol=1e-2)
+                met = bp or (p.value, gait, None, branch)
+            armed = armed or d > 5e-3
+        # Back where the branch has been, or at a mirror image of it (the
+        # same parameter, period and load): a closed loop of orbits.
+        if _returns(points):
+            reason = "the branch closes on itself (a loop of orbits, up to symmetry)"
+            break
         if p.period > 20 * period0:
             reason = f"the period grows without bound ({p.period:.3g}, from {period0:.3g})"
             break
@@ -342,40 +429,165 @@ def _follow(
             break
         h = min(h_max, h * 1.5) if its <= 3 else max(h_min, h / 2) if its > 6 else h
     else:
-        reason = f"the point budget ({max_points}) is spent"
-    bifurcations.append(
-        {"type": "end", fam.param: points[-1].value, "branch": branch_id, "reason": reason}
-    )
-    return points
+        if met is None:
+            reason = f"the point budget ({max_points}) is spent"
+    end: dict[str, Any] = {"type": "end", fam.param: points[-1].value}
+    if met is not None:
+        value, gait, key, joins = met
+        where = "at its branch point " if key is not None else ""
+        reason = f"meets the {gait} branch {where}({fam.param} = {value:.5g})"
+        end.update(joins=joins, _meets=key)
+    end["reason"] = reason
+    bifurcations.append(end)
+    return points, bifurcations, crossings
 
 
-def _bisect_stability(
-    fam: _Family, x: np.ndarray, t: np.ndarray, h: float, lift: np.ndarray, stable_at_a: bool
-) -> tuple[float, list[Point]]:
-    """Where stability changes between ``x`` and ``x + h·t``, by bisection.
+def _path_distance(path: np.ndarray, here: np.ndarray) -> float:
+    """The distance from ``here`` to the polyline through the rows of ``path``."""
+    a, ab = path[:-1], np.diff(path, axis=0)
+    s = np.einsum("ij,ij->i", here - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    near = a + np.clip(s, 0.0, 1.0)[:, None] * ab
+    return float(np.min(np.linalg.norm(near - here, axis=1)))
 
-    Returns the parameter and the two points that bracket it closest (one
-    on each side; none where a correction failed), which join the branch so
-    that its stability windows end where the stability changes.
+
+def _invariants(points: list[Point]) -> np.ndarray:
+    """Each point's parameter, period and load: the same for an orbit and its mirror images."""
+    return np.array([(p.value, p.period, p.load) for p in points])
+
+
+@dataclass
+class _Known:
+    """What a switched branch may run into: the branch points and branches found before it."""
+
+    points: tuple[tuple[float, float, float, str, int, int], ...] = ()
+    """Each branch point's parameter value, period, load, branch gait, key and branch index."""
+    paths: tuple[tuple[str, int, np.ndarray], ...] = ()
+    """Each branch's gait, index and invariants (:func:`_invariants`) along it."""
+
+    def nearest(self, origin: Point, p: Point) -> tuple[float, int]:
+        """The distance of ``p`` from the nearest path (relative to ``origin``'s invariants)."""
+        scale = np.maximum(np.abs(_invariants([origin])[0]), 1e-12)
+        here = _invariants([p])[0] / scale
+        d = [_path_distance(path / scale, here) for _, _, path in self.paths]
+        k = int(np.argmin(d))
+        return d[k], k
+
+
+def _meeting(
+    known: _Known, last: list[Point], branch: int | None = None, tol: float = 1e-3
+) -> tuple[float, str, int, int] | None:
+    """The known branch point (of ``branch``, or any) that one of the ``last`` points is at.
+
+    At: the parameter, period and load all within ``tol`` (relative; the
+    branch point is a located crossing, the points are steps or bisected
+    points near it). Returns its value, branch gait, key and branch index.
+    """
+    inv = _invariants(last)
+    for value, period, load, gait, key, on in known.points:
+        if branch is not None and on != branch:
+            continue
+        ref = np.array([value, period, load])
+        if np.min(np.max(np.abs(inv - ref) / np.maximum(np.abs(ref), 1e-12), axis=1)) < tol:
+            return value, gait, key, on
+    return None
+
+
+def _returns(points: list[Point], skip: int = 10) -> bool:
+    """Whether the last point lies on the branch's path before its last ``skip`` points.
+
+    The path is drawn in the symmetry-blind invariants (parameter, period,
+    load): a mirror image of an orbit lies where the orbit does. Near means
+    within a quarter of the last step there.
+    """
+    if len(points) <= skip + 1:
+        return False
+    inv = _invariants(points)
+    step = float(np.linalg.norm(inv[-1] - inv[-2]))
+    return _path_distance(inv[:-skip], inv[-1]) < 0.25 * step
+
+
+def _heading(t: np.ndarray) -> Callable[[Point, np.ndarray], bool]:
+    """Whether a point's tangent (from its Jacobian) heads the parameter the way ``t`` does."""
+    return lambda p, jac: bool(_tangent(jac, t)[10] * t[10] > 0)
+
+
+def _unstable(n: int) -> Callable[[Point, np.ndarray], bool]:
+    """Whether a point has ``n`` unstable multipliers."""
+    return lambda p, jac: p.unstable_count == n
+
+
+def _bisect(
+    fam: _Family,
+    x: np.ndarray,
+    t: np.ndarray,
+    h: float,
+    lift: np.ndarray,
+    same: Callable[[Point, np.ndarray], bool],
+) -> tuple[_Crossing | None, list[Point]]:
+    """Where ``same`` (of a point and the Jacobian there) turns false between ``x`` and ``x + h·t``.
+
+    Bisection along the arclength, to 1e-7 of it. Returns the crossing
+    (None where a correction failed first) and the two points that bracket
+    it closest (one on each side).
     """
     a, b = 0.0, h
-    value = float((x + h * t)[10])
     near: dict[bool, Point] = {}
+    best: np.ndarray | None = None
     for _ in range(30):
         mid = (a + b) / 2
         got = _correct(fam, x + mid * t, t, x + mid * t, lift)
         if got is None:
             break
         p = _point(fam, got[0], lift)
-        value = p.value
-        near[p.stable] = p
-        if p.stable == stable_at_a:
+        side = same(p, got[2])
+        near[side] = p
+        best = got[0]
+        if side:
             a = mid
         else:
             b = mid
         if b - a < 1e-7:
             break
-    return value, [near[k] for k in (stable_at_a, not stable_at_a) if k in near]
+    bracket = [near[k] for k in (True, False) if k in near]
+    if best is None:
+        return None, bracket
+    # The tangent there is the step's: at a branch point the null space is
+    # two-dimensional, and the SVD picks any mix of the two directions.
+    crossing = _Crossing("", best, t, float(best[10]), float(best[9]))
+    crossing.load = near[True].load if True in near else math.nan
+    return crossing, bracket
+
+
+def _switch(
+    fam: _Family, c: _Crossing, lift: np.ndarray, step: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The first point and tangent of the branch that crosses at the branch point ``c``.
+
+    At a branch point the equations' Jacobian has a two-dimensional null
+    space: the branch's own tangent and the new branch's direction ``φ``
+    (the symmetry-breaking eigenvector). The new branch is corrected from
+    ``x + δφ`` on the plane ``φ · (x − x_c) = δ``; its mirror image (from
+    ``−δ``) is the same branch under the broken symmetry.
+    """
+    _, jac = fam.residual(c.x, lift)
+    assert jac is not None
+    _, _, vt = np.linalg.svd(jac)
+    null = vt[-2:]
+    # The direction in the null space orthogonal to the branch's tangent.
+    a = null @ c.tangent
+    phi = a[1] * null[0] - a[0] * null[1]
+    phi /= np.linalg.norm(phi)
+    for delta in (step / 2, step / 4, step / 8):
+        guess = c.x + delta * phi
+        got = _correct(fam, guess, phi, guess, lift)
+        if got is None:
+            continue
+        x_new, _, jac_new = got
+        # Not back on the branch it left: the new orbit has lost a symmetry.
+        _, syms = _symmetries_at(fam, x_new, lift)
+        if not c.symmetries <= {s.name for s in syms}:
+            return x_new, _tangent(jac_new, phi)
+    return None
 
 
 STARTS = {"walk": 0.7, "trot": 1.5, "pace": 1.5, "bound": 3.0, "pronk": 1.5}
@@ -396,6 +608,7 @@ def continuation(
     method: str = "rk4",
     steps: int = 400,
     threads: int = 2,
+    switch: bool = True,
     **overrides: Any,
 ) -> Continuation:
     """Follow the branch of each gait in ``gaits`` both ways, within ``[lo, hi]``.
@@ -403,8 +616,11 @@ def continuation(
     In ω, each gait's orbit is found at its :data:`STARTS` value (or
     ``start``); in another parameter, at the model's value (or ``start``) with
     ω = ``omega``. A gait with no orbit there is skipped, and one found to be
-    another gait is followed once. Branches run on ``threads`` threads (the
-    engine releases the GIL), each the same whatever the count.
+    another gait is followed once. With ``switch``, the branch that crosses
+    each of these at a branch point is followed too (one level: from the
+    gaits' own branches), once even where it joins two of them. Branches run
+    on ``threads`` threads (the engine releases the GIL), each the same
+    whatever the count.
     """
     from concurrent.futures import ThreadPoolExecutor
 
@@ -416,6 +632,8 @@ def continuation(
     max_points = count("max_points", max_points, low=2, high=100_000)
     steps = count("steps", steps, low=8, high=MAX_STEPS)
     threads = count("threads", threads, low=1, high=64)
+    if not isinstance(switch, bool):
+        raise refuse("switch", switch, "True or False")
     if start is not None:
         start = real("start", start, low=lo, high=hi)
     for g in gaits:
@@ -439,19 +657,52 @@ def continuation(
             return None
         return o if o.gait == g else None
 
-    def follow(task: tuple[int, Orbit, float]) -> tuple[list[Point], list[dict[str, Any]]]:
-        k, o, direction = task
+    def follow(task: tuple[Orbit, float]) -> _Followed:
+        o, direction = task
         fam = _Family(o.params, o.omega, param, method, int(steps))
-        bif: list[dict[str, Any]] = []
-        return _follow(fam, o, lo, hi, direction, step, max_points, bif, k), bif
+        lift = np.r_[2 * np.pi * np.asarray(o.winding), np.zeros(6)]
+        value = o.omega if param == "omega" else float(getattr(o.params, param))
+        x = np.r_[o.state[1:], o.period, value]
+        _, jac = fam.residual(x, lift)
+        assert jac is not None
+        t = _tangent(jac, None)
+        if t[10] * direction < 0:
+            t = -t
+        return fam, lift, _follow(fam, x, t, lift, lo, hi, step, max_points)
+
+    def branch_off(task: tuple[_Family, np.ndarray, _Crossing, _Known]) -> Any:
+        fam, lift, c, known = task
+        first = _switch(fam, c, lift, step)
+        if first is None:
+            return None
+        return _follow(fam, *first, lift, lo, hi, step, max_points, known)
 
     pool = ThreadPoolExecutor(threads)
     try:
         starts = list(pool.map(found, gaits))
         todo = [(g, o) for g, o in zip(gaits, starts, strict=True) if o is not None]
         # Each branch's two directions are tasks of their own.
-        tasks = [(k, o, d) for k, (_, o) in enumerate(todo) for d in (+1.0, -1.0)]
-        done = list(pool.map(follow, tasks))
+        done = list(pool.map(follow, [(o, d) for _, o in todo for d in (+1.0, -1.0)]))
+        primaries = [done[2 * k + 1][2][0][::-1] + done[2 * k][2][0][1:] for k in range(len(todo))]
+        # Then the branches that cross them at their branch points.
+        points_of: list[tuple[int, _Family, np.ndarray, _Crossing]] = [
+            (k // 2, fam, lift, c)
+            for k, (fam, lift, (_, _, crossings)) in enumerate(done)
+            for c in crossings
+            if c.kind == "branch-point"
+        ]
+        bps = tuple(
+            (c.value, c.period, c.load, todo[k][0], j, k)
+            for j, (k, _, _, c) in enumerate(points_of)
+        )
+        paths = tuple(
+            (g, k, _invariants(pts)) for k, ((g, _), pts) in enumerate(zip(todo, primaries))
+        )
+        tasks = [
+            (fam, lift, c, _Known(tuple(b for b in bps if b[4] != j), paths))
+            for j, (_, fam, lift, c) in enumerate(points_of)
+        ]
+        switched = list(pool.map(branch_off, tasks)) if switch else [None] * len(tasks)
     except KeyboardInterrupt:
         # Ctrl-C: every branch in flight stops at its next point.
         STOP.set()
@@ -462,8 +713,28 @@ def continuation(
         STOP.clear()
     branches: list[Branch] = []
     bifurcations: list[dict[str, Any]] = []
+
+    def add(b: Branch, bifs: list[dict[str, Any]]) -> None:
+        for x in bifs:
+            x["branch"] = len(branches)
+        branches.append(b)
+        bifurcations.extend(bifs)
+
     for k, (g, _) in enumerate(todo):
-        (up, b_up), (down, b_down) = done[2 * k], done[2 * k + 1]
-        branches.append(Branch(g, param, down[::-1] + up[1:]))
-        bifurcations += b_up + b_down
+        add(Branch(g, param, primaries[k]), done[2 * k][2][1] + done[2 * k + 1][2][1])
+    # A branch that runs between two branch points is found from both: kept once.
+    ends = [got[1][-1].pop("_meets", None) if got else None for got in switched]
+    into: dict[int, int] = {}  # branch point key -> the switched branch off it
+    for j, (got, (k, _, _, c)) in enumerate(zip(switched, points_of, strict=True)):
+        if got is None:
+            c.record["switch"] = "no branch found off it"
+            continue
+        meets = ends[j]
+        if meets is not None and meets < j and ends[meets] == j and meets in into:
+            c.record["switches_to"] = into[j] = into[meets]
+            continue
+        pts, bifs, _ = got
+        c.record["switches_to"] = into[j] = len(branches)
+        label = Counter(p.gait for p in pts).most_common(1)[0][0]
+        add(Branch(label, param, pts, parent=k, switched_at=c.value), bifs)
     return Continuation(param, branches, bifurcations)

@@ -387,7 +387,8 @@ def bifurcation_diagram(
     """Parameter against the largest body mode's amplitude, one line per branch.
 
     Coloured by gait (the colours of every figure), stable solid, unstable
-    dashed, bifurcation points marked (a pronk excites no mode: zero).
+    dashed, bifurcation points marked (a pronk excites no mode: zero); a
+    branch switched to at a branch point is thinner.
     ``transitions`` ``(direction, omega, from, to)`` of sweeps are overlaid as
     vertical lines (▲ up, ▼ down).
     """
@@ -403,9 +404,9 @@ def bifurcation_diagram(
         edges = np.flatnonzero(st[1:] != st[:-1]) + 1
         for a, z in zip(np.r_[0, edges], np.r_[edges, len(x)], strict=True):
             seg = slice(max(a - 1, 0), z)
-            ax.plot(
-                x[seg], y[seg], color=color, ls="-" if st[a] else "--", lw=1.8 if st[a] else 1.0
-            )
+            # A branch switched to at a branch point is drawn thinner.
+            lw = (1.8 if st[a] else 1.0) * (0.6 if getattr(b, "parent", None) is not None else 1)
+            ax.plot(x[seg], y[seg], color=color, ls="-" if st[a] else "--", lw=lw)
         for bif in cont.bifurcations:
             if bif["branch"] == k and bif["type"] in markers:
                 v = bif[cont.param]
@@ -429,9 +430,8 @@ def bifurcation_diagram(
         )
     from matplotlib.lines import Line2D
 
-    handles = [
-        Line2D([], [], color=GAIT_COLORS.get(b.gait, "k"), label=b.gait) for b in cont.branches
-    ]
+    gaits = dict.fromkeys(b.gait for b in cont.branches)
+    handles = [Line2D([], [], color=GAIT_COLORS.get(g, "k"), label=g) for g in gaits]
     handles += [Line2D([], [], color="black", ls="-", label="stable")]
     handles += [Line2D([], [], color="black", ls="--", label="unstable")]
     handles += [

@@ -34,6 +34,12 @@ from .options import (
 @click.option("--method", type=_Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
 @click.option("--steps", type=COUNT, default=400, show_default=True, help="steps per period")
 @click.option("--threads", type=COUNT, default=2, show_default=True)
+@click.option(
+    "--switch/--no-switch",
+    default=True,
+    show_default=True,
+    help="follow the branch crossing each branch point too",
+)
 @click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option(
@@ -49,6 +55,7 @@ def continue_(
     method: str,
     steps: int,
     threads: int,
+    switch: bool,
     sets: tuple[str, ...],
     as_json: bool,
     plot: str | None,
@@ -70,6 +77,7 @@ def continue_(
         method=method,
         steps=steps,
         threads=threads,
+        switch=switch,
         **over,
     )
     d = c.to_dict()
@@ -97,7 +105,12 @@ def continue_(
             if stable
             else "never stable"
         )
-        console.print(f"[bold]{b.gait}[/bold]: {len(b.points)} points, {span}")
+        origin = (
+            f" (off the {c.branches[b.parent].gait} branch at {param} = {b.switched_at:.5g})"
+            if b.parent is not None and b.switched_at is not None
+            else ""
+        )
+        console.print(f"[bold]{b.gait}[/bold]{origin}: {len(b.points)} points, {span}")
         for x in c.bifurcations:
             if x["branch"] == k:
                 extra = f" ({x['reason']})" if "reason" in x else ""

@@ -269,6 +269,26 @@ def render_markdown(d: dict[str, Any]) -> str:
                 ),
                 "",
             ]
+            if p.get("connections"):
+                parts += [
+                    "The branches switched to at the branch points, and where they end "
+                    "(a branch between two branch points is listed once):",
+                    "",
+                    _table(
+                        ["off", "at ω", "branch", "stable", "ends"],
+                        [
+                            [
+                                r["from"],
+                                _num(r["omega"]),
+                                r["gait"],
+                                "[{:.3f}, {:.3f}]".format(*r["stable"]) if r["stable"] else "no",
+                                r["end"],
+                            ]
+                            for r in p["connections"]
+                        ],
+                    ),
+                    "",
+                ]
     if st:
         parts += [
             "## Load and basins",

@@ -408,10 +408,12 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
             c, title=f"{preset}: branches of periodic orbits", transitions=marks
         )
         paths = save(fig, str(figdir / f"stability_{preset}"))
-        windows = {b.gait: _stable_windows(b) for b in c.branches}
+        # The gaits' own branches (a switched branch may carry a gait's label too).
+        own = [b for b in c.branches if b.parent is None]
+        windows = {b.gait: _stable_windows(b) for b in own}
         rows = []
         for t in sw["transitions"]:
-            branch = next((b for b in c.branches if b.gait == t["from"]), None)
+            branch = next((b for b in own if b.gait == t["from"]), None)
             up = t["direction"] == "up"
             ends = [hi if up else lo for lo, hi in windows.get(t["from"], [])]
             cand = [e for e in ends if (e <= t["mean"] + 0.05 if up else e >= t["mean"] - 0.05)]
@@ -442,8 +444,30 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
                 for x in c.bifurcations
             ],
             "transitions": rows,
+            "connections": _connections(c),
         }
     return out
+
+
+def _connections(c: Any) -> list[dict[str, Any]]:
+    """Each branch switched to at a branch point: where from, its gait, where it ends."""
+    rows = []
+    for k, b in enumerate(c.branches):
+        if b.parent is None:
+            continue
+        end = next(x for x in c.bifurcations if x["branch"] == k and x["type"] == "end")
+        stable = [p.value for p in b.points[1:-1] if p.stable]
+        rows.append(
+            {
+                "from": c.branches[b.parent].gait,
+                c.param: b.switched_at,
+                "gait": b.gait,
+                "stable": [min(stable), max(stable)] if stable else None,
+                "joins": c.branches[end["joins"]].gait if "joins" in end else None,
+                "end": end["reason"],
+            }
+        )
+    return rows
 
 
 def _wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
