@@ -320,3 +320,73 @@ def test_the_lasting_state_near_2_2_is_quasi_periodic() -> None:
     assert sim.gait.gait == "fore-hind-unlocked"
     # It is none of the branches of winding (1, 1, 1, 1): they give 1.
     assert abs(rho - 1) > 0.2
+
+
+@pytest.mark.parametrize(("omega", "gait"), [(1.5, "trot"), (3.0, "pace"), (0.5, "bound")])
+def test_multiple_shooting_finds_the_same_orbit(omega: float, gait: str) -> None:
+    # A stable trot, an unstable pace, and a bound whose leading multiplier
+    # is about 1e6: the same period and leading multipliers either way.
+    one = gm.orbit("horse", omega, gait=gait)
+    ten = gm.orbit("horse", omega, gait=gait, segments=10)
+    assert ten.segments == 10 and ten.gait == one.gait == gait
+    assert ten.period == pytest.approx(one.period, rel=1e-10)
+    assert np.abs(ten.multipliers[:3]) == pytest.approx(np.abs(one.multipliers[:3]), rel=1e-7)
+    assert [s.name for s in ten.symmetries] == [s.name for s in one.symmetries]
+    assert ten.trivial_multiplier_error < 1e-12
+    if gait == "bound":
+        assert abs(one.leading_multiplier) > 1e5  # strongly unstable
+        # The segments keep the trivial multiplier's check 10x closer to 1.
+        assert ten.trivial_multiplier_error < one.trivial_multiplier_error / 10
+
+
+def test_a_long_orbits_small_multipliers_come_from_the_segments() -> None:
+    # The walk near ω = 0.37 has a period of 62: its body modes decay by
+    # ~1e-56 a period, far below the rounding of the product's largest
+    # multiplier. The product of all multipliers is det M, which equals the
+    # product of the segments' determinants (each well-conditioned).
+    from gaitmodes.orbit import _Model
+
+    def log_det(o, s: int) -> float:
+        m = _Model(o.params, o.omega, "rk4", o.steps // s)
+        per = o.steps // s
+        return sum(
+            math.log(abs(np.linalg.det(m.flow(o.samples[j * per], o.period / s)["monodromy"])))
+            for j in range(s)
+        )
+
+    eight = gm.orbit("horse", 0.37, gait="walk", segments=8)
+    twenty = gm.orbit("horse", 0.37, gait="walk", segments=20)
+    truth = log_det(twenty, 20)
+    assert np.log(np.abs(eight.multipliers)).sum() == pytest.approx(truth, rel=1e-9)
+    assert np.log(np.abs(twenty.multipliers)).sum() == pytest.approx(truth, rel=1e-9)
+    smallest = np.sort(np.abs(eight.multipliers))[:4]
+    assert smallest == pytest.approx(np.sort(np.abs(twenty.multipliers))[:4], rel=1e-6)
+    assert smallest[0] < 1e-50
+    # One shot forms the product: its small multipliers are rounding (~1e-18).
+    one = gm.orbit("horse", 0.37, gait="walk")
+    assert abs(np.log(np.abs(one.multipliers)).sum() - truth) > 100
+    assert np.sort(np.abs(one.multipliers))[0] > 1e-20
+
+
+def test_the_product_eigenvalues_are_the_products() -> None:
+    from gaitmodes.orbit import product_eigvals
+
+    rng = np.random.default_rng(5)
+    blocks = [np.eye(6) + 0.3 * rng.standard_normal((6, 6)) for _ in range(5)]
+    prod = blocks[4] @ blocks[3] @ blocks[2] @ blocks[1] @ blocks[0]
+    want = np.linalg.eigvals(prod)
+    got = product_eigvals(blocks)
+    assert len(got) == 6
+    for z in want:
+        assert np.min(np.abs(got - z)) < 1e-10 * max(1.0, abs(z))
+
+
+def test_segments_are_refused_when_they_do_not_divide_the_steps() -> None:
+    with pytest.raises(gm.ConfigError, match=r"^steps = 1000: allowed a multiple of segments = 7"):
+        gm.orbit("horse", 1.5, gait="trot", segments=7)
+    with pytest.raises(gm.ConfigError, match=r"^segments = 0"):
+        gm.orbit("horse", 1.5, gait="trot", segments=0)
+    r = CliRunner().invoke(
+        main, ["orbit", "--gait", "trot", "--segments", "8", "--json"], catch_exceptions=False
+    )
+    assert r.exit_code == 0 and json.loads(r.output)["segments"] == 8

@@ -54,10 +54,12 @@ from .result import IntegrationError
 
 __all__ = [
     "GUESSES",
+    "MAX_SEGMENTS",
     "SWAPS",
     "ConvergenceError",
     "Orbit",
     "orbit",
+    "product_eigvals",
 ]
 
 ORBIT_METHODS = ("rk4", "heun", "euler")
@@ -69,6 +71,8 @@ MAX_SECTION_TIME = 2000.0
 """How long the search for the section waits for the front left leg to come round."""
 LAG_SNAP = 1e-5
 """Lags within this of 1 are reported as 0 (the precision of the interpolated crossings)."""
+MAX_SEGMENTS = 64
+"""The most segments of multiple shooting (its Newton system has 10 rows a segment)."""
 DEFAULT_STEPS = 1000
 """Steps per period of the orbit solver (rk4: trivial multiplier within 1e-8)."""
 
@@ -123,6 +127,8 @@ class Orbit:
     omega: float
     method: str
     steps: int
+    segments: int
+    """How many segments the period was shot in (1: single shooting)."""
     state: np.ndarray
     """The state on the section (θ_LF = 0), phases in [0, 2π)."""
     period: float
@@ -217,6 +223,7 @@ class Orbit:
             "omega": self.omega,
             "method": self.method,
             "steps": self.steps,
+            "segments": self.segments,
             "newton_iterations": self.newton_iterations,
             "residual": self.residual,
             "params": self.params.as_dict(),
@@ -248,6 +255,7 @@ class Orbit:
                 "omega": self.omega,
                 "method": self.method,
                 "steps": self.steps,
+                "segments": self.segments,
                 "load": self.load,
             },
         )
@@ -368,15 +376,60 @@ def _measures(
     return tuple(lags), tuple(duty), amp, load
 
 
+def product_eigvals(blocks: list[np.ndarray]) -> np.ndarray:
+    r"""The eigenvalues of ``blocks[-1] @ … @ blocks[0]``, without forming the product.
+
+    A product of many transition matrices is ill-conditioned: its small
+    eigenvalues drown in the rounding of its large ones. With one block this
+    is :func:`numpy.linalg.eigvals`. With :math:`m` blocks it is the
+    eigenvalues :math:`\mu` of the cyclic block matrix :math:`C`
+    (:math:`C_{j+1,j} = \Phi_j`, :math:`C_{0,m-1} = \Phi_{m-1}`): each
+    eigenvalue :math:`\lambda` of the product is :math:`\mu^m` for
+    :math:`m` of them (:math:`\mu` times the :math:`m`-th roots of unity).
+    A backward-stable eigensolver on :math:`C` perturbs each block by its
+    own rounding only, so a tiny :math:`\lambda` keeps its relative
+    accuracy (the lifted formulation of the periodic eigenproblem). The
+    :math:`nm` values of :math:`\mu^m` are grouped into :math:`n` sets of
+    :math:`m`, largest first, each giving its mean.
+    """
+    m = len(blocks)
+    if m == 1:
+        out: np.ndarray = np.linalg.eigvals(blocks[0])
+        return out
+    n = blocks[0].shape[0]
+    c = np.zeros((n * m, n * m), dtype=np.result_type(*blocks))
+    for j, b in enumerate(blocks):
+        k = (j + 1) % m
+        c[k * n : (k + 1) * n, j * n : (j + 1) * n] = b
+    lam = list(np.linalg.eigvals(c) ** m)
+    groups = []
+    while lam:
+        lam.sort(key=lambda z: -abs(z))
+        first = lam[0]
+        near = sorted(range(len(lam)), key=lambda i: abs(lam[i] - first))[:m]
+        groups.append(np.mean([lam[i] for i in near]))
+        lam = [z for i, z in enumerate(lam) if i not in set(near)]
+    return np.array(groups)
+
+
 def _symmetries(
-    m: _Model, y0: np.ndarray, samples: np.ndarray, period: float, mono: np.ndarray
+    m: _Model,
+    y0: np.ndarray,
+    samples: np.ndarray,
+    period: float,
+    mono: np.ndarray | list[np.ndarray],
 ) -> list[Symmetry]:
-    """The swaps (with no shift or half a period) the orbit has, each sorting the multipliers."""
+    """The swaps (with no shift or half a period) the orbit has, each sorting the multipliers.
+
+    ``mono`` is the monodromy matrix, or the transition matrices of equal
+    segments of the period (multiple shooting) whose product it is.
+    """
+    blocks = mono if isinstance(mono, list) else [mono]
     out = []
     steps = len(samples) - 1
     half = steps // 2
     body = samples[:-1]
-    half_mono: list[np.ndarray] = []  # Φ(T/2), computed once if a symmetry needs it
+    half_mono: list[list[np.ndarray]] = []  # Φ(T/2), computed once if a symmetry needs it
     for name, perm in SWAPS.items():
         s = _swap_matrix(m.p, perm)
         if s is None:
@@ -393,22 +446,112 @@ def _symmetries(
                 continue
             if shift:
                 if not half_mono:
-                    half_mono.append(m.flow(y0, period / 2, steps=half)["monodromy"])
-                gamma = np.linalg.eigvals(s @ half_mono[0])
+                    seg = len(blocks)
+                    half_mono.append(
+                        blocks[: seg // 2]
+                        if seg > 1 and seg % 2 == 0
+                        else [m.flow(y0, period / 2, steps=half)["monodromy"]]
+                    )
+                # The half-period map followed by the swap: G = S·Φ(T/2).
+                first = half_mono[0]
+                gamma = product_eigvals([*first[:-1], s @ first[-1]])
                 lam = gamma**2
                 keeps = [complex(z) for z, g in zip(lam, gamma, strict=True) if g.real >= 0]
                 breaks = [complex(z) for z, g in zip(lam, gamma, strict=True) if g.real < 0]
             else:
+                # Each segment's map commutes with S: restricted to its
+                # even and odd subspaces.
                 w, v = np.linalg.eigh(s)
                 even, odd = v[:, w > 0], v[:, w < 0]
-                keeps = [complex(z) for z in np.linalg.eigvals(even.T @ mono @ even)]
-                breaks = [complex(z) for z in np.linalg.eigvals(odd.T @ mono @ odd)]
+                keeps = [complex(z) for z in product_eigvals([even.T @ b @ even for b in blocks])]
+                breaks = [complex(z) for z in product_eigvals([odd.T @ b @ odd for b in blocks])]
             out.append(
                 Symmetry(
                     name, shift, sorted(keeps, key=lambda z: -abs(z)), sorted(breaks, key=abs)[::-1]
                 )
             )
     return out
+
+
+def _multiple_shooting(
+    m: _Model,
+    y0: np.ndarray,
+    period: float,
+    lift: np.ndarray,
+    segments: int,
+    tol: float,
+    max_iter: int,
+) -> tuple[np.ndarray, float, int, float, list[np.ndarray], np.ndarray]:
+    """Newton on the segments' states and the period: each segment ends where the next begins.
+
+    Unknowns: the first state but its θ_LF (on the section), the other
+    segments' first states, and T. Equations: ``φ(y_j, T/m) = y_{j+1}``, and
+    ``φ(y_{m−1}, T/m) = y_0 + 2πk``. Returns the first state, the period,
+    the iterations, the residual, each segment's map and the samples over
+    the period.
+    """
+    n, seg = 10, segments
+    per = m.steps // seg
+    start = m.flow(y0, period, sample=True)["samples"]
+    ys = [start[j * per].copy() for j in range(seg)]
+    ys[0] = y0.copy()
+
+    def flows(ys: list[np.ndarray], period: float) -> list[dict[str, np.ndarray]]:
+        return [m.flow(y, period / seg, steps=per, sample=True) for y in ys]
+
+    def residual(ys: list[np.ndarray], fs: list[dict[str, np.ndarray]]) -> np.ndarray:
+        nxt = [*ys[1:], ys[0] + lift]
+        return np.concatenate([f["end"] - y for f, y in zip(fs, nxt, strict=True)])
+
+    fs = flows(ys, period)
+    res, iterations = math.inf, 0
+    for iterations in range(1, max_iter + 1):  # noqa: B007 (the count is returned)
+        r = residual(ys, fs)
+        res = float(np.abs(r).max())
+        if res < tol:
+            break
+        jac = np.zeros((n * seg, n * seg))
+        for j, f in enumerate(fs):
+            rows = slice(n * j, n * (j + 1))
+            # d/dy_j: the segment's map (y_0 without its θ_LF).
+            if j == 0:
+                jac[rows, : n - 1] = f["monodromy"][:, 1:]
+            else:
+                jac[rows, n - 1 + n * (j - 1) : n - 1 + n * j] = f["monodromy"]
+            # d/dy_{j+1}: −I (the last segment's end is y_0's lift).
+            if j + 1 < seg:
+                jac[rows, n - 1 + n * j : n - 1 + n * (j + 1)] = -np.eye(n)
+            else:
+                jac[rows, : n - 1] = jac[rows, : n - 1] - np.eye(n)[:, 1:]
+            jac[rows, -1] = f["d_period"] / seg
+        try:
+            du = np.linalg.solve(jac, -r)
+        except np.linalg.LinAlgError:
+            raise ConvergenceError("no periodic orbit: a singular Newton step") from None
+        step = 1.0
+        for _ in range(20):
+            trial = [ys[0] + np.r_[0.0, step * du[: n - 1]]]
+            trial += [ys[j] + step * du[n - 1 + n * (j - 1) : n - 1 + n * j] for j in range(1, seg)]
+            t1 = period + step * du[-1]
+            if t1 > 0:
+                try:
+                    f1 = flows(trial, t1)
+                    if np.abs(residual(trial, f1)).max() < res or step < 1e-3:
+                        break
+                except ConvergenceError:
+                    pass
+            step /= 2
+        else:
+            raise ConvergenceError("no periodic orbit: no Newton step lowers the residual")
+        ys, period, fs = trial, t1, f1
+    else:
+        raise ConvergenceError(
+            f"no periodic orbit: Newton's iteration did not converge in {max_iter} steps "
+            f"(residual {res:.3g} > tol = {tol:g})"
+        )
+    samples = np.concatenate([fs[0]["samples"]] + [f["samples"][1:] for f in fs[1:]])
+    # The samples are one lifted curve: each segment starts where the last ended.
+    return ys[0], period, iterations, res, [f["monodromy"] for f in fs], samples
 
 
 def _start(m: _Model, gait: str | None, seed: int, settle: float) -> np.ndarray:
@@ -437,6 +580,7 @@ def orbit(
     init: Any = None,
     tol: float = 1e-10,
     max_iter: int = 30,
+    segments: int = 1,
     **overrides: Any,
 ) -> Orbit:
     """Find a periodic orbit at constant ω and compute its Floquet multipliers.
@@ -458,6 +602,12 @@ def orbit(
         The integrator of the flow and its steps per period.
     tol, max_iter
         Newton's tolerance on the equations' residual and its iteration cap.
+    segments : int
+        Multiple shooting: the period in this many equal segments (``steps``
+        a multiple of it), each a Newton unknown of its own, so that an
+        unstable orbit's growth is spread over short flows; the multipliers
+        then come from the segments' maps without forming their product
+        (:func:`product_eigvals`). 1: single shooting.
 
     Raises :class:`ConvergenceError` (a numerical failure) if Newton's
     iteration does not converge, or the legs do not move round.
@@ -472,6 +622,9 @@ def orbit(
     settle = real("settle", settle, low=0.0, low_open=True, high=1e7)
     tol = real("tol", tol, low=0.0, low_open=True, high=1.0)
     max_iter = count("max_iter", max_iter, low=1, high=1000)
+    segments = count("segments", segments, low=1, high=MAX_SEGMENTS)
+    if steps % segments:
+        raise refuse("steps", steps, f"a multiple of segments = {segments}")
     if "coupling" in overrides:
         overrides["n"] = overrides.pop("coupling")
     overrides.pop("sigma", None)
@@ -502,6 +655,12 @@ def orbit(
     winding[0] = 1
     lift = np.zeros(10)
     lift[:4] = 2 * np.pi * winding
+    if segments > 1:
+        y0, period, iterations, res, blocks, samples = _multiple_shooting(
+            m, y0, period, lift, int(segments), tol, int(max_iter)
+        )
+        mult = product_eigvals(blocks)
+        return _orbit_result(m, y0, period, winding, mult, iterations, res, samples, blocks)
     iterations, res = 0, math.inf
     f = m.flow(y0, period, sample=True)
     for k in range(1, max_iter + 1):
@@ -540,10 +699,26 @@ def orbit(
             f"(residual {res:.3g} > tol = {tol:g})"
         )
     mono = f["monodromy"]
-    mult = np.linalg.eigvals(mono)
+    return _orbit_result(
+        m, y0, period, winding, np.linalg.eigvals(mono), iterations, res, f["samples"], mono
+    )
+
+
+def _orbit_result(
+    m: _Model,
+    y0: np.ndarray,
+    period: float,
+    winding: np.ndarray,
+    mult: np.ndarray,
+    iterations: int,
+    res: float,
+    samples: np.ndarray,
+    mono: np.ndarray | list[np.ndarray],
+) -> Orbit:
+    """The orbit found, with its multipliers sorted, the trivial one named, and its measures."""
+    p = m.p
     mult = mult[np.argsort(-np.abs(mult), kind="stable")]
     trivial = int(np.argmin(np.abs(mult - 1.0)))
-    samples = f["samples"]
     lags, duty, amp, load = _measures(p, samples, period, winding)
     label, seq = classify(lags, tol=PHASE_TOL)
     if not all(k == 1 for k in winding):
@@ -551,9 +726,10 @@ def orbit(
     sym = _symmetries(m, y0, samples, period, mono)
     return Orbit(
         params=p,
-        omega=float(omega),
-        method=method,
-        steps=int(steps),
+        omega=float(m.omega),
+        method=m.method,
+        steps=int(m.steps),
+        segments=len(mono) if isinstance(mono, list) else 1,
         state=y0,
         period=float(period),
         winding=tuple(int(k) for k in winding),

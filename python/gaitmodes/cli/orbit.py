@@ -30,6 +30,13 @@ from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _emit_json, _fmt, pars
 )
 @click.option("--method", type=_Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
 @click.option("--steps", type=COUNT, default=1000, show_default=True, help="steps per period")
+@click.option(
+    "--segments",
+    type=COUNT,
+    default=1,
+    show_default=True,
+    help="multiple shooting: the period in this many segments (--steps a multiple of it)",
+)
 @click.option("--seed", type=COUNT, default=0, show_default=True, help="of the random start")
 @click.option("--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter")
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
@@ -39,6 +46,7 @@ def orbit(
     gait: str | None,
     method: str,
     steps: int,
+    segments: int,
     seed: int,
     sets: tuple[str, ...],
     as_json: bool,
@@ -53,7 +61,9 @@ def orbit(
     over = parse_sets(sets)
     if "n" in over:
         over["coupling"] = over.pop("n")
-    o = run(preset, omega, gait=gait, method=method, steps=steps, seed=seed, **over)
+    o = run(
+        preset, omega, gait=gait, method=method, steps=steps, segments=segments, seed=seed, **over
+    )
     if as_json:
         _emit_json(o.to_dict())
         return
