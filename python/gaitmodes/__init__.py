@@ -13,6 +13,7 @@ pace, and bound as the leg frequency ω rises.
 from importlib.metadata import PackageNotFoundError, version
 
 from .continuation import Continuation, continuation
+from .curves import Curves, bifurcation_curves
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
 from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, preset
 from .orbit import ConvergenceError, Orbit, orbit
@@ -36,6 +37,7 @@ __all__ = [
     "ConfigError",
     "Continuation",
     "ConvergenceError",
+    "Curves",
     "Ensemble",
     "GaitSummary",
     "IntegrationError",
@@ -48,6 +50,7 @@ __all__ = [
     "SweepSpec",
     "__version__",
     "analyse_events",
+    "bifurcation_curves",
     "classify",
     "continuation",
     "ensemble",

@@ -696,7 +696,8 @@ def continuation(
             for j, (k, _, _, c) in enumerate(points_of)
         )
         paths = tuple(
-            (g, k, _invariants(pts)) for k, ((g, _), pts) in enumerate(zip(todo, primaries))
+            (g, k, _invariants(pts))
+            for k, ((g, _), pts) in enumerate(zip(todo, primaries, strict=True))
         )
         tasks = [
             (fam, lift, c, _Known(tuple(b for b in bps if b[4] != j), paths))

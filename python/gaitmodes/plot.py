@@ -443,3 +443,61 @@ def bifurcation_diagram(
     ax.set_title(title or "branches of periodic orbits")
     _legend_outside(ax, handles=handles)
     return fig
+
+
+def plane_diagram(
+    curves: Any,
+    *,
+    gait_map: tuple[Sequence[float], Sequence[float], Sequence[Sequence[str]]] | None = None,
+    rows: Sequence[tuple[str, float]] = (),
+    title: str | None = None,
+) -> Figure:
+    """Curves of stability changes in the plane (ω, a second parameter), over a gait map.
+
+    ``gait_map`` is ``(omegas, seconds, labels)`` with ``labels[j][i]`` the
+    most frequent gait of random starts at ``(omegas[i], seconds[j])``,
+    drawn as faint cells; ``rows`` ``(name, value)`` mark presets as lines.
+    Each curve is coloured by the branch that changes stability there.
+    """
+    from matplotlib.colors import to_rgba
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
+    colors = _gait_colors()
+    handles: list[Any] = []
+    if gait_map is not None:
+        xs, ys, labels = (np.asarray(gait_map[0]), np.asarray(gait_map[1]), gait_map[2])
+        img = np.zeros((len(ys), len(xs), 4))
+        seen = []
+        for j in range(len(ys)):
+            for i in range(len(xs)):
+                g = str(labels[j][i])
+                img[j, i] = to_rgba(colors.get(g, "white"), 0.35)
+                if g not in seen:
+                    seen.append(g)
+        ax.imshow(
+            img,
+            origin="lower",
+            aspect="auto",
+            interpolation="nearest",
+            extent=_cell_extent(xs, ys),
+        )
+        handles += [Patch(color=colors.get(g, "white"), alpha=0.35, label=g) for g in seen]
+    for c in curves.curves:
+        ls = ":" if c.kind == "exchange" else "-"
+        ax.plot(c.omega, c.second, ls, color=colors.get(c.gait, "black"), lw=1.6)
+    for name, value in rows:
+        ax.axhline(value, color="black", lw=0.6, ls="--")
+        ax.text(ax.get_xlim()[0], value, f" {name}", va="bottom", fontsize=8)
+    handles += [
+        Line2D([], [], color=colors.get(g, "k"), label=f"{g} changes stability")
+        for g in dict.fromkeys(c.gait for c in curves.curves)
+    ]
+    handles += [Line2D([], [], color="black", ls=":", label="found along the second parameter")]
+    ax.set_xlabel("omega")
+    ax.set_ylabel("gamma_P - gamma_T" if curves.param == "delta_gamma" else curves.param)
+    ax.set_title(title or "where the branches change stability", fontsize=10)
+    _legend_outside(ax, handles=handles)
+    return fig

@@ -289,6 +289,27 @@ def render_markdown(d: dict[str, Any]) -> str:
                     ),
                     "",
                 ]
+    plane = st.get("plane") if st else None
+    if plane:
+        parts += [
+            "### From the horse to the camel: the plane (ω, γ_P − γ_T)",
+            "",
+            "Each stability change of the horse's branches (and each found along γ_P − γ_T at "
+            "a gait's own ω, dotted) followed in the plane by two-parameter continuation "
+            "(docs/stability.md), over the most frequent gait of "
+            f"{plane['map']['seeds']} random starts per cell. The presets are the dashed rows: "
+            "the horse at +0.2, the camel at −0.2, γ_P + γ_T fixed.",
+            "",
+            f"![plane](figures/{plane['figure'][0]})",
+            "",
+            "Where the curves followed from the horse cross the camel's row:",
+            "",
+            _table(
+                ["branch", "ω at γ_P − γ_T = −0.2"],
+                [[g, ", ".join(f"{v:.4f}" for v in vs)] for g, vs in plane["at_camel"].items()],
+            ),
+            "",
+        ]
     if st:
         parts += [
             "## Load and basins",

@@ -446,7 +446,57 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
             "transitions": rows,
             "connections": _connections(c),
         }
+    out["plane"] = stability_plane(plan, figdir, steps)
     return out
+
+
+def stability_plane(plan: Plan, figdir: Path, steps: int) -> dict[str, Any]:
+    """The horse's stability changes followed in (ω, γ_P − γ_T) down to the camel, over a gait map.
+
+    The map: the most frequent gait of random starts on a grid of the plane
+    (the presets' rows exact: γ_P + γ_T fixed), from the same ensembles as
+    the basins.
+    """
+    from ..curves import bifurcation_curves, params_at
+    from ..plot import plane_diagram, save
+
+    lo, hi = 0.5, 3.0
+    curves = bifurcation_curves(
+        "horse",
+        lo=lo,
+        hi=hi,
+        lo2=-0.4,
+        hi2=0.4,
+        gaits=("walk", "trot", "pace", "bound"),
+        steps=steps,
+    )
+    omegas = [round(float(w), 3) for w in np.arange(lo, hi + 1e-9, 0.25 if plan.quick else 0.125)]
+    seconds = [round(float(d), 3) for d in np.arange(-0.4, 0.4 + 1e-9, 0.1 if plan.quick else 0.05)]
+    horse = Params.preset("horse")
+    cases = [(params_at(horse, "delta_gamma", d), w) for d in seconds for w in omegas]
+    seeds = 4 if plan.quick else 8
+    ens, groups = _grid(plan, cases, seeds, t_end=plan.scan_t_end)
+    labels = [Counter(str(ens.labels[j]) for j in g).most_common(1)[0][0] for g in groups]
+    grid = [labels[j * len(omegas) : (j + 1) * len(omegas)] for j in range(len(seconds))]
+    fig = plane_diagram(
+        curves,
+        gait_map=(omegas, seconds, grid),
+        rows=[("horse", 0.2), ("camel", -0.2)],
+        title="stability changes in (ω, γ_P − γ_T), over the most frequent gait of random starts",
+    )
+    paths = save(fig, str(figdir / "stability_plane"))
+    at_camel: dict[str, list[float]] = {}
+    for c in curves.curves:
+        s, w = np.array(c.second), np.array(c.omega)
+        for j in np.flatnonzero(np.diff(np.sign(s + 0.2)) != 0):
+            v = float(w[j] + (-0.2 - s[j]) / (s[j + 1] - s[j]) * (w[j + 1] - w[j]))
+            at_camel.setdefault(c.gait, []).append(round(v, 4))
+    return {
+        "figure": [Path(p).name for p in paths],
+        "curves": curves.to_dict(),
+        "at_camel": {g: sorted(v) for g, v in at_camel.items()},
+        "map": {"omega": omegas, "delta_gamma": seconds, "seeds": seeds, "gait": grid},
+    }
 
 
 def _connections(c: Any) -> list[dict[str, Any]]:

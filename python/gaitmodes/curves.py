@@ -1,0 +1,342 @@
+r"""Two-parameter continuation: where the gaits' branches lose stability, in a plane of parameters.
+
+A stability change found by :func:`gaitmodes.continuation.continuation` in
+ω (a branch point, a torus or a period doubling) is a zero of the test
+function :math:`g = |\lambda_c| - 1`, :math:`\lambda_c` the critical
+Floquet multiplier (followed by continuity from point to point). In the
+plane of ω and a second parameter the zeros of :math:`g` form curves, and
+each is followed by pseudo-arclength continuation in that plane: a step
+along the tangent :math:`(-g_y, g_x)` (its gradient by central differences),
+then Newton along the gradient back onto :math:`g = 0`. Each evaluation of
+:math:`g` is the orbit at that point, by Newton shooting from the last one
+(the engine's variational flow).
+
+The second parameter is any model parameter, or ``delta_gamma``: the roll
+damping minus the twist damping, :math:`\gamma_P - \gamma_T`, at their
+fixed sum. The horse (+0.2) and the camel (−0.2) lie on that line, so the
+plane holds both presets and shows where the trot gives way to the pace.
+
+Folds of the branches in ω (the parameter turning back) are not followed:
+there the orbit at fixed parameters is not a function of them, and the
+Newton solve at a fixed point of the plane fails on one side.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .checks import count, real, refuse
+from .continuation import PARAMS, STARTS, STOP, continuation
+from .model import ConfigError, Params, as_params
+from .orbit import GUESSES, ConvergenceError, _Model, orbit
+
+__all__ = ["PLANE_PARAMS", "Curve", "Curves", "bifurcation_curves"]
+
+PLANE_PARAMS = ("delta_gamma", *[p for p in PARAMS if p != "omega"])
+"""The second parameters a plane can have (``delta_gamma``: γ_P − γ_T at their sum)."""
+TRACKED = ("branch-point", "torus", "period-doubling")
+"""The stability changes a curve follows."""
+
+
+def params_at(base: Params, name: str, value: float) -> Params:
+    """``base`` with the plane's second parameter ``name`` set to ``value``."""
+    d = base.model_dump()
+    if name == "delta_gamma":
+        s = base.gamma_P + base.gamma_T
+        d.update(gamma_P=(s + value) / 2, gamma_T=(s - value) / 2)
+    else:
+        d[name] = value
+    return Params(**d)
+
+
+def value_of(base: Params, name: str) -> float:
+    """The plane's second parameter of ``base``."""
+    if name == "delta_gamma":
+        return float(base.gamma_P - base.gamma_T)
+    return float(getattr(base, name))
+
+
+@dataclass
+class Curve:
+    """One curve of stability changes in the plane (ω, second parameter)."""
+
+    gait: str
+    """The branch on which the multiplier crosses."""
+    kind: str
+    """The kind of crossing where the curve was started (:data:`TRACKED`)."""
+    omega: list[float] = field(default_factory=list)
+    second: list[float] = field(default_factory=list)
+    period: list[float] = field(default_factory=list)
+    ends: list[str] = field(default_factory=list)
+    """Why the curve stops, one reason for each of its two directions."""
+
+    def to_dict(self, name: str) -> dict[str, Any]:
+        """JSON-ready."""
+        return {
+            "gait": self.gait,
+            "type": self.kind,
+            "omega": self.omega,
+            name: self.second,
+            "period": self.period,
+            "ends": self.ends,
+        }
+
+
+@dataclass
+class Curves:
+    """The curves of one preset's stability changes in a plane."""
+
+    param: str
+    base: float
+    curves: list[Curve]
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the second parameter's name, the preset's value and each curve."""
+        return {
+            "param": self.param,
+            "base": self.base,
+            "curves": [c.to_dict(self.param) for c in self.curves],
+        }
+
+
+class _Plane:
+    """The orbit and its critical multiplier at any point of the plane."""
+
+    def __init__(self, base: Params, name: str, method: str, steps: int, winding: np.ndarray):
+        self.base, self.name, self.method, self.steps = base, name, method, steps
+        self.lift = np.r_[2 * np.pi * winding, np.zeros(6)]
+
+    def solve(self, omega: float, second: float, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The orbit ``(y[1:], T)`` near ``x`` here, and its multipliers (the trivial one first)."""
+        if not (math.isfinite(omega) and omega > 0):
+            raise ConvergenceError(f"omega = {omega}: outside the model")
+        try:
+            p = params_at(self.base, self.name, second)
+        except (ConfigError, ValueError) as exc:
+            raise ConvergenceError(str(exc)) from None
+        m = _Model(p, omega, self.method, self.steps)
+        x = x.copy()
+        for _ in range(12):
+            y = np.r_[0.0, x[:9]]
+            f = m.flow(y, x[9])
+            r = f["end"] - y - self.lift
+            if np.abs(r).max() < 1e-10:
+                mult = np.linalg.eigvals(f["monodromy"])
+                k = int(np.argmin(np.abs(mult - 1.0)))
+                return x, np.r_[mult[k], np.delete(mult, k)]
+            jac = np.column_stack([(f["monodromy"] - np.eye(10))[:, 1:], f["d_period"]])
+            x = x + np.linalg.solve(jac, -r)
+            if not (np.all(np.isfinite(x)) and 1e-3 < x[9] < 1e6):
+                break
+        raise ConvergenceError("no orbit here")
+
+    def g(self, z: np.ndarray, x: np.ndarray, crit: complex) -> tuple[float, np.ndarray, complex]:
+        """The test function ``|λ_c| − 1`` at ``z = (ω, second)``, the orbit, and ``λ_c``."""
+        x, mult = self.solve(float(z[0]), float(z[1]), x)
+        rest = mult[1:]
+        lam = complex(rest[np.argmin(np.abs(rest - crit))])
+        return abs(lam) - 1.0, x, lam
+
+
+def _trace(
+    plane: _Plane,
+    z0: np.ndarray,
+    x0: np.ndarray,
+    crit0: complex,
+    box: tuple[float, float, float, float],
+    step: float,
+    max_points: int,
+    direction: float,
+) -> tuple[list[tuple[float, float, float]], str]:
+    """Follow ``g = 0`` from ``z0`` one way; the points (ω, second, T) and why it stopped."""
+    lo, hi, lo2, hi2 = box
+    scale = np.array([hi - lo, hi2 - lo2])  # the plane in units of the box
+    z, x, crit = z0.copy(), x0.copy(), crit0
+    out: list[tuple[float, float, float]] = []
+    prev_t: np.ndarray | None = None
+    h = 1e-6 * scale
+    for _ in range(max_points):
+        if STOP.is_set():
+            raise KeyboardInterrupt
+        try:
+            grad = np.array(
+                [
+                    (plane.g(z + e, x, crit)[0] - plane.g(z - e, x, crit)[0]) / (2 * e[k])
+                    for k, e in enumerate(np.diag(h))
+                ]
+            )
+        except ConvergenceError:
+            return out, "no orbit near the curve"
+        grad_s = grad * scale  # in box units
+        t = np.array([-grad_s[1], grad_s[0]])
+        if not np.any(t):
+            return out, "the test function is flat (a degenerate point)"
+        t /= np.linalg.norm(t)
+        if prev_t is None:
+            t *= direction
+        elif t @ prev_t < 0:
+            t = -t
+        prev_t = t
+        out.append((float(z[0]), float(z[1]), float(x[9])))
+        if not (lo <= z[0] <= hi and lo2 <= z[1] <= hi2):
+            return out, "leaves the plane's box"
+        if len(out) > 5 and np.linalg.norm((z - np.array(out[0][:2])) / scale) < step / 2:
+            return out, "closes on itself"
+        # Predict along the curve, correct along the gradient.
+        zn = z + step * t * scale
+        xn, ok = x, False
+        for _ in range(8):
+            try:
+                gv, xn, lam = plane.g(zn, xn, crit)
+            except ConvergenceError:
+                break
+            if abs(gv) < 1e-9:
+                ok = True
+                break
+            zn = zn - gv * grad / (grad @ grad)
+        if not ok:
+            return out, "Newton fails on the curve"
+        z, x, crit = zn, xn, lam
+    return out, f"the point budget ({max_points}) is spent"
+
+
+def bifurcation_curves(
+    model: Params | str = "horse",
+    *,
+    param: str = "delta_gamma",
+    lo: float = 0.5,
+    hi: float = 4.5,
+    lo2: float = -0.4,
+    hi2: float = 0.4,
+    gaits: tuple[str, ...] = ("walk", "trot", "pace", "bound", "pronk"),
+    step: float = 0.02,
+    max_points: int = 200,
+    scan: int = 9,
+    method: str = "rk4",
+    steps: int = 400,
+    threads: int = 2,
+) -> Curves:
+    """The curves in the plane (ω, ``param``) where the gaits' branches change stability.
+
+    Started from the stability changes of a continuation in ω at the
+    model's own ``param``, and from the changes along ``param`` at each
+    gait's :data:`~gaitmodes.continuation.STARTS` ω (``scan`` values from
+    ``lo2`` to ``hi2``), each then followed both ways within the box
+    ``[lo, hi] × [lo2, hi2]`` in steps of ``step`` (a fraction of the box).
+    """
+    from concurrent.futures import ThreadPoolExecutor
+
+    if param not in PLANE_PARAMS:
+        raise refuse("param", param, ", ".join(map(repr, PLANE_PARAMS)))
+    lo = real("lo", lo, low=0.0, low_open=True, high=1e3)
+    hi = real("hi", hi, low=lo, low_open=True, high=1e3)
+    lo2 = real("lo2", lo2, low=-1e3, high=1e3)
+    hi2 = real("hi2", hi2, low=lo2, low_open=True, high=1e3)
+    step = real("step", step, low=0.0, low_open=True, high=0.5)
+    max_points = count("max_points", max_points, low=2, high=100_000)
+    scan = count("scan", scan, low=2, high=1000)
+    threads = count("threads", threads, low=1, high=64)
+    for g in gaits:
+        if g not in GUESSES:
+            raise refuse("gaits", g, ", ".join(map(repr, GUESSES)))
+    base = as_params(model, {})
+    v0 = value_of(base, param)
+    if not lo2 <= v0 <= hi2:
+        raise refuse("lo2", lo2, f"a range [lo2, hi2] that holds the model's own {param} = {v0:g}")
+    cont = continuation(
+        base, lo=lo, hi=hi, gaits=gaits, method=method, steps=steps, threads=threads, switch=False
+    )
+    starts: list[tuple[str, str, np.ndarray, np.ndarray, complex, np.ndarray]] = []
+    for k, b in enumerate(cont.branches):
+        for bif in cont.bifurcations:
+            if bif["branch"] != k or bif["type"] not in TRACKED:
+                continue
+            near = min(b.points, key=lambda p: abs(p.value - bif["omega"]))
+            if not lo <= near.value <= hi:
+                continue
+            winding = np.ones(4)
+            starts.append(
+                (
+                    b.gait,
+                    bif["type"],
+                    np.array([near.value, v0]),
+                    np.r_[near.state[1:], near.period],
+                    near.critical,
+                    winding,
+                )
+            )
+    # Changes along the second parameter, at each gait's own ω.
+    grid = np.linspace(lo2, hi2, scan)
+    for g in gaits:
+        w = STARTS.get(g, 1.5)
+        try:
+            o = orbit(base, w, gait=g, method=method, steps=steps)
+        except ConvergenceError:
+            continue
+        if o.gait != g:
+            continue
+        plane = _Plane(base, param, method, steps, np.asarray(o.winding, dtype=float))
+        x = np.r_[o.state[1:], o.period]
+        values = []
+        # Outward from the model's own value, each solve from the last.
+        for side in (grid[grid >= v0], grid[grid < v0][::-1]):
+            xs, crit = x, complex(o.leading_multiplier)
+            for v in side:
+                try:
+                    xs, mult = plane.solve(w, float(v), xs)
+                except ConvergenceError:
+                    break
+                rest = mult[1:]
+                crit = complex(rest[np.argmax(np.abs(rest))])
+                values.append((float(v), abs(crit) - 1.0, xs, crit))
+        values.sort(key=lambda r: r[0])
+        for (va, ga, xa, ca), (vb, gb, _, _) in itertools.pairwise(values):
+            if ga * gb < 0:
+                # Bisect the change along the second parameter.
+                left, right, xm, cm = va, vb, xa, ca
+                for _ in range(40):
+                    mid = (left + right) / 2
+                    try:
+                        gv, xm, cm = plane.g(np.array([w, mid]), xm, cm)
+                    except ConvergenceError:
+                        break
+                    if (gv < 0) == (ga < 0):
+                        left = mid
+                    else:
+                        right = mid
+                z0 = np.array([w, (left + right) / 2])
+                starts.append((g, "exchange", z0, xm, cm, np.ones(4)))
+
+    box = (lo, hi, lo2, hi2)
+
+    def follow(s: tuple[str, str, np.ndarray, np.ndarray, complex, np.ndarray]) -> Curve:
+        gait, kind, z0, x0, crit, winding = s
+        plane = _Plane(base, param, method, steps, winding)
+        c = Curve(gait, kind)
+        halves = []
+        for d in (1.0, -1.0):
+            pts, why = _trace(plane, z0, x0, crit, box, step, max_points, d)
+            halves.append(pts)
+            c.ends.append(why)
+        joined = halves[1][::-1] + halves[0][1:]
+        c.omega = [p[0] for p in joined]
+        c.second = [p[1] for p in joined]
+        c.period = [p[2] for p in joined]
+        return c
+
+    pool = ThreadPoolExecutor(threads)
+    try:
+        curves = list(pool.map(follow, starts))
+    except KeyboardInterrupt:
+        STOP.set()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        pool.shutdown()
+        STOP.clear()
+    return Curves(param, v0, curves)
