@@ -69,8 +69,20 @@ def test_each_curve_point_is_an_orbit_on_the_unit_circle(horse) -> None:
 def test_the_cli_prints_the_curves_and_refuses_bad_planes(tmp_path) -> None:
     r = CliRunner().invoke(
         main,
-        ["curves", "--from", "2.2", "--to", "2.6", "--from2", "0.1", "--to2", "0.3", "--json",
-         "--plot", str(tmp_path / "c.png")],
+        [
+            "curves",
+            "--from",
+            "2.2",
+            "--to",
+            "2.6",
+            "--from2",
+            "0.1",
+            "--to2",
+            "0.3",
+            "--json",
+            "--plot",
+            str(tmp_path / "c.png"),
+        ],
         catch_exceptions=False,
     )
     assert r.exit_code == 0, r.output
