@@ -52,8 +52,12 @@ def drift(p: gm.Params, omega: float):
 
 def scipy_orbit(
     p: gm.Params, omega: float, y0: np.ndarray, period: float
-) -> tuple[float, complex, int]:
-    """Newton shooting with finite differences; returns the period, the leading multiplier, solves."""
+) -> tuple[float, complex, int, np.ndarray]:
+    """Newton shooting with finite differences.
+
+    Returns the period, the leading multiplier, the number of solves and the
+    state on the section.
+    """
     f = drift(p, omega)
     lift = np.r_[2 * np.pi * np.ones(4), np.zeros(6)]
     solves = 0
@@ -80,7 +84,7 @@ def scipy_orbit(
     mono = np.column_stack([(end(y + 1e-7 * e, u[9]) - base) / 1e-7 for e in np.eye(10)])
     lam = np.linalg.eigvals(mono)
     rest = lam[np.argsort(np.abs(lam - 1))[1:]]
-    return float(u[9]), complex(rest[np.argmax(np.abs(rest))]), solves
+    return float(u[9]), complex(rest[np.argmax(np.abs(rest))]), solves, y
 
 
 def median_time(fn, rounds: int) -> float:

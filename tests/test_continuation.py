@@ -41,7 +41,7 @@ def test_the_horses_branches_and_where_they_are_stable(horse) -> None:
 def test_the_branch_is_the_orbits_found_one_by_one(horse) -> None:
     trot = next(b for b in horse.branches if b.gait == "trot" and b.parent is None)
     for p in trot.points[:: max(1, len(trot.points) // 4)]:
-        o = gm.orbit("horse", p.value, init=p.state, steps=400)
+        o = gm.orbit("horse", p.value, init=p.state, steps=horse.steps)
         assert o.period == pytest.approx(p.period, rel=1e-8)
         assert o.stable == p.stable
 
@@ -166,9 +166,9 @@ def test_the_branch_off_the_trots_end_joins_the_bounds_start(horse) -> None:
     # Its orbits are orbits (found again one by one) and have lost the
     # trot's left-right symmetry (the one its crossing eigenvector broke).
     mid = off.points[len(off.points) // 2]
-    o = gm.orbit("horse", mid.value, init=mid.state, steps=400)
+    o = gm.orbit("horse", mid.value, init=mid.state, steps=horse.steps)
     assert o.period == pytest.approx(mid.period, rel=1e-8) and not o.stable
-    trot = gm.orbit("horse", 2.3, gait="trot", steps=400)
+    trot = gm.orbit("horse", 2.3, gait="trot", steps=horse.steps)
     assert "left-right, half period" in {s.name for s in trot.symmetries}
     assert "left-right, half period" not in {s.name for s in o.symmetries}
 
@@ -179,3 +179,17 @@ def test_switching_can_be_turned_off() -> None:
     assert all("switches_to" not in x for x in c.bifurcations)
     with pytest.raises(gm.ConfigError, match="switch"):
         continuation("horse", switch="yes")
+
+
+def test_the_bifurcations_have_converged_in_the_steps() -> None:
+    # The default 200 steps a period against 400: rk4's error is 16x
+    # smaller at 400, so agreement to 1e-5 means both are within ~1e-5.
+    def located(steps: int) -> list[tuple[str, float]]:
+        c = continuation("horse", lo=2.0, hi=2.7, gaits=("trot",), steps=steps, switch=False)
+        assert c.steps == steps
+        return [(x["type"], x["omega"]) for x in c.bifurcations if x["type"] != "end"]
+
+    coarse, fine = located(200), located(400)
+    assert [k for k, _ in coarse] == [k for k, _ in fine] and len(coarse) >= 2
+    for (_, a), (_, b) in zip(coarse, fine, strict=True):
+        assert a == pytest.approx(b, abs=1e-5)

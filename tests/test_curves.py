@@ -60,7 +60,7 @@ def test_each_curve_point_is_an_orbit_on_the_unit_circle(horse) -> None:
     curve = max(horse.curves, key=lambda c: len(c.omega))
     for j in (len(curve.omega) // 4, 3 * len(curve.omega) // 4):
         p = params_at(base, "delta_gamma", curve.second[j])
-        o = gm.orbit(p, curve.omega[j], gait=curve.gait, steps=400)
+        o = gm.orbit(p, curve.omega[j], gait=curve.gait, steps=200)
         if o.period != pytest.approx(curve.period[j], rel=1e-6):
             continue  # the symmetric guess found another orbit of this gait
         assert np.min(np.abs(np.abs(o.nontrivial) - 1.0)) < 1e-6

@@ -56,6 +56,9 @@ STOP = threading.Event()
 """Set on Ctrl-C: the branches being followed on other threads stop at their next point."""
 BIFURCATIONS = ("fold", "period-doubling", "torus", "branch-point", "end")
 """The bifurcation types a continuation reports."""
+DEFAULT_STEPS = 200
+"""Steps per period of the continuation (rk4): its bifurcations agree with 400 steps to 1e-5
+in ω wherever the period is below about 60 (docs/stability.md)."""
 PARAMS = ("omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B")
 """The parameters a branch can be continued in."""
 
@@ -136,11 +139,16 @@ class Continuation:
     param: str
     branches: list[Branch]
     bifurcations: list[dict[str, Any]]
+    method: str = "rk4"
+    steps: int = DEFAULT_STEPS
+    """The method and steps per period of every orbit on the branches."""
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the fields of ``gaitmodes continue --json``."""
         return {
             "param": self.param,
+            "method": self.method,
+            "steps": self.steps,
             "branches": [b.to_dict() for b in self.branches],
             "bifurcations": self.bifurcations,
         }
@@ -226,16 +234,26 @@ def _tangent(jac: np.ndarray, prev: np.ndarray | None) -> np.ndarray:
 
 
 def _correct(
-    fam: _Family, guess: np.ndarray, t: np.ndarray, anchor: np.ndarray, lift: np.ndarray
+    fam: _Family,
+    guess: np.ndarray,
+    t: np.ndarray,
+    anchor: np.ndarray,
+    lift: np.ndarray,
+    hasty: bool = False,
 ) -> tuple[np.ndarray, int, np.ndarray] | None:
     try:
-        return _newton(fam, guess, t, anchor, lift)
+        return _newton(fam, guess, t, anchor, lift, hasty)
     except ConfigError:  # a Newton iterate outside the parameter's range
         return None
 
 
 def _newton(
-    fam: _Family, guess: np.ndarray, t: np.ndarray, anchor: np.ndarray, lift: np.ndarray
+    fam: _Family,
+    guess: np.ndarray,
+    t: np.ndarray,
+    anchor: np.ndarray,
+    lift: np.ndarray,
+    hasty: bool = False,
 ) -> tuple[np.ndarray, int, np.ndarray] | None:
     """Newton on the orbit equations plus ``t · (x − anchor) = 0``.
 
@@ -243,6 +261,7 @@ def _newton(
     (for the next tangent), or None if Newton fails.
     """
     x = guess.copy()
+    last = math.inf
     for k in range(1, 12):
         try:
             r, jac = fam.residual(x, lift)
@@ -251,8 +270,15 @@ def _newton(
         assert jac is not None
         big = np.vstack([jac, t])
         rhs = -np.r_[r, t @ (x - anchor)]
-        if np.abs(rhs).max() < 1e-10:
+        size = float(np.abs(rhs).max())
+        if size < 1e-10:
             return x, k, jac
+        # Diverging (the residual grows past the third iterate): give up
+        # early, so that a step is halved sooner. Not near a bifurcation,
+        # where Newton converges slowly and bisection needs every point.
+        if hasty and k > 2 and size > last:
+            return None
+        last = size
         try:
             x = x + np.linalg.solve(big, rhs)
         except np.linalg.LinAlgError:
@@ -374,7 +400,7 @@ def _follow(
                 break
             h /= 2
             continue
-        got = _correct(fam, guess, t, guess, lift)
+        got = _correct(fam, guess, t, guess, lift, hasty=True)
         if got is None:
             if h / 2 < h_min:
                 reason = "Newton's iteration fails at the smallest step"
@@ -606,7 +632,7 @@ def continuation(
     step: float = 0.1,
     max_points: int = 400,
     method: str = "rk4",
-    steps: int = 400,
+    steps: int = DEFAULT_STEPS,
     threads: int = 2,
     switch: bool = True,
     **overrides: Any,
@@ -738,4 +764,4 @@ def continuation(
         c.record["switches_to"] = into[j] = len(branches)
         label = Counter(p.gait for p in pts).most_common(1)[0][0]
         add(Branch(label, param, pts, parent=k, switched_at=c.value), bifs)
-    return Continuation(param, branches, bifurcations)
+    return Continuation(param, branches, bifurcations, method, int(steps))

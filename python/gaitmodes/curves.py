@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from .checks import count, real, refuse
-from .continuation import PARAMS, STARTS, STOP, continuation
+from .continuation import DEFAULT_STEPS, PARAMS, STARTS, STOP, continuation
 from .model import ConfigError, Params, as_params
 from .orbit import GUESSES, ConvergenceError, _Model, orbit
 
@@ -143,6 +143,21 @@ class _Plane:
         return abs(lam) - 1.0, x, lam
 
 
+def _correct(
+    plane: _Plane, z: np.ndarray, x: np.ndarray, crit: complex, grad: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, complex] | None:
+    """Newton from ``z`` along the gradient onto ``g = 0``: the point, its orbit and ``λ_c``."""
+    for _ in range(8):
+        try:
+            gv, x, crit = plane.g(z, x, crit)
+        except ConvergenceError:
+            return None
+        if abs(gv) < 1e-8:
+            return z, x, crit
+        z = z - gv * grad / (grad @ grad)
+    return None
+
+
 def _trace(
     plane: _Plane,
     z0: np.ndarray,
@@ -160,6 +175,7 @@ def _trace(
     out: list[tuple[float, float, float]] = []
     prev_t: np.ndarray | None = None
     h = 1e-6 * scale
+    h_step = step
     for _ in range(max_points):
         if STOP.is_set():
             raise KeyboardInterrupt
@@ -187,21 +203,17 @@ def _trace(
             return out, "leaves the plane's box"
         if len(out) > 5 and np.linalg.norm((z - np.array(out[0][:2])) / scale) < step / 2:
             return out, "closes on itself"
-        # Predict along the curve, correct along the gradient.
-        zn = z + step * t * scale
-        xn, ok = x, False
-        for _ in range(8):
-            try:
-                gv, xn, lam = plane.g(zn, xn, crit)
-            except ConvergenceError:
+        # Predict along the curve, correct along the gradient; halve the
+        # step where that fails, and grow it back after a success.
+        while True:
+            got = _correct(plane, z + h_step * t * scale, x, crit, grad)
+            if got is not None:
                 break
-            if abs(gv) < 1e-9:
-                ok = True
-                break
-            zn = zn - gv * grad / (grad @ grad)
-        if not ok:
-            return out, "Newton fails on the curve"
-        z, x, crit = zn, xn, lam
+            if h_step / 2 < step / 16:
+                return out, "Newton fails on the curve at the smallest step"
+            h_step /= 2
+        z, x, crit = got
+        h_step = min(step, 1.5 * h_step)
     return out, f"the point budget ({max_points}) is spent"
 
 
@@ -218,7 +230,7 @@ def bifurcation_curves(
     max_points: int = 200,
     scan: int = 9,
     method: str = "rk4",
-    steps: int = 400,
+    steps: int = DEFAULT_STEPS,
     threads: int = 2,
 ) -> Curves:
     """The curves in the plane (ω, ``param``) where the gaits' branches change stability.

@@ -32,7 +32,7 @@ from .options import (
     "--omega", type=REAL, default=1.5, show_default=True, help="when --param is not omega"
 )
 @click.option("--method", type=_Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
-@click.option("--steps", type=COUNT, default=400, show_default=True, help="steps per period")
+@click.option("--steps", type=COUNT, default=200, show_default=True, help="steps per period")
 @click.option("--threads", type=COUNT, default=2, show_default=True)
 @click.option(
     "--switch/--no-switch",

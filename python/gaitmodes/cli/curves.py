@@ -21,7 +21,7 @@ from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _emit_json, _write_fig
 @click.option("--to", "hi", type=REAL, default=4.5, show_default=True, help="omega to")
 @click.option("--from2", "lo2", type=REAL, default=-0.4, show_default=True)
 @click.option("--to2", "hi2", type=REAL, default=0.4, show_default=True)
-@click.option("--steps", type=COUNT, default=400, show_default=True, help="steps per period")
+@click.option("--steps", type=COUNT, default=200, show_default=True, help="steps per period")
 @click.option("--threads", type=COUNT, default=2, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
 @click.option("--plot", type=click.Path(dir_okay=False), help="the curves (.png/.svg/.pdf)")
