@@ -193,3 +193,41 @@ def test_the_bifurcations_have_converged_in_the_steps() -> None:
     assert [k for k, _ in coarse] == [k for k, _ in fine] and len(coarse) >= 2
     for (_, a), (_, b) in zip(coarse, fine, strict=True):
         assert a == pytest.approx(b, abs=1e-5)
+
+
+def test_a_switch_that_falls_back_onto_its_branch_is_refused(horse) -> None:
+    # Hand the switch a crossing whose "tangent" is the new branch's
+    # direction: the direction it then tries is the old branch's own, and
+    # every correction lands back on the (symmetric) trot. It must not
+    # report that as a new branch.
+    import importlib
+
+    cm = importlib.import_module("gaitmodes.continuation")
+    trot = next(b for b in horse.branches if b.gait == "trot" and b.parent is None)
+    end = next(
+        x
+        for x in horse.bifurcations
+        if x["branch"] == 0 and x["type"] == "branch-point" and 2.2 < x["omega"] < 2.5
+    )
+    p = min(trot.points, key=lambda q: abs(q.value - end["omega"]))
+    fam = cm._Family(gm.Params.preset("horse"), 1.5, "omega", "rk4", horse.steps)
+    lift = np.r_[2 * np.pi * np.ones(4), np.zeros(6)]
+    x = np.r_[p.state[1:], p.period, p.value]
+    # The branch's tangent a little before (a regular point), as the
+    # continuation hands it over.
+    q = min(trot.points, key=lambda q: abs(q.value - (end["omega"] - 0.03)))
+    _, jq = fam.residual(np.r_[q.state[1:], q.period, q.value], lift)
+    t = cm._tangent(jq, None)
+    good = cm._Crossing("branch-point", x, t, p.value, p.period)
+    xq = np.r_[q.state[1:], q.period, q.value]
+    good.symmetries = frozenset(s.name for s in cm._symmetries_at(fam, xq, lift)[1])
+    got = cm._switch(fam, good, lift, 0.1)
+    assert got is not None  # the honest crossing gives a branch
+    # The same crossing with the new branch's direction as its "tangent".
+    _, jac = fam.residual(x, lift)
+    null = np.linalg.svd(jac)[2][-2:]
+    a = null @ t
+    phi = a[1] * null[0] - a[0] * null[1]
+    bad = cm._Crossing("branch-point", x, phi / np.linalg.norm(phi), p.value, p.period)
+    bad.symmetries = good.symmetries
+    assert cm._switch(fam, bad, lift, 0.1) is None
