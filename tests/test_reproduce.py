@@ -40,8 +40,10 @@ def claim(data, cid):
 def test_report_files(report):
     out, data = report
     html = (out / "index.html").read_text()
-    # six footfalls, two sweeps, two bifurcation diagrams, all embedded
-    assert html.count("data:image/png;base64,") == 10
+    # six footfalls, two sweeps, two bifurcation diagrams, the plane, all embedded
+    assert html.count("data:image/png;base64,") == 11
+    assert (out / "figures" / data["stability"]["plane"]["figure"][0]).stat().st_size > 5_000
+    assert data["stability"]["plane"]["at_camel"]["trot"]
     assert 'src="figures/' not in html  # nothing loaded from disk or network
     md = (out / "report.md").read_text()
     assert "## Claim by claim" in md and "does not hold" in md

@@ -471,10 +471,10 @@ def stability_plane(plan: Plan, figdir: Path, steps: int) -> dict[str, Any]:
         steps=steps,
     )
     omegas = [round(float(w), 3) for w in np.arange(lo, hi + 1e-9, 0.25 if plan.quick else 0.125)]
-    seconds = [round(float(d), 3) for d in np.arange(-0.4, 0.4 + 1e-9, 0.1 if plan.quick else 0.05)]
+    seconds = [round(float(d), 3) for d in np.arange(-0.4, 0.4 + 1e-9, 0.1)]
     horse = Params.preset("horse")
     cases = [(params_at(horse, "delta_gamma", d), w) for d in seconds for w in omegas]
-    seeds = 4 if plan.quick else 8
+    seeds = 4
     ens, groups = _grid(plan, cases, seeds, t_end=plan.scan_t_end)
     labels = [Counter(str(ens.labels[j]) for j in g).most_common(1)[0][0] for g in groups]
     grid = [labels[j * len(omegas) : (j + 1) * len(omegas)] for j in range(len(seconds))]
