@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.gaitmodes-installed
 SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install test test-python test-rust lint fmt reproduce demo bench planted mutants clean
+.PHONY: install browser test test-python test-rust lint fmt reproduce demo bench planted mutants clean
 
 install: $(STAMP)
 
@@ -17,10 +17,18 @@ $(BIN)/python:
 # Build the Rust extension (release) into the package and install the pinned deps.
 $(STAMP): $(BIN)/python $(SOURCES)
 	$(BIN)/pip install --quiet "maturin==1.16.0"
-	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev
+	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev,explore
 	touch $(STAMP)
 
-test: install lint test-rust test-python
+test: install browser lint test-rust test-python
+
+# Debian's Chromium for the explorer's browser tests (Playwright drives it;
+# nothing downloads a browser of its own). Where it cannot be installed, those
+# tests are skipped and say why.
+browser:
+	@command -v chromium >/dev/null 2>&1 || \
+	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 || \
+	  echo "note: Chromium could not be installed (apt-get install chromium): the browser tests are skipped"
 
 test-rust:
 	cargo test -p gaitmodes-core --quiet

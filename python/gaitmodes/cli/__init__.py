@@ -7,7 +7,18 @@ k_T, k_B, sigma``, and ``n`` as a JSON 4x3 list). ``--sigma`` is a shorthand.
 Values are parsed as numbers or JSON, never evaluated.
 """
 
-from . import continuation, curves, demo, ensemble, hysteresis, orbit, reproduce, simulate, sweep  # noqa: F401
+from . import (  # noqa: F401
+    continuation,
+    curves,
+    demo,
+    ensemble,
+    explore,
+    hysteresis,
+    orbit,
+    reproduce,
+    simulate,
+    sweep,
+)
 from .app import main
 from .options import _clean, parse_init, parse_omega, parse_sets, plot_target
 

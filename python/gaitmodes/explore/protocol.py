@@ -1,0 +1,125 @@
+"""The messages between the explorer's page and its server, validated by one schema.
+
+Every message from the page is one JSON object whose ``type`` picks its
+model below; anything else (bad JSON, an unknown type, a field out of its
+range, an extra field) gets ``{"type": "error", "error": ...}`` back and
+changes nothing.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
+
+from ..model import PRESETS
+from ..simulate import METHODS
+
+__all__ = ["LIMITS", "Message", "parse"]
+
+
+class Limits(BaseModel):
+    """The server's bounds (documented settings; ``gaitmodes explore --help``)."""
+
+    model_config = ConfigDict(frozen=True)
+
+    connections: int = 8
+    """Open WebSocket connections at once."""
+    message_bytes: int = 65_536
+    """The largest message from the page."""
+    rate: float = 100.0
+    """Messages a second per connection (a bucket of as many)."""
+    n: int = 4096
+    """Trajectories of the ensemble view."""
+    span: float = 50.0
+    """Simulated time one advance may ask for."""
+
+
+LIMITS = Limits()
+"""The default limits."""
+
+
+class _Msg(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+
+class Advance(_Msg):
+    """Run on by ``span`` simulated time units and send what happened."""
+
+    type: Literal["advance"]
+    span: float = Field(gt=0, le=LIMITS.span)
+
+
+class Set(_Msg):
+    """Change controls: closes the open segment and opens the next."""
+
+    type: Literal["set"]
+    omega: float | None = Field(None, gt=0, le=1e3)
+    preset: Literal[tuple(PRESETS)] | None = None  # type: ignore[valid-type]
+    params: dict[str, float] | None = None
+    method: Literal[METHODS] | None = None  # type: ignore[valid-type]
+    dt: float | None = Field(None, gt=0, le=0.1)
+    sigma: float | None = Field(None, ge=0, le=10)
+
+
+class Ramp(_Msg):
+    """The paper's ramp from here: ω from ``lo`` up to ``hi`` and back, at ``rate``."""
+
+    type: Literal["ramp"]
+    lo: float = Field(0.35, gt=0, le=1e3)
+    hi: float = Field(3.0, gt=0, le=1e3)
+    rate: float = Field(1e-3, gt=0, le=1.0)
+
+
+class Kick(_Msg):
+    """Move the legs' phases by ``size`` times a fixed pattern."""
+
+    type: Literal["kick"]
+    size: float = Field(1.0, ge=-3.2, le=3.2)
+
+
+class Reset(_Msg):
+    """Start again from phases drawn from ``seed`` (or all at ``init``), the body at rest."""
+
+    type: Literal["reset"]
+    seed: int = Field(0, ge=0, lt=2**63)
+    init: float | None = Field(None, ge=0, le=6.2832)
+    """Every leg at this phase (e.g. the paper's 3π/2); None: random phases."""
+
+
+class Ensemble(_Msg):
+    """Run ``n`` trajectories from random starts beside the one shown (0: none)."""
+
+    type: Literal["ensemble"]
+    n: int = Field(ge=0, le=LIMITS.n)
+
+
+class Load(_Msg):
+    """Replay a run (an export, or the URL's) and go on from its end."""
+
+    type: Literal["load"]
+    run: dict[str, Any]
+
+
+class Export(_Msg):
+    """Send the run (its segment list) back."""
+
+    type: Literal["export"]
+
+
+Message = Annotated[
+    Advance | Set | Ramp | Kick | Reset | Ensemble | Load | Export, Field(discriminator="type")
+]
+_ADAPTER: TypeAdapter[Any] = TypeAdapter(Message)
+
+
+def parse(text: str | bytes) -> Any:
+    """One message, validated; raises ``ValueError`` with one line saying what is wrong."""
+    from pydantic import ValidationError
+
+    try:
+        return _ADAPTER.validate_json(text)
+    except ValidationError as exc:
+        e = exc.errors()[0]
+        where = ".".join(str(x) for x in e.get("loc", ())) or "message"
+        raise ValueError(f"{where}: {e['msg']}") from None

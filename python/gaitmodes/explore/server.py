@@ -1,0 +1,234 @@
+"""The explorer's server: the page and its assets, and one WebSocket per view.
+
+Starlette serves the page (``static/``, package data: nothing from a CDN)
+and the WebSocket ``/ws``; uvicorn runs it. Each connection has its own
+:class:`~gaitmodes.explore.session.Session` (and, when asked, a
+:class:`~gaitmodes.explore.session.Crowd`), advanced by the native engine
+on a worker thread so that other connections keep their stream.
+
+Safe by default: the WebSocket's Origin must be the page's own, at most
+:attr:`Limits.connections` are open, a message over
+:attr:`Limits.message_bytes` or beyond :attr:`Limits.rate` a second gets an
+error back (and is dropped), and every message is validated
+(:mod:`gaitmodes.explore.protocol`).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+from starlette.applications import Starlette
+from starlette.concurrency import run_in_threadpool
+from starlette.responses import FileResponse
+from starlette.routing import Mount, Route, WebSocketRoute
+from starlette.staticfiles import StaticFiles
+from starlette.websockets import WebSocket, WebSocketDisconnect
+
+from ..model import ConfigError
+from ..result import IntegrationError
+from .protocol import LIMITS, Limits, parse
+from .session import Crowd, Session, load
+
+__all__ = ["KICK", "STATIC", "app"]
+
+STATIC = Path(__file__).parent / "static"
+"""The page and its assets (package data)."""
+KICK = (1.0, -0.5, 0.5, -1.0)
+"""The pattern of a kick: each leg's phase offset (rad) per unit of its size."""
+
+
+class _Bucket:
+    """A token bucket: ``rate`` messages a second, bursts of as many."""
+
+    def __init__(self, rate: float) -> None:
+        self.rate, self.tokens, self.at = rate, rate, time.monotonic()
+
+    def take(self) -> bool:
+        now = time.monotonic()
+        self.tokens = min(self.rate, self.tokens + (now - self.at) * self.rate)
+        self.at = now
+        if self.tokens < 1:
+            return False
+        self.tokens -= 1
+        return True
+
+
+def _jsonable(x: Any) -> Any:
+    """NaN and infinities as null (JSON has none)."""
+    if isinstance(x, float) and not math.isfinite(x):
+        return None
+    if isinstance(x, dict):
+        return {k: _jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_jsonable(v) for v in x]
+    return x
+
+
+class Connection:
+    """One page's run: applies its messages and answers them."""
+
+    def __init__(self, seed: int = 0) -> None:
+        self.session = Session(seed=seed)
+        self.crowd: Crowd | None = None
+
+    def handle(self, msg: Any) -> dict[str, Any]:
+        """Apply one validated message; returns the reply."""
+        s = self.session
+        kind = msg.type
+        if kind == "advance":
+            frame = s.advance(msg.span)
+            if self.crowd is not None:
+                self.crowd.advance(s, msg.span)
+            seg = s.current
+            omega = seg.schedule()
+            return _jsonable(
+                {
+                    "type": "frame",
+                    "time": s.time,
+                    "step": s.step,
+                    "omega": omega if isinstance(omega, float) else omega(s.time),
+                    "t": frame.t,
+                    "theta": frame.theta,
+                    "mu": frame.mu,
+                    "touchdowns": frame.touchdowns,
+                    "liftoffs": frame.liftoffs,
+                    "gait": frame.gait,
+                    "ensemble": None if self.crowd is None else self.crowd.histogram,
+                    "segments": len(s.segments),
+                }
+            )
+        if kind == "set":
+            controls: dict[str, Any] = {}
+            if msg.omega is not None:
+                controls["omega"] = msg.omega
+            if msg.preset is not None:
+                controls["preset"] = msg.preset
+            params = dict(msg.params or {})
+            if msg.sigma is not None:
+                params["sigma"] = msg.sigma
+            if params:
+                controls["params"] = params
+            if msg.method is not None:
+                controls["method"] = msg.method
+            if msg.dt is not None:
+                controls["dt"] = msg.dt
+            s.change(**controls)
+            return {"type": "ok", "segments": len(s.segments)}
+        if kind == "ramp":
+            t0 = s.time
+            up = t0 + (msg.hi - msg.lo) / msg.rate
+            down = up + (msg.hi - msg.lo) / msg.rate
+            s.change(omega=[[t0, msg.lo], [up, msg.hi], [down, msg.lo]])
+            return {"type": "ok", "segments": len(s.segments), "ramp_end": down}
+        if kind == "kick":
+            s.change(kick=[msg.size * k for k in KICK])
+            return {"type": "ok", "segments": len(s.segments)}
+        if kind == "reset":
+            s.change(reset=msg.seed, init=msg.init)
+            return {"type": "ok", "segments": len(s.segments)}
+        if kind == "ensemble":
+            self.crowd = Crowd(msg.n, seed=s.drawn + 1, window=s.window) if msg.n else None
+            if self.crowd is not None:
+                self.crowd.step = round(s.time / s.current.dt)
+            return {"type": "ok"}
+        if kind == "load":
+            self.session = load(msg.run)
+            self.crowd = None
+            return {"type": "ok", "segments": len(self.session.segments), "step": self.session.step}
+        if kind == "export":
+            return {"type": "run", "run": _jsonable(s.to_dict())}
+        raise AssertionError(kind)  # pragma: no cover - the schema knows every type
+
+
+def _hex(rgb: tuple[float, float, float]) -> str:
+    return "#" + "".join(f"{round(255 * c):02x}" for c in rgb)
+
+
+def hello(limits: Limits) -> dict[str, Any]:
+    """The first message of a connection: the vocabularies and settings the page draws with.
+
+    Gait names and colours, legs, modes, the presets' parameters and
+    couplings, the methods and the limits: one source, the package's own.
+    """
+    from ..gait import GAITS
+    from ..model import LEGS, MODES, PRESETS, Params
+    from ..plot import GAIT_COLORS
+    from ..simulate import METHODS
+
+    return {
+        "type": "hello",
+        "gaits": list(GAITS),
+        "colors": {g: _hex(GAIT_COLORS[g]) for g in GAITS},
+        "legs": list(LEGS),
+        "modes": list(MODES),
+        "methods": list(METHODS),
+        "presets": {name: Params.preset(name).model_dump() for name in PRESETS},
+        "kick": list(KICK),
+        "limits": limits.model_dump(),
+    }
+
+
+def make_app(limits: Limits = LIMITS) -> Starlette:
+    """The explorer's app, with these limits."""
+    open_now = {"n": 0}
+
+    async def index(request: Any) -> FileResponse:
+        return FileResponse(STATIC / "index.html")
+
+    async def ws(websocket: WebSocket) -> None:
+        origin = websocket.headers.get("origin")
+        host = websocket.headers.get("host")
+        if origin is None or host is None or origin not in (f"http://{host}", f"https://{host}"):
+            await websocket.close(code=1008)  # not the page's own origin
+            return
+        if open_now["n"] >= limits.connections:
+            await websocket.close(code=1013)  # try again later
+            return
+        open_now["n"] += 1
+        try:
+            await websocket.accept()
+            conn = Connection()
+            bucket = _Bucket(limits.rate)
+            await websocket.send_text(json.dumps(hello(limits)))
+            while True:
+                got = await websocket.receive()
+                if got["type"] == "websocket.disconnect":
+                    break
+                data = got.get("text") if got.get("text") is not None else got.get("bytes")
+                if data is None:
+                    continue
+                if len(data) > limits.message_bytes:
+                    await websocket.send_json(
+                        {"type": "error", "error": f"message over {limits.message_bytes} bytes"}
+                    )
+                    continue
+                if not bucket.take():
+                    await websocket.send_json(
+                        {"type": "error", "error": f"over {limits.rate:g} messages a second"}
+                    )
+                    continue
+                try:
+                    msg = parse(data)
+                    reply = await run_in_threadpool(conn.handle, msg)
+                except (ValueError, ConfigError, IntegrationError) as exc:
+                    reply = {"type": "error", "error": str(exc).splitlines()[0]}
+                await websocket.send_text(json.dumps(reply))
+        except WebSocketDisconnect:
+            pass
+        finally:
+            open_now["n"] -= 1
+
+    return Starlette(
+        routes=[
+            Route("/", index),
+            WebSocketRoute("/ws", ws),
+            Mount("/static", StaticFiles(directory=STATIC), name="static"),
+        ]
+    )
+
+
+app = make_app()

@@ -1,0 +1,385 @@
+"""The explorer's run: a list of segments, advanced by the engine, replayable bit for bit.
+
+A run is a list of :class:`Segment`: each starts at a step, with its model
+parameters, method, dt and ω (a constant or knots of a ramp), and
+optionally a kick of the phases at its start. Any change of a control closes
+one segment and opens the next; the run goes on from where it was
+(``gm.simulate(..., state=...)``), so that hysteresis shows by hand.
+
+The gait label is the engine's analysis of fixed windows (``window`` time
+units, counted from the run's clock): the label shown is that of the last
+window completed. :func:`replay` runs a segment list again in plain
+``gaitmodes`` calls and gives the same labels and states, bit for bit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..model import Params, as_params
+from ..result import Simulation
+from ..schedule import Schedule
+from ..simulate import simulate
+from ..state import CARRY_FIELDS, RunState
+
+__all__ = ["MAX_SEGMENTS", "Crowd", "Segment", "Session", "load", "replay"]
+
+
+WINDOW = 60.0
+"""The label's window (time units): about 6 strides at ω = 0.7, 14 at 1.5."""
+MAX_SEGMENTS = 10_000
+"""The most segments a loaded run may have."""
+MAX_REPLAY_STEPS = 50_000_000
+"""The most steps a loaded run may replay (about a minute of the engine)."""
+
+
+@dataclass(frozen=True)
+class Segment:
+    """One stretch of a run with the same controls."""
+
+    step: int
+    """The step it starts at."""
+    params: dict[str, Any]
+    """Every model parameter (σ included)."""
+    method: str
+    dt: float
+    omega: float | list[list[float]]
+    """A constant, or the knots ``[[t, ω], ...]`` of a ramp in the run's time."""
+    kick: list[float] | None = None
+    """Phase offsets (rad) added to the legs at its start."""
+    reset: int | None = None
+    """Start again here, the phases and noise drawn from this seed."""
+    init: float | None = None
+    """With ``reset``: every leg at this phase (the paper's 3π/2), else random phases."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready."""
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict[str, Any]) -> Segment:
+        """From :meth:`to_dict`'s form."""
+        return cls(
+            step=int(d["step"]),
+            params=dict(d["params"]),
+            method=str(d["method"]),
+            dt=float(d["dt"]),
+            omega=d["omega"] if isinstance(d["omega"], list) else float(d["omega"]),
+            kick=None if d.get("kick") is None else [float(x) for x in d["kick"]],
+            reset=None if d.get("reset") is None else int(d["reset"]),
+            init=None if d.get("init") is None else float(d["init"]),
+        )
+
+    def model(self) -> Params:
+        """Its parameters as a :class:`Params`."""
+        return Params(**self.params)
+
+    def schedule(self) -> float | Schedule:
+        """Its ω as ``simulate`` takes it."""
+        if isinstance(self.omega, list):
+            return Schedule([(float(t), float(w)) for t, w in self.omega])
+        return float(self.omega)
+
+
+def kicked(state: RunState, dtheta: np.ndarray) -> RunState:
+    """``state`` with each leg's phase moved by ``dtheta`` (its whole cycles kept consistent)."""
+    carry = state.carry.copy()
+    y, cycles = CARRY_FIELDS["y"], CARRY_FIELDS["cycles"]
+    theta = carry[:, y][:, :4] + np.asarray(dtheta, dtype=float)
+    turns = np.floor(theta / (2 * math.pi))
+    carry[:, y.start : y.start + 4] = theta - 2 * math.pi * turns
+    carry[:, cycles] = carry[:, cycles] + turns
+    return dataclasses.replace(state, carry=carry)
+
+
+@dataclass
+class Frame:
+    """What one advance produced, for the page."""
+
+    t: list[float]
+    theta: list[list[float]]
+    mu: list[list[float]]
+    touchdowns: list[list[float]]
+    liftoffs: list[list[float]]
+    gait: dict[str, Any] | None
+    """The analysis of the last window completed (None before the first)."""
+
+
+@dataclass
+class Session:
+    """One explorer run: its segments, its state, and the last window's analysis."""
+
+    preset: str = "horse"
+    seed: int = 0
+    window: float = WINDOW
+    segments: list[Segment] = field(default_factory=list)
+    state: RunState | None = None
+    step: int = 0
+    last_gait: dict[str, Any] | None = None
+    labels: list[tuple[int, str]] = field(default_factory=list)
+    """Each completed window's end step and label."""
+    drawn: int = -1
+    """The seed of the phases and noise now: ``seed``, or the last reset's."""
+    init: float | None = None
+    """The phase every leg starts at (None: random), as the last reset set it."""
+
+    def __post_init__(self) -> None:
+        if self.drawn < 0:
+            self.drawn = self.seed
+        if not self.segments:
+            p = as_params(self.preset, {"sigma": 0.0})
+            self.segments.append(Segment(0, p.model_dump(), "rk4", 0.01, 0.7))
+
+    @property
+    def current(self) -> Segment:
+        """The open segment."""
+        return self.segments[-1]
+
+    def time_of(self, step: int) -> float:
+        """The run's time at ``step`` (its clock: the dt of each segment in turn)."""
+        return _time_of(self.segments, step)
+
+    @property
+    def time(self) -> float:
+        """The run's time now."""
+        return self.time_of(self.step)
+
+    def change(self, **controls: Any) -> None:
+        """Close the open segment here and open one with ``controls`` changed.
+
+        ``params`` (a dict of model parameters), ``preset``, ``method``,
+        ``dt``, ``omega`` (a number or knots) and ``kick``.
+        """
+        seg = self.current
+        params = dict(seg.params)
+        if "preset" in controls:
+            sigma = params.get("sigma", 0.0)
+            params = as_params(controls.pop("preset"), {"sigma": sigma}).model_dump()
+        params.update(controls.pop("params", {}))
+        new = Segment(
+            step=self.step,
+            params=Params(**params).model_dump(),
+            method=controls.pop("method", seg.method),
+            dt=float(controls.pop("dt", seg.dt)),
+            omega=controls.pop("omega", seg.omega),
+            kick=controls.pop("kick", None),
+            reset=controls.pop("reset", None),
+            init=controls.pop("init", None),
+        )
+        if controls:
+            raise TypeError(f"unknown controls: {', '.join(controls)}")
+        self.segments.append(new)
+        self._enter(new)
+
+    def _enter(self, seg: Segment) -> None:
+        """What a segment does to the state at its start: a reset, then a kick."""
+        if seg.reset is not None:
+            self.state = None
+            self.drawn = seg.reset
+            self.init = seg.init
+        if seg.kick is not None and self.state is not None:
+            self.state = kicked(self.state, np.asarray(seg.kick))
+
+    def advance(self, span: float) -> Frame:
+        """Run on by ``span`` time units (whole steps), in windows of ``window``."""
+        seg = self.current
+        n = max(1, round(span / seg.dt))
+        target = self.step + n
+        out = Frame([], [], [], [[] for _ in range(4)], [[] for _ in range(4)], self.last_gait)
+        while self.step < target:
+            # Windows of the open segment, counted from its first step.
+            wn = self._window_steps()
+            block_start = seg.step + (self.step - seg.step) // wn * wn
+            stop = min(target, block_start + wn)
+            sim = self._run(stop, block_start)
+            self._collect(out, sim)
+            if stop == block_start + wn:
+                self.last_gait = _gait_dict(sim)
+                w = seg.schedule()
+                at = self.time_of(stop)
+                self.last_gait["omega"] = w if isinstance(w, float) else float(w(at))
+                self.labels.append((stop, self.last_gait["gait"]))
+                out.gait = self.last_gait
+        return out
+
+    def _window_steps(self) -> int:
+        return max(1, round(self.window / self.current.dt))
+
+    def _run(self, stop: int, block_start: int) -> Simulation:
+        seg = self.current
+        t_end = self.time_of(stop)
+        start = self.step
+        window = (stop - block_start) * seg.dt
+        kw: dict[str, Any] = {
+            "t_end": t_end,
+            "dt": seg.dt,
+            "method": seg.method,
+            "seed": self.drawn,
+            "window": window,
+            "record": "all",
+        }
+        if self.state is None:
+            kw["init"] = "random" if self.init is None else self.init
+            if start:
+                kw["step0"] = start
+        else:
+            kw["state"] = self.state
+        sim = simulate(seg.model(), seg.schedule(), **kw)
+        self.state = sim.state
+        self.step = stop
+        return sim
+
+    def _collect(self, out: Frame, sim: Simulation) -> None:
+        out.t += sim.t.tolist()
+        out.theta += sim.theta.tolist()
+        out.mu += sim.mu.tolist()
+        for i in range(4):
+            out.touchdowns[i] += sim.touchdowns[i].tolist()
+            out.liftoffs[i] += sim.liftoffs[i].tolist()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The run as JSON: enough for :func:`replay`."""
+        return {
+            "format": "gaitmodes-explore-1",
+            "seed": self.seed,
+            "window": self.window,
+            "step": self.step,
+            "segments": [s.to_dict() for s in self.segments],
+        }
+
+
+def _time_of(segments: list[Segment], step: int) -> float:
+    t = 0.0
+    for a, b in zip(segments, [*segments[1:], None], strict=True):
+        end = step if b is None else min(step, b.step)
+        if end > a.step:
+            t += (end - a.step) * a.dt
+        if b is None or b.step >= step:
+            break
+    return t
+
+
+def _gait_dict(sim: Simulation) -> dict[str, Any]:
+    g = sim.gait
+    return {
+        "gait": g.gait,
+        "sequence": g.sequence,
+        "duty_factor": list(g.duty_factor),
+        "phase_lag": list(g.phase_lag),
+        "stride_period": g.stride_period,
+        "lock": list(g.lock),
+        "window": list(g.window),
+    }
+
+
+def replay(run: dict[str, Any], upto: int | None = None) -> Session:
+    """Run a :meth:`Session.to_dict` again from its segments, to step ``upto`` (its end).
+
+    Each segment is advanced in the same windows; the labels, the state and
+    every recorded value equal the original's bit for bit.
+    """
+    segs = [Segment.from_dict(d) for d in run["segments"]]
+    s = Session(seed=int(run["seed"]), window=float(run["window"]), segments=[segs[0]])
+    end = int(run["step"] if upto is None else upto)
+    for seg, nxt in zip(segs, [*segs[1:], None], strict=True):
+        if seg is not segs[0]:
+            s.segments.append(seg)
+            s._enter(seg)
+        stop = end if nxt is None else min(end, nxt.step)
+        if stop > s.step:
+            s.advance((stop - s.step) * seg.dt)
+    return s
+
+
+@dataclass
+class Crowd:
+    """``n`` trajectories from random starts, driven by a session's controls: its gait histogram."""
+
+    n: int
+    seed: int = 1
+    window: float = WINDOW
+    state: RunState | None = None
+    step: int = 0
+    histogram: dict[str, int] = field(default_factory=dict)
+    """The labels of the last window completed, counted."""
+    _segment_step: int = 0
+
+    def advance(self, session: Session, span: float) -> None:
+        """Run on by ``span`` with the session's open segment's controls."""
+        from collections import Counter
+
+        from ..simulate import ensemble
+
+        seg = session.current
+        if self.state is not None and self.state.dt != seg.dt:
+            # A new dt: a new clock from the session's time, windows from here.
+            self.state, self.step = None, round(session.time / seg.dt)
+        n = max(1, round(span / seg.dt))
+        target = self.step + n
+        while self.step < target:
+            wn = max(1, round(self.window / seg.dt))
+            block = self.step // wn * wn
+            stop = min(target, block + wn)
+            t_end = self._time(stop, seg.dt)
+            kw: dict[str, Any] = {
+                "n": self.n,
+                "t_end": t_end,
+                "dt": seg.dt,
+                "method": seg.method,
+                "seed": self.seed,
+                "window": (stop - block) * seg.dt,
+                "keep": "all",
+            }
+            if self.state is None:
+                kw["init"] = "random"
+                if self.step:
+                    kw["step0"] = self.step
+            else:
+                kw["state"] = self.state
+            ens = ensemble(seg.model(), seg.schedule(), **kw)
+            self.state, self.step = ens.state, stop
+            if stop == block + wn:
+                self.histogram = dict(Counter(str(x) for x in ens.labels))
+
+    def _time(self, step: int, dt: float) -> float:
+        if self.state is None:
+            return step * dt
+        return self.state.origin[1] + (step - self.state.origin[0]) * dt
+
+
+def load(run: Any) -> Session:
+    """A run from its JSON (:meth:`Session.to_dict`), checked, then replayed to its end.
+
+    Raises :class:`~gaitmodes.model.ConfigError` naming what is wrong.
+    """
+    from ..model import ConfigError
+
+    if not isinstance(run, dict) or run.get("format") != "gaitmodes-explore-1":
+        raise ConfigError("run: allowed an export of the explorer (format 'gaitmodes-explore-1')")
+    segs = run.get("segments")
+    if not isinstance(segs, list) or not 1 <= len(segs) <= MAX_SEGMENTS:
+        raise ConfigError(f"run.segments: allowed a list of 1 to {MAX_SEGMENTS} segments")
+    try:
+        parsed = [Segment.from_dict(d) for d in segs]
+        for s in parsed:
+            s.model()
+            if s.method not in ("euler", "heun", "rk4") or not 0 < s.dt <= 0.1:
+                raise ValueError("method or dt")
+        step = int(run["step"])
+        seed = int(run["seed"])
+        window = float(run["window"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ConfigError(f"run: not a valid segment list ({exc})") from None
+    steps = [s.step for s in parsed]
+    if steps[0] != 0 or steps != sorted(steps) or not steps[-1] <= step <= MAX_REPLAY_STEPS:
+        raise ConfigError(
+            f"run.step: allowed segments in order from step 0, at most {MAX_REPLAY_STEPS} steps"
+        )
+    if not (0 <= seed < 2**63 and 0 < window <= 1e4):
+        raise ConfigError("run: seed or window out of range")
+    return replay(run)

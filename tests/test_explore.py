@@ -1,0 +1,210 @@
+"""The explorer: its run replays bit for bit, its server is safe by default."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from gaitmodes.explore.session import Session, load, replay
+
+starlette = pytest.importorskip("starlette", reason="the 'explore' extra is not installed")
+
+from starlette.testclient import TestClient  # noqa: E402
+
+from gaitmodes.explore.protocol import Limits  # noqa: E402
+from gaitmodes.explore.server import make_app  # noqa: E402
+
+
+def same_state(a: Session, b: Session) -> bool:
+    return a.step == b.step and np.array_equal(a.state.carry, b.state.carry, equal_nan=True)
+
+
+def test_a_run_of_many_segments_replays_bit_for_bit() -> None:
+    s = Session(seed=3, window=30.0)
+    s.advance(37.5)
+    s.change(omega=1.5)
+    s.advance(12.0)
+    s.advance(50.01)
+    s.change(kick=[0.3, -0.2, 0.0, 0.1])
+    s.advance(20)
+    s.change(params={"sigma": 0.01}, method="heun")
+    s.advance(33)
+    s.change(dt=0.005)
+    s.advance(21)
+    s.change(omega=[[s.time, 1.5], [s.time + 50, 2.5]])
+    s.advance(60)
+    s.change(reset=11, preset="camel")
+    s.advance(45)
+    run = json.loads(json.dumps(s.to_dict()))
+    r = replay(run)
+    assert same_state(r, s) and r.labels == s.labels and len(s.labels) >= 6
+    assert load(run).labels == s.labels
+
+
+@pytest.mark.parametrize(
+    ("preset", "steps"),
+    [
+        ("horse", [(0.7, "walk"), (1.5, "trot"), (3.0, "bound")]),
+        ("camel", [(0.7, "walk"), (1.5, "pace")]),
+    ],
+)
+def test_the_label_after_each_move_is_the_replayed_runs(preset: str, steps) -> None:
+    # The paper's gaits, each by the third window (60 time units) after the
+    # move, and each label the one a plain replay gives.
+    s = Session(preset=preset, seed=1)
+    for omega, gait in steps:
+        s.change(omega=omega)
+        n = len(s.labels)
+        while len(s.labels) < n + 3:
+            s.advance(7.3)  # frames of any size: the windows do not move
+        assert s.last_gait["gait"] == gait, (omega, s.labels[-3:])
+        r = replay(s.to_dict())
+        assert r.last_gait == s.last_gait and same_state(r, s)
+
+
+def test_a_damaged_run_is_refused_in_one_line() -> None:
+    good = Session(seed=2)
+    good.advance(5)
+    run = good.to_dict()
+    for bad, fragment in [
+        ({**run, "format": "x"}, "run: allowed an export"),
+        ({**run, "segments": []}, "run.segments"),
+        ({**run, "segments": [{"step": 0}]}, "run: not a valid segment list"),
+        ({**run, "step": 10**12}, "run.step"),
+    ]:
+        with pytest.raises(Exception, match=fragment):
+            load(bad)
+
+
+@pytest.fixture
+def client():
+    with TestClient(make_app(Limits(connections=3, rate=100.0))) as c:
+        yield c
+
+
+def hello(ws) -> dict:
+    m = ws.receive_json()
+    assert m["type"] == "hello"
+    return m
+
+
+def test_the_page_and_its_assets_are_served_and_nothing_else(client) -> None:
+    page = client.get("/")
+    assert page.status_code == 200 and 'id="omega"' in page.text
+    for id_ in ("gait-label", "preset", "ramp", "kick", "export-json"):
+        assert f'id="{id_}"' in page.text
+    assert client.get("/static/app.js").status_code == 200
+    assert "http" not in client.get("/static/index.html").text.replace("http://www.w3.org", "")
+    for path in (
+        "/static/../server.py",
+        "/static/%2e%2e/server.py",
+        "/static/",
+        "/static",
+        "/etc/passwd",
+    ):
+        assert client.get(path).status_code == 404, path
+
+
+def test_the_first_message_carries_the_packages_vocabularies(client) -> None:
+    import gaitmodes as gm
+    from gaitmodes.plot import GAIT_COLORS
+
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        m = hello(ws)
+    assert m["gaits"] == list(gm.GAITS) and m["legs"] == list(gm.LEGS)
+    want = "#" + "".join(f"{round(255 * c):02x}" for c in GAIT_COLORS["trot"])
+    assert m["colors"]["trot"] == want
+    assert m["presets"]["horse"]["gamma_P"] == gm.Params.preset("horse").gamma_P
+
+
+def test_frames_follow_the_engine_and_the_export_replays(client) -> None:
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        hello(ws)
+        ws.send_json({"type": "set", "omega": 1.5})
+        assert ws.receive_json()["type"] == "ok"
+        for _ in range(13):
+            ws.send_json({"type": "advance", "span": 10.0})
+            f = ws.receive_json()
+            assert f["type"] == "frame" and len(f["t"]) == len(f["theta"]) > 0
+        ws.send_json({"type": "export"})
+        run = ws.receive_json()["run"]
+    r = replay(run)
+    assert r.step == run["step"] == 13_000 and f["step"] == 13_000
+    assert r.last_gait["gait"] == f["gait"]["gait"] and r.labels[-1][0] == 12_000
+    assert r.last_gait["duty_factor"] == pytest.approx(f["gait"]["duty_factor"], abs=0, rel=0)
+    # The page's last sample is the replay's state (to the rounding of wrapping a phase).
+    assert f["theta"][-1] == pytest.approx(np.mod(r.state.carry[0, :4], 2 * np.pi), abs=1e-12)
+
+
+def test_bad_messages_get_errors_and_the_connection_goes_on(client) -> None:
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        hello(ws)
+        for bad, fragment in [
+            ("not json", "Invalid JSON"),
+            (json.dumps({"type": "warp"}), "does not match"),
+            (json.dumps({"type": "advance", "span": 1e9}), "less than or equal to 50"),
+            (json.dumps({"type": "set", "omega": -1}), "greater than 0"),
+            (json.dumps({"type": "set", "omega": 1.5, "code": "import os"}), "Extra inputs"),
+            (json.dumps({"type": "ensemble", "n": 5000}), "less than or equal to 4096"),
+            (json.dumps({"type": "set", "params": {"gamma_P": -1}}), "gamma_P"),
+            ("x" * 70_000, "over 65536 bytes"),
+        ]:
+            ws.send_text(bad)
+            m = ws.receive_json()
+            assert m["type"] == "error" and fragment in m["error"], (bad[:40], m)
+        ws.send_json({"type": "advance", "span": 1.0})
+        assert ws.receive_json()["type"] == "frame"
+
+
+def test_a_flood_is_answered_with_errors_while_a_second_client_streams(client) -> None:
+    h = {"origin": "http://testserver"}
+    with (
+        client.websocket_connect("/ws", headers=h) as a,
+        client.websocket_connect("/ws", headers=h) as b,
+    ):
+        hello(a)
+        hello(b)
+        for _ in range(150):
+            a.send_json({"type": "export"})
+        replies = [a.receive_json()["type"] for _ in range(150)]
+        assert replies.count("error") >= 40 and replies.count("run") >= 90
+        b.send_json({"type": "advance", "span": 2.0})
+        assert b.receive_json()["type"] == "frame"
+
+
+def test_foreign_origins_and_too_many_connections_are_refused(client) -> None:
+    from starlette.websockets import WebSocketDisconnect
+
+    for headers in ({"origin": "http://evil.example"}, {}):
+        with pytest.raises(WebSocketDisconnect) as e:
+            with client.websocket_connect("/ws", headers=headers) as ws:
+                ws.receive_json()
+        assert e.value.code == 1008
+    h = {"origin": "http://testserver"}
+    with (
+        client.websocket_connect("/ws", headers=h) as a,
+        client.websocket_connect("/ws", headers=h) as b,
+    ):
+        with client.websocket_connect("/ws", headers=h) as c:
+            for ws in (a, b, c):
+                hello(ws)
+            with pytest.raises(WebSocketDisconnect) as e:
+                with client.websocket_connect("/ws", headers=h) as d:
+                    d.receive_json()
+            assert e.value.code == 1013
+
+
+def test_the_ensemble_view_counts_its_gaits(client) -> None:
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        hello(ws)
+        ws.send_json({"type": "set", "omega": 2.1})
+        ws.receive_json()
+        ws.send_json({"type": "ensemble", "n": 256})
+        assert ws.receive_json()["type"] == "ok"
+        for _ in range(7):  # past the first window (60)
+            ws.send_json({"type": "advance", "span": 10.0})
+            f = ws.receive_json()
+        assert sum(f["ensemble"].values()) == 256
+        assert {"trot", "bound"} & set(f["ensemble"])  # bistable here

@@ -1,0 +1,188 @@
+"""The explorer in a real browser: Playwright driving Debian's Chromium against `gaitmodes explore`.
+
+Skipped, with the reason, only where Chromium or Playwright is missing
+(`make test` installs both: Chromium from Debian's packages, Playwright from
+PyPI; nothing downloads a browser of its own).
+"""
+
+from __future__ import annotations
+
+import http.client
+import json
+import math
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import time
+import urllib.parse
+from pathlib import Path
+
+import pytest
+
+from gaitmodes.explore.session import replay
+
+pytest.importorskip("starlette", reason="the 'explore' extra is not installed")
+sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
+CHROMIUM = os.environ.get("GAITMODES_CHROMIUM") or shutil.which("chromium")
+if CHROMIUM is None:
+    pytest.skip("no Chromium (apt-get install chromium)", allow_module_level=True)
+
+pytestmark = pytest.mark.subprocess
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def server():
+    port = free_port()
+    exe = Path(sys.executable).with_name("gaitmodes")
+    proc = subprocess.Popen(
+        [str(exe), "explore", "--no-browser", "--port", str(port)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    for _ in range(100):
+        try:
+            socket.create_connection(("127.0.0.1", port), timeout=0.1).close()
+            break
+        except OSError:
+            time.sleep(0.1)
+    yield f"http://127.0.0.1:{port}/"
+    t = time.monotonic()
+    proc.send_signal(2)  # Ctrl-C: a clean stop within a second
+    _, err = proc.communicate(timeout=5)
+    assert time.monotonic() - t < 1.5
+    assert proc.returncode == 130 and err.strip().endswith("interrupted"), err
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=CHROMIUM, args=["--no-sandbox"])
+        yield b
+        b.close()
+
+
+def open_page(browser, url: str, state: dict | None = None):
+    page = browser.new_page()
+    errors: list[str] = []
+    page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.goto(url + ("#" + urllib.parse.quote(json.dumps(state)) if state else ""))
+    page.wait_for_function("window.gaitmodes.hello !== null && window.gaitmodes.frames > 2")
+    return page, errors
+
+
+def windows(page) -> int:
+    return page.evaluate("window.gaitmodes.windows.length")
+
+
+def move_omega(page, omega: float) -> None:
+    page.evaluate(
+        """(w) => { const s = document.getElementById('omega'); s.value = w;
+                    s.dispatchEvent(new Event('input')); }""",
+        omega,
+    )
+
+
+def paused_run(page) -> dict:
+    """Pause, let the last advance come back, and export the run."""
+    page.click("#pause")
+    page.wait_for_function("!window.gaitmodes.waiting")
+    return page.evaluate("new Promise((r) => exportRun(r))")
+
+
+def test_the_page_loads_draws_and_keeps_its_frame_rate(browser, server) -> None:
+    page, errors = open_page(browser, server)
+    shot = "document.getElementById('body').toDataURL()"
+    a = page.evaluate(shot)
+    page.wait_for_timeout(300)
+    assert page.evaluate(shot) != a  # the body moves: pixels change between frames
+    f0 = page.evaluate("window.gaitmodes.frames")
+    page.wait_for_timeout(2000)
+    fps = (page.evaluate("window.gaitmodes.frames") - f0) / 2.0
+    assert fps >= 10, fps
+    assert errors == []
+    page.close()
+
+
+@pytest.mark.parametrize(
+    ("preset", "moves"),
+    [
+        ("horse", [(0.7, "walk"), (1.5, "trot"), (3.0, "bound")]),
+        ("camel", [(0.7, "walk"), (1.5, "pace")]),
+    ],
+)
+def test_each_label_is_the_replayed_runs(browser, server, preset: str, moves) -> None:
+    # After each move of #omega, the label the page shows is the one a plain
+    # replay of its exported run gives in Python (the page draws nothing
+    # from thresholds on ω), and it is the paper's gait by the third window.
+    page, errors = open_page(browser, server, {"settings": {"preset": preset, "speed": 600}})
+    for omega, gait in moves:
+        move_omega(page, omega)
+        n = windows(page)
+        page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 3}", timeout=30_000)
+        run = paused_run(page)
+        label = page.inner_text("#gait-label")
+        again = replay(run)
+        assert again.last_gait["gait"] == label == gait, (omega, again.labels[-3:])
+        page.click("#pause")  # play on
+    assert errors == []
+    page.close()
+
+
+def test_the_ramp_draws_the_loop_that_hysteresis_finds(browser, server) -> None:
+    # The paper's sweep: every leg at 3π/2, euler with σ = 0.01, seed 1, up
+    # from 0.35 to 3.0 and down at 2e-3 a time unit. The page's windows
+    # (60 time units) are the sweep windows of `gaitmodes hysteresis` for
+    # the same seed; each of its transitions lies between the page's last
+    # window of the old gait and its first of the new.
+    from gaitmodes.hysteresis import hysteresis
+
+    rate, lo, hi = 2e-3, 0.35, 3.0
+    state = {
+        "settings": {
+            "preset": "horse",
+            "sigma": 0.01,
+            "method": "euler",
+            "dt": 0.01,
+            "speed": 1000,
+        },
+        "start": {"seed": 1, "init": 1.5 * math.pi, "ramp": {"lo": lo, "hi": hi, "rate": rate}},
+    }
+    page, errors = open_page(browser, server, state)
+    end = 2 * (hi - lo) / rate
+    page.wait_for_function(f"window.gaitmodes.time >= {end}", timeout=60_000)
+    page.click("#pause")
+    got = page.evaluate("window.gaitmodes.windows")
+    [sweep] = hysteresis("horse", rate=rate, seed=1, width=60.0, step=60.0)
+    assert sweep.transitions
+    for tr in sweep.transitions:
+        up = tr.direction == "up"
+        seq = [(w, g) for w, g, t in got if (t <= end / 2) == up]
+        last_old = max(
+            i
+            for i, (_, g) in enumerate(seq)
+            if g == tr.from_gait
+            and (seq[i][0] <= tr.omega + 0.2 if up else seq[i][0] >= tr.omega - 0.2)
+        )
+        first_new = next(i for i in range(last_old, len(seq)) if seq[i][1] == tr.to_gait)
+        a, b = seq[last_old][0], seq[first_new][0]
+        assert min(a, b) - 0.13 <= tr.omega <= max(a, b) + 0.13, (tr, a, b)
+    assert errors == []
+    page.close()
+
+
+def test_paths_outside_the_assets_are_not_found(server) -> None:
+    host = urllib.parse.urlparse(server).netloc
+    for path in ("/static/../server.py", "/static/../../model.py", "/static/", "/../etc/passwd"):
+        c = http.client.HTTPConnection(host, timeout=5)
+        c.request("GET", path)
+        assert c.getresponse().status == 404, path
+        c.close()
