@@ -158,20 +158,29 @@ def test_bad_messages_get_errors_and_the_connection_goes_on(client) -> None:
         assert ws.receive_json()["type"] == "frame"
 
 
-def test_a_flood_is_answered_with_errors_while_a_second_client_streams(client) -> None:
+def test_a_flood_is_answered_with_errors_while_a_second_client_streams() -> None:
+    # A rate of 10 a second (a bucket of 10): 150 messages at once get about
+    # 10 answers and the rest errors, however slow this machine is.
     h = {"origin": "http://testserver"}
-    with (
-        client.websocket_connect("/ws", headers=h) as a,
-        client.websocket_connect("/ws", headers=h) as b,
-    ):
-        hello(a)
-        hello(b)
-        for _ in range(150):
-            a.send_json({"type": "export"})
-        replies = [a.receive_json()["type"] for _ in range(150)]
-        assert replies.count("error") >= 40 and replies.count("run") >= 90
-        b.send_json({"type": "advance", "span": 2.0})
-        assert b.receive_json()["type"] == "frame"
+    with TestClient(make_app(Limits(rate=10.0))) as client:
+        with (
+            client.websocket_connect("/ws", headers=h) as a,
+            client.websocket_connect("/ws", headers=h) as b,
+        ):
+            hello(a)
+            hello(b)
+            for _ in range(150):
+                a.send_json({"type": "export"})
+            replies = [a.receive_json() for _ in range(150)]
+            kinds = [r["type"] for r in replies]
+            assert kinds.count("run") >= 10 and kinds.count("error") >= 100, kinds.count("run")
+            assert {r["error"] for r in replies if r["type"] == "error"} == {
+                "over 10 messages a second"
+            }
+            b.send_json({"type": "advance", "span": 2.0})
+            assert b.receive_json()["type"] == "frame"
+            a.send_json({"type": "advance", "span": 1.0})  # and the flooder is still served
+            assert a.receive_json()["type"] in ("frame", "error")
 
 
 def test_foreign_origins_and_too_many_connections_are_refused(client) -> None:
@@ -208,3 +217,89 @@ def test_the_ensemble_view_counts_its_gaits(client) -> None:
             f = ws.receive_json()
         assert sum(f["ensemble"].values()) == 256
         assert {"trot", "bound"} & set(f["ensemble"])  # bistable here
+
+
+def test_the_cli_refuses_bad_settings_and_names_a_missing_extra(monkeypatch) -> None:
+    import sys
+
+    from click.testing import CliRunner
+
+    from gaitmodes.cli import main
+
+    for args, fragment in [
+        (["--port", "0"], "--port = 0: allowed 1 <= port <= 65535"),
+        (["--max-n", "5000"], "--max-n = 5000: allowed 0 < value <= 4096"),
+        (["--max-rate", "1e9"], "--max-rate = 1000000000.0: allowed 0 < value <= 100"),
+        (["--max-message", "100"], "--max-message = 100: allowed 256 <= bytes <= 65536"),
+        (["--max-span", "nan"], "--max-span"),
+    ]:
+        r = CliRunner().invoke(main, ["explore", "--no-browser", *args])
+        assert r.exit_code == 2 and r.output.startswith(f"error: {fragment}"), r.output
+    monkeypatch.setitem(sys.modules, "uvicorn", None)  # the extra is not installed
+    r = CliRunner().invoke(main, ["explore", "--no-browser"])
+    assert r.exit_code == 3 and "pip install 'gaitmodes[explore]'" in r.output, r.output
+    assert len(r.output.strip().splitlines()) == 1
+
+
+@pytest.mark.subprocess
+def test_a_public_address_is_warned_of_and_ctrl_c_stops_it(tmp_path) -> None:
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    exe = Path(sys.executable).with_name("gaitmodes")
+    proc = subprocess.Popen(
+        [str(exe), "explore", "--no-browser", "--host", "0.0.0.0", "--port", str(port)],
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    first = proc.stderr.readline()
+    assert first.startswith("warning: --host 0.0.0.0 is not a loopback address"), first
+    assert "at http://127.0.0.1:" in proc.stderr.readline()
+    time.sleep(0.5)
+    t = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, rest = proc.communicate(timeout=5)
+    assert time.monotonic() - t < 1.0
+    assert proc.returncode == 130 and rest.strip().splitlines()[-1] == "interrupted", rest
+
+
+def test_running_ahead_shows_what_frame_by_frame_shows() -> None:
+    # The server's Player runs the session ahead in chunks and cuts frames
+    # from them; changes come at the step shown, mid-chunk. Every frame,
+    # label and the export equal a plain session's advanced frame by frame.
+    from gaitmodes.explore.session import Player
+
+    plain, ahead = Session(seed=5), Player(Session(seed=5))
+    ran_ahead = False
+    script = [
+        ("advance", 0.33),
+        ("advance", 1.7),
+        ("change", {"omega": 1.5}),
+        *[("advance", 0.37)] * 40,
+        ("change", {"kick": [0.2, 0.0, -0.1, 0.0]}),
+        *[("advance", 2.9)] * 30,
+        ("change", {"omega": 3.0, "params": {"sigma": 0.01}, "method": "euler"}),
+        *[("advance", 4.1)] * 30,
+        ("change", {"reset": 9}),
+        *[("advance", 6.0)] * 12,
+    ]
+    for what, arg in script:
+        if what == "change":
+            plain.change(**arg)
+            ahead.change(**arg)
+            continue
+        a, b = plain.advance(arg), ahead.advance(arg)
+        ran_ahead = ran_ahead or ahead.session.step > ahead.shown
+        assert a.t == b.t and a.theta == b.theta and a.mu == b.mu
+        assert a.touchdowns == b.touchdowns and a.liftoffs == b.liftoffs
+        assert a.gait == b.gait
+    assert ahead.labels == plain.labels and len(plain.labels) >= 4
+    assert ahead.to_dict() == plain.to_dict()
+    assert ran_ahead

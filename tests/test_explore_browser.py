@@ -186,3 +186,59 @@ def test_paths_outside_the_assets_are_not_found(server) -> None:
         c.request("GET", path)
         assert c.getresponse().status == 404, path
         c.close()
+
+
+def test_the_url_reopens_the_run_and_every_export_replays_it(browser, server, tmp_path) -> None:
+    import numpy as np
+
+    page, errors = open_page(browser, server, {"settings": {"speed": 600}})
+    move_omega(page, 1.5)
+    n = windows(page)
+    page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 2}", timeout=30_000)
+    page.click("#kick")
+    page.wait_for_timeout(300)
+    run = paused_run(page)
+    page.wait_for_timeout(1300)  # the URL is written at most once a second
+    url = page.url
+    assert json.loads(urllib.parse.unquote(url.split("#", 1)[1]))["run"]["segments"]
+
+    # Every export, from the paused page.
+    got = {}
+    for button, name in [
+        ("#export-json", "run.json"),
+        ("#export-py", "replay.py"),
+        ("#export-csv", "events.csv"),
+        ("#export-png", "view.png"),
+        ("#export-svg", "view.svg"),
+    ]:
+        with page.expect_download() as d:
+            page.click(button)
+        path = tmp_path / name
+        d.value.save_as(path)
+        got[name] = path
+    exported = json.loads(got["run.json"].read_text())
+    assert exported == run
+    again = replay(exported)
+    out = subprocess.run(
+        [sys.executable, str(got["replay.py"])], capture_output=True, text=True, check=True
+    ).stdout.strip()
+    assert out == str(again.labels[-1])
+    rows = got["events.csv"].read_text().splitlines()
+    assert rows[0] == "leg,event,time" and len(rows) > 20
+    assert {r.split(",")[0] for r in rows[1:]} == {"LF", "RF", "LH", "RH"}
+    assert got["view.png"].read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    import xml.etree.ElementTree as ET
+
+    svg = ET.parse(got["view.svg"]).getroot()
+    assert svg.tag.endswith("svg") and len(svg.findall("{http://www.w3.org/2000/svg}rect")) > 4
+
+    # Reopened from its URL: the same run, replayed on the server, going on.
+    other, errors2 = open_page(browser, url)
+    later = paused_run(other)
+    assert later["segments"][: len(run["segments"])] == run["segments"]
+    assert later["step"] >= run["step"]
+    a, b = replay(run), replay(later, upto=run["step"])
+    assert a.step == b.step and np.array_equal(a.state.carry, b.state.carry, equal_nan=True)
+    assert errors == [] and errors2 == []
+    page.close()
+    other.close()

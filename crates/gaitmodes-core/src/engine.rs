@@ -1,7 +1,9 @@
 //! The batch engine: many trajectories in parallel, recorded states and/or
 //! online gait events with memory independent of the number of steps.
 
+use std::collections::HashMap;
 use std::mem::MaybeUninit;
+use std::sync::{Arc, Mutex, OnceLock};
 
 use ndarray::{Array1, Array2, Array3, ArrayView2, ArrayViewMut3, Axis};
 use rayon::prelude::*;
@@ -402,6 +404,10 @@ pub fn analysis_windows(
 /// `work` on a pool of `threads` threads (0: rayon's global pool, all cores
 /// or `RAYON_NUM_THREADS`): the one place where the number of threads of
 /// engine work is decided, for the integration and the gait measures alike.
+///
+/// A pool of each size is started once and kept: starting one costs about
+/// half a millisecond, more than a short call's work (the explorer advances
+/// one trajectory by a frame's 33 steps at a time).
 pub fn on_threads<T: Send>(
     threads: usize,
     work: impl FnOnce() -> T + Send,
@@ -409,11 +415,25 @@ pub fn on_threads<T: Send>(
     if threads == 0 {
         return Ok(work());
     }
+    Ok(pool_of(threads)?.install(work))
+}
+
+/// The kept pool of `threads` threads, started on first use.
+fn pool_of(threads: usize) -> Result<Arc<rayon::ThreadPool>, ModelError> {
+    static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();
+    let pools = POOLS.get_or_init(|| Mutex::new(HashMap::new()));
+    // A panic elsewhere while the lock was held leaves the map itself intact.
+    let mut pools = pools.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(p) = pools.get(&threads) {
+        return Ok(Arc::clone(p));
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| ModelError::Shape(format!("could not start {threads} threads: {e}")))?;
-    Ok(pool.install(work))
+    let pool = Arc::new(pool);
+    pools.insert(threads, Arc::clone(&pool));
+    Ok(pool)
 }
 
 /// [`run_batch`] on `threads` threads ([`on_threads`]).

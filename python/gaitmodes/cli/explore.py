@@ -8,31 +8,88 @@ import click
 
 from ..checks import MissingExtra, refuse
 from .app import main
-from .options import COUNT
+from .options import COUNT, REAL
 
 INSTALL = ".venv/bin/pip install 'gaitmodes[explore]'  (in a checkout: make install)"
+BOUNDS = {
+    "max_connections": 8,
+    "max_message": 65_536,
+    "max_rate": 100.0,
+    "max_n": 4096,
+    "max_span": 50.0,
+}
+"""Each limit's default, which is also the most it may be set to."""
 
 
 @main.command()
 @click.option("--host", default="127.0.0.1", show_default=True, help="the address to bind")
 @click.option("--port", type=COUNT, default=8765, show_default=True)
 @click.option("--no-browser", is_flag=True, help="do not open a browser")
-def explore(host: str, port: int, no_browser: bool) -> None:
+@click.option("--max-connections", type=COUNT, default=8, show_default=True, help="at most 8")
+@click.option(
+    "--max-message", type=COUNT, default=65_536, show_default=True, help="bytes, 256 to 65536"
+)
+@click.option(
+    "--max-rate", type=REAL, default=100.0, show_default=True, help="messages/s, at most 100"
+)
+@click.option(
+    "--max-n", type=COUNT, default=4096, show_default=True, help="ensemble view, at most 4096"
+)
+@click.option(
+    "--max-span",
+    type=REAL,
+    default=50.0,
+    show_default=True,
+    help="simulated time per advance (the speed's bound), at most 50",
+)
+def explore(
+    host: str,
+    port: int,
+    no_browser: bool,
+    max_connections: int,
+    max_message: int,
+    max_rate: float,
+    max_n: int,
+    max_span: float,
+) -> None:
     """Serve the explorer's page (every asset from this package) and open it.
 
     Binds 127.0.0.1 unless --host says otherwise (a warning names any other
     address). Ctrl-C stops it cleanly (exit 130).
     """
+    if not 1 <= port <= 65535:
+        raise refuse("port", port, "1 <= port <= 65535")
+    given = {
+        "max_connections": max_connections,
+        "max_message": max_message,
+        "max_rate": max_rate,
+        "max_n": max_n,
+        "max_span": max_span,
+    }
+    for name, value in given.items():
+        top = BOUNDS[name]
+        if name == "max_message" and not 256 <= value <= top:
+            raise refuse(name, value, f"256 <= bytes <= {top}")
+        if not 0 < value <= top:
+            raise refuse(name, value, f"0 < value <= {top:g}")
     try:
         import uvicorn
 
-        from ..explore.server import app
+        from ..explore.protocol import Limits
+        from ..explore.server import make_app
     except ImportError as exc:
         raise MissingExtra(
             f"the explorer needs the 'explore' extra ({exc.name}): {INSTALL}"
         ) from None
-    if not 1 <= port <= 65535:
-        raise refuse("port", port, "1 <= port <= 65535")
+    app = make_app(
+        Limits(
+            connections=max_connections,
+            message_bytes=max_message,
+            rate=max_rate,
+            n=max_n,
+            span=max_span,
+        )
+    )
     try:
         loopback = ipaddress.ip_address(host).is_loopback
     except ValueError:
@@ -51,7 +108,7 @@ def explore(host: str, port: int, no_browser: bool) -> None:
         port=port,
         log_level="warning",
         ws="websockets-sansio",
-        ws_max_size=1 << 20,  # the transport's cap; the app answers anything over 64 kB
+        ws_max_size=1 << 20,  # the transport's cap; the app answers anything over its limit
         lifespan="off",
     )
     server = uvicorn.Server(config)

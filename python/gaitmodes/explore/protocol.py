@@ -19,20 +19,23 @@ __all__ = ["LIMITS", "Message", "parse"]
 
 
 class Limits(BaseModel):
-    """The server's bounds (documented settings; ``gaitmodes explore --help``)."""
+    """The server's bounds (documented settings; ``gaitmodes explore --help``).
 
-    model_config = ConfigDict(frozen=True)
+    The defaults are also the most each may be set to.
+    """
 
-    connections: int = 8
+    model_config = ConfigDict(frozen=True, extra="forbid")
+
+    connections: int = Field(default=8, ge=1, le=8)
     """Open WebSocket connections at once."""
-    message_bytes: int = 65_536
+    message_bytes: int = Field(default=65_536, ge=256, le=65_536)
     """The largest message from the page."""
-    rate: float = 100.0
+    rate: float = Field(default=100.0, gt=0, le=100.0)
     """Messages a second per connection (a bucket of as many)."""
-    n: int = 4096
+    n: int = Field(default=4096, ge=1, le=4096)
     """Trajectories of the ensemble view."""
-    span: float = 50.0
-    """Simulated time one advance may ask for."""
+    span: float = Field(default=50.0, gt=0, le=50.0)
+    """Simulated time one advance may ask for: with one advance a frame, the speed's bound."""
 
 
 LIMITS = Limits()

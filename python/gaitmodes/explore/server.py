@@ -31,7 +31,7 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 from ..model import ConfigError
 from ..result import IntegrationError
 from .protocol import LIMITS, Limits, parse
-from .session import Crowd, Session, load
+from .session import Crowd, Player, Session, load
 
 __all__ = ["KICK", "STATIC", "app"]
 
@@ -71,14 +71,19 @@ def _jsonable(x: Any) -> Any:
 class Connection:
     """One page's run: applies its messages and answers them."""
 
-    def __init__(self, seed: int = 0) -> None:
-        self.session = Session(seed=seed)
+    def __init__(self, seed: int = 0, limits: Limits = LIMITS) -> None:
+        self.session = Player(Session(seed=seed))
         self.crowd: Crowd | None = None
+        self.limits = limits
 
     def handle(self, msg: Any) -> dict[str, Any]:
         """Apply one validated message; returns the reply."""
         s = self.session
         kind = msg.type
+        if kind == "advance" and msg.span > self.limits.span:
+            raise ValueError(f"advance.span = {msg.span}: allowed <= {self.limits.span:g}")
+        if kind == "ensemble" and msg.n > self.limits.n:
+            raise ValueError(f"ensemble.n = {msg.n}: allowed <= {self.limits.n}")
         if kind == "advance":
             frame = s.advance(msg.span)
             if self.crowd is not None:
@@ -89,7 +94,7 @@ class Connection:
                 {
                     "type": "frame",
                     "time": s.time,
-                    "step": s.step,
+                    "step": s.shown,
                     "omega": omega if isinstance(omega, float) else omega(s.time),
                     "t": frame.t,
                     "theta": frame.theta,
@@ -98,7 +103,7 @@ class Connection:
                     "liftoffs": frame.liftoffs,
                     "gait": frame.gait,
                     "ensemble": None if self.crowd is None else self.crowd.histogram,
-                    "segments": len(s.segments),
+                    "segments": len(s.session.segments),
                 }
             )
         if kind == "set":
@@ -117,28 +122,29 @@ class Connection:
             if msg.dt is not None:
                 controls["dt"] = msg.dt
             s.change(**controls)
-            return {"type": "ok", "segments": len(s.segments)}
+            return {"type": "ok", "segments": len(s.session.segments)}
         if kind == "ramp":
             t0 = s.time
             up = t0 + (msg.hi - msg.lo) / msg.rate
             down = up + (msg.hi - msg.lo) / msg.rate
             s.change(omega=[[t0, msg.lo], [up, msg.hi], [down, msg.lo]])
-            return {"type": "ok", "segments": len(s.segments), "ramp_end": down}
+            return {"type": "ok", "segments": len(s.session.segments), "ramp_end": down}
         if kind == "kick":
             s.change(kick=[msg.size * k for k in KICK])
-            return {"type": "ok", "segments": len(s.segments)}
+            return {"type": "ok", "segments": len(s.session.segments)}
         if kind == "reset":
             s.change(reset=msg.seed, init=msg.init)
-            return {"type": "ok", "segments": len(s.segments)}
+            return {"type": "ok", "segments": len(s.session.segments)}
         if kind == "ensemble":
-            self.crowd = Crowd(msg.n, seed=s.drawn + 1, window=s.window) if msg.n else None
+            sess = s.session
+            self.crowd = Crowd(msg.n, seed=sess.drawn + 1, window=sess.window) if msg.n else None
             if self.crowd is not None:
                 self.crowd.step = round(s.time / s.current.dt)
             return {"type": "ok"}
         if kind == "load":
-            self.session = load(msg.run)
+            self.session = Player(load(msg.run))
             self.crowd = None
-            return {"type": "ok", "segments": len(self.session.segments), "step": self.session.step}
+            return {"type": "ok", "segments": len(msg.run["segments"]), "step": self.session.shown}
         if kind == "export":
             return {"type": "run", "run": _jsonable(s.to_dict())}
         raise AssertionError(kind)  # pragma: no cover - the schema knows every type
@@ -191,7 +197,7 @@ def make_app(limits: Limits = LIMITS) -> Starlette:
         open_now["n"] += 1
         try:
             await websocket.accept()
-            conn = Connection()
+            conn = Connection(limits=limits)
             bucket = _Bucket(limits.rate)
             await websocket.send_text(json.dumps(hello(limits)))
             while True:

@@ -27,7 +27,7 @@ from ..schedule import Schedule
 from ..simulate import simulate
 from ..state import CARRY_FIELDS, RunState
 
-__all__ = ["MAX_SEGMENTS", "Crowd", "Segment", "Session", "load", "replay"]
+__all__ = ["MAX_SEGMENTS", "Crowd", "Player", "Segment", "Session", "load", "replay"]
 
 
 WINDOW = 60.0
@@ -123,6 +123,8 @@ class Session:
     last_gait: dict[str, Any] | None = None
     labels: list[tuple[int, str]] = field(default_factory=list)
     """Each completed window's end step and label."""
+    gaits: list[tuple[int, dict[str, Any]]] = field(default_factory=list)
+    """Each completed window's end step and analysis."""
     drawn: int = -1
     """The seed of the phases and noise now: ``seed``, or the last reset's."""
     init: float | None = None
@@ -196,14 +198,19 @@ class Session:
             wn = self._window_steps()
             block_start = seg.step + (self.step - seg.step) // wn * wn
             stop = min(target, block_start + wn)
+            continued = self.state is not None
+            since = self.time if continued else -math.inf
             sim = self._run(stop, block_start)
-            self._collect(out, sim)
+            # A continued call records its first step again, and returns its
+            # window's events from before it: shown already.
+            self._collect(out, sim, skip=int(continued), since=since)
             if stop == block_start + wn:
                 self.last_gait = _gait_dict(sim)
                 w = seg.schedule()
                 at = self.time_of(stop)
                 self.last_gait["omega"] = w if isinstance(w, float) else float(w(at))
                 self.labels.append((stop, self.last_gait["gait"]))
+                self.gaits.append((stop, self.last_gait))
                 out.gait = self.last_gait
         return out
 
@@ -234,13 +241,16 @@ class Session:
         self.step = stop
         return sim
 
-    def _collect(self, out: Frame, sim: Simulation) -> None:
-        out.t += sim.t.tolist()
-        out.theta += sim.theta.tolist()
-        out.mu += sim.mu.tolist()
+    def _collect(
+        self, out: Frame, sim: Simulation, skip: int = 0, since: float = -math.inf
+    ) -> None:
+        out.t += sim.t[skip:].tolist()
+        out.theta += sim.theta[skip:].tolist()
+        out.mu += sim.mu[skip:].tolist()
         for i in range(4):
-            out.touchdowns[i] += sim.touchdowns[i].tolist()
-            out.liftoffs[i] += sim.liftoffs[i].tolist()
+            td, lo = sim.touchdowns[i], sim.liftoffs[i]
+            out.touchdowns[i] += td[td > since].tolist()
+            out.liftoffs[i] += lo[lo > since].tolist()
 
     def to_dict(self) -> dict[str, Any]:
         """The run as JSON: enough for :func:`replay`."""
@@ -309,7 +319,7 @@ class Crowd:
     """The labels of the last window completed, counted."""
     _segment_step: int = 0
 
-    def advance(self, session: Session, span: float) -> None:
+    def advance(self, session: Session | Player, span: float) -> None:
         """Run on by ``span`` with the session's open segment's controls."""
         from collections import Counter
 
@@ -383,3 +393,129 @@ def load(run: Any) -> Session:
     if not (0 <= seed < 2**63 and 0 < window <= 1e4):
         raise ConfigError("run: seed or window out of range")
     return replay(run)
+
+
+LOOKAHEAD = 5.0
+"""How far (time units) a :class:`Player` runs ahead of what it has shown."""
+
+
+@dataclass
+class _Mark:
+    """A session's state at a step, to run on from again."""
+
+    state: RunState | None
+    step: int
+    labels: int
+    last_gait: dict[str, Any] | None
+    drawn: int
+    init: float | None
+
+
+class Player:
+    """A session shown frame by frame, run ahead in chunks of :data:`LOOKAHEAD`.
+
+    An engine call costs a fixed ~0.5 ms however short, and a frame at the
+    default speed asks for a third of a time unit. So the session runs ahead
+    by a chunk, and frames are cut from it. A change of a control at the
+    step shown runs the session again from the chunk's start to that step
+    (the same bits: a run split anywhere is one run) and opens the next
+    segment there; what had been run ahead is dropped. Its frames, labels
+    and export equal those of a :class:`Session` advanced frame by frame.
+    """
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.shown = session.step
+        self.mark = self._mark()
+        self._t: list[float] = []
+        self._theta: list[list[float]] = []
+        self._mu: list[list[float]] = []
+        self._td: list[list[float]] = [[] for _ in range(4)]
+        self._lo: list[list[float]] = [[] for _ in range(4)]
+        self.last_gait = session.last_gait
+
+    def _mark(self) -> _Mark:
+        s = self.session
+        return _Mark(s.state, s.step, len(s.labels), s.last_gait, s.drawn, s.init)
+
+    @property
+    def current(self) -> Segment:
+        """The open segment."""
+        return self.session.current
+
+    @property
+    def time(self) -> float:
+        """The time shown."""
+        return self.session.time_of(self.shown)
+
+    @property
+    def labels(self) -> list[tuple[int, str]]:
+        """The labels of the windows completed by the step shown."""
+        return [x for x in self.session.labels if x[0] <= self.shown]
+
+    def advance(self, span: float) -> Frame:
+        """Show ``span`` more time units (whole steps)."""
+        s = self.session
+        seg = s.current
+        target = self.shown + max(1, round(span / seg.dt))
+        while s.step < target:
+            self.mark = self._mark()
+            got = s.advance(max(LOOKAHEAD, (target - s.step) * seg.dt))
+            self._t += got.t
+            self._theta += got.theta
+            self._mu += got.mu
+            for i in range(4):
+                self._td[i] += got.touchdowns[i]
+                self._lo[i] += got.liftoffs[i]
+        t_end = s.time_of(target)
+        k = _upto(self._t, t_end)
+        out = Frame(
+            self._t[:k],
+            self._theta[:k],
+            self._mu[:k],
+            [x[: _upto(x, t_end)] for x in self._td],
+            [x[: _upto(x, t_end)] for x in self._lo],
+            self.last_gait,
+        )
+        del self._t[:k], self._theta[:k], self._mu[:k]
+        for i in range(4):
+            del self._td[i][: len(out.touchdowns[i])]
+            del self._lo[i][: len(out.liftoffs[i])]
+        self.shown = target
+        done = [g for g in s.gaits if g[0] <= target]
+        if done:
+            self.last_gait = out.gait = done[-1][1]
+        return out
+
+    def change(self, **controls: Any) -> None:
+        """Open the next segment at the step shown (see :meth:`Session.change`)."""
+        s = self.session
+        if s.step != self.shown:
+            m = self.mark
+            s.state, s.step, s.last_gait, s.drawn, s.init = (
+                m.state,
+                m.step,
+                m.last_gait,
+                m.drawn,
+                m.init,
+            )
+            del s.labels[m.labels :]
+            del s.gaits[m.labels :]
+            if self.shown > s.step:
+                s.advance((self.shown - s.step) * s.current.dt)
+        self._t, self._theta, self._mu = [], [], []
+        self._td = [[] for _ in range(4)]
+        self._lo = [[] for _ in range(4)]
+        s.change(**controls)
+        self.mark = self._mark()
+
+    def to_dict(self) -> dict[str, Any]:
+        """The run to the step shown (:meth:`Session.to_dict`)."""
+        return {**self.session.to_dict(), "step": self.shown}
+
+
+def _upto(times: list[float], t: float) -> int:
+    """How many of the sorted ``times`` are at most ``t`` (to rounding)."""
+    from bisect import bisect_right
+
+    return bisect_right(times, t + 1e-9)
