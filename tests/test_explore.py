@@ -303,3 +303,19 @@ def test_running_ahead_shows_what_frame_by_frame_shows() -> None:
     assert ahead.labels == plain.labels and len(plain.labels) >= 4
     assert ahead.to_dict() == plain.to_dict()
     assert ran_ahead
+
+
+def test_the_coupling_is_a_control_too(client) -> None:
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        hello(ws)
+        n = [[-1, -1, -1], [1, 1, -1], [-1, 1, 1], [1, -1, 1.5]]
+        ws.send_json({"type": "set", "coupling": n})
+        assert ws.receive_json()["type"] == "ok"
+        ws.send_json({"type": "set", "coupling": [[1, 2], [3, 4], [5, 6], [7, 8]]})
+        assert ws.receive_json()["type"] == "error"
+        ws.send_json({"type": "advance", "span": 1.0})
+        assert ws.receive_json()["type"] == "frame"
+        ws.send_json({"type": "export"})
+        run = ws.receive_json()["run"]
+    assert run["segments"][-1]["params"]["n"][3] == [1, -1, 1.5]
+    assert replay(run).step == 100

@@ -60,6 +60,8 @@ class Set(_Msg):
     omega: float | None = Field(None, gt=0, le=1e3)
     preset: Literal[tuple(PRESETS)] | None = None  # type: ignore[valid-type]
     params: dict[str, float] | None = None
+    coupling: list[list[float]] | None = Field(None, min_length=4, max_length=4)
+    """The coupling n, 4 legs × 3 modes (checked as the model checks it)."""
     method: Literal[METHODS] | None = None  # type: ignore[valid-type]
     dt: float | None = Field(None, gt=0, le=0.1)
     sigma: float | None = Field(None, ge=0, le=10)

@@ -115,6 +115,8 @@ class Connection:
             params = dict(msg.params or {})
             if msg.sigma is not None:
                 params["sigma"] = msg.sigma
+            if msg.coupling is not None:
+                params["n"] = msg.coupling
             if params:
                 controls["params"] = params
             if msg.method is not None:

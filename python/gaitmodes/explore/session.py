@@ -163,6 +163,8 @@ class Session:
             sigma = params.get("sigma", 0.0)
             params = as_params(controls.pop("preset"), {"sigma": sigma}).model_dump()
         params.update(controls.pop("params", {}))
+        if "coupling" in params:
+            params["n"] = params.pop("coupling")
         new = Segment(
             step=self.step,
             params=Params(**params).model_dump(),

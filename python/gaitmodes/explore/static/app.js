@@ -113,7 +113,7 @@ function readout() {
 
 function buildParams(p) {
   const box = $("params");
-  box.querySelectorAll("label").forEach((l) => l.remove());
+  box.querySelectorAll("label, table").forEach((l) => l.remove());
   for (const name of PARAMS) {
     const label = document.createElement("label");
     label.textContent = name + " ";
@@ -123,6 +123,28 @@ function buildParams(p) {
     label.appendChild(input);
     box.appendChild(label);
   }
+  // The coupling n: a leg's row, a mode's column.
+  const table = document.createElement("table");
+  table.id = "coupling";
+  const head = table.insertRow();
+  head.insertCell().textContent = "n";
+  for (const m of view.hello.modes) head.insertCell().textContent = m;
+  view.hello.legs.forEach((leg, i) => {
+    const row = table.insertRow();
+    row.insertCell().textContent = leg;
+    for (let j = 0; j < 3; j++) {
+      const input = document.createElement("input");
+      input.type = "number"; input.step = "0.5"; input.id = `n-${i}-${j}`; input.value = p.n[i][j];
+      input.className = "cell";
+      input.addEventListener("change", () => { sendControls(); writeUrl(); });
+      row.insertCell().appendChild(input);
+    }
+  });
+  box.appendChild(table);
+}
+
+function coupling() {
+  return [0, 1, 2, 3].map((i) => [0, 1, 2].map((j) => Number($(`n-${i}-${j}`).value)));
 }
 
 function settings() {
@@ -131,6 +153,7 @@ function settings() {
   return {
     preset: $("preset").value, omega: Number($("omega").value), speed: Number($("speed").value),
     sigma: Number($("sigma").value), method: $("method").value, dt: Number($("dt").value), params,
+    coupling: coupling(),
   };
 }
 
@@ -142,13 +165,18 @@ function applySettings(s) {
   if (s.method) $("method").value = s.method;
   if (s.dt) $("dt").value = s.dt;
   if (s.params) for (const k of PARAMS) if (k in s.params) $("param-" + k).value = s.params[k];
+  if (s.coupling) s.coupling.forEach((row, i) => row.forEach((x, j) => { $(`n-${i}-${j}`).value = x; }));
   $("omega-value").textContent = fmt($("omega").value);
   $("speed-value").textContent = $("speed").value;
 }
 
 function sendControls() {
   const s = settings();
-  send({ type: "set", omega: s.omega, params: s.params, sigma: s.sigma, method: s.method, dt: s.dt });
+  send({
+    type: "set", omega: s.omega, params: s.params, sigma: s.sigma, method: s.method, dt: s.dt,
+    coupling: s.coupling,
+  });
+  view.params = { n: s.coupling };
 }
 
 function exportRun(cb) { view.pending.push(cb); send({ type: "export" }); }
@@ -247,7 +275,7 @@ function viewPng() {
 
 function viewSvg() {
   // The footfall diagram and the mode traces as vectors.
-  const W = 820, H = 260, t1 = view.time, t0 = t1 - SPAN, x = (t) => 40 + (t - t0) / SPAN * (W - 50);
+  const W = 980, H = 260, t1 = view.time, t0 = t1 - SPAN, x = (t) => 40 + (t - t0) / SPAN * 760;
   const parts = [`<svg xmlns="http://www.w3.org/2000/svg" width="${W}" height="${H}">`,
     `<rect width="${W}" height="${H}" fill="white"/>`];
   stanceIntervals(t0, t1).forEach((iv, i) => {
@@ -259,6 +287,21 @@ function viewSvg() {
     const pts = [];
     for (let k = 0; k < view.t.length; k++) if (view.t[k] >= t0) pts.push(`${x(view.t[k])},${195 - 40 * view.mu[k][j]}`);
     parts.push(`<polyline fill="none" stroke="${colors[j]}" points="${pts.join(" ")}"/>`);
+  }
+  // The body from above, as drawn on the page.
+  const s = latest();
+  if (s && view.params) {
+    const n = view.params.n;
+    const h = [0, 1, 2, 3].map((i) => n[i][0] * s.mu[0] + n[i][1] * s.mu[1] + n[i][2] * s.mu[2]);
+    const corners = [[-1, 1], [1, 1], [-1, -1], [1, -1]];
+    const P = corners.map(([cx, cy], i) => [890 + 30 * cx + 4 * h[i], 110 - 40 * cy - 8 * h[i]]);
+    const seg = (a, b) => `<line x1="${a[0]}" y1="${a[1]}" x2="${b[0]}" y2="${b[1]}" stroke="#444" stroke-width="5" stroke-linecap="round"/>`;
+    const m = (a, b) => [(a[0] + b[0]) / 2, (a[1] + b[1]) / 2];
+    parts.push(seg(P[0], P[1]), seg(P[2], P[3]), seg(m(P[0], P[1]), m(P[2], P[3])));
+    P.forEach((p, i) => {
+      const stance = Math.sin(s.theta[i]) < 0, lift = Math.max(0, Math.sin(s.theta[i]));
+      parts.push(`<circle cx="${p[0]}" cy="${p[1]}" r="${6 + 5 * lift}" fill="${stance ? "#333" : "#f0a030"}"/>`);
+    });
   }
   parts.push("</svg>");
   return parts.join("\n");
