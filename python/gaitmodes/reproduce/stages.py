@@ -397,11 +397,12 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
     from ..continuation import continuation
     from ..plot import bifurcation_diagram, save
 
-    steps = 200 if plan.quick else 400
+    steps = 200  # the continuation's default: converged to 1e-5 (docs/stability.md)
     out: dict[str, Any] = {"steps": steps, "presets": {}}
     log_floor = math.log(1.0 / plan.sweep_sigma)
     for preset in ("horse", "camel"):
-        c = continuation(preset, lo=0.3, hi=5.0, steps=steps, step=0.15 if plan.quick else 0.1)
+        # The sweeps' range: below it the walk's periods pass 60 and 200 steps are too few.
+        c = continuation(preset, lo=0.35, hi=5.0, steps=steps, step=0.15 if plan.quick else 0.1)
         sw = sweeps["presets"][preset]
         marks = [(t["direction"], t["mean"], t["from"], t["to"]) for t in sw["transitions"]]
         fig = bifurcation_diagram(
