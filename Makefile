@@ -27,7 +27,8 @@ test: install browser lint test-rust test-python
 # tests are skipped and say why.
 browser:
 	@command -v chromium >/dev/null 2>&1 || \
-	  { apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium; } >/dev/null 2>&1 || \
+	  { timeout 60 apt-get update -qq && \
+	    DEBIAN_FRONTEND=noninteractive timeout 180 apt-get install -y -qq chromium; } >/dev/null 2>&1 || \
 	  echo "note: Chromium could not be installed (apt-get install chromium): the browser tests are skipped"
 
 test-rust:

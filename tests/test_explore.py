@@ -319,3 +319,23 @@ def test_the_coupling_is_a_control_too(client) -> None:
         run = ws.receive_json()["run"]
     assert run["segments"][-1]["params"]["n"][3] == [1, -1, 1.5]
     assert replay(run).step == 100
+
+
+def test_changes_where_nothing_ran_make_one_segment_and_runs_are_bounded(monkeypatch) -> None:
+    import gaitmodes.explore.session as es
+
+    s = Session(seed=1)
+    for w in (0.8, 0.9, 1.0, 1.1):
+        s.change(omega=w)  # a slider dragged within one frame
+    assert len(s.segments) == 1 and s.current.omega == 1.1
+    s.advance(1.0)
+    s.change(kick=[0.1, 0, 0, 0])
+    s.change(omega=1.2)  # the kick's segment stays: it did something
+    assert [g.kick is not None for g in s.segments] == [False, True, False]
+    s.advance(1.0)
+    assert same_state(replay(s.to_dict()), s)
+    monkeypatch.setattr(es, "MAX_SEGMENTS", 4)
+    s.change(omega=1.3)
+    s.advance(0.5)
+    with pytest.raises(Exception, match="segments: the run has 4"):
+        s.change(omega=1.4)

@@ -242,3 +242,21 @@ def test_the_url_reopens_the_run_and_every_export_replays_it(browser, server, tm
     assert errors == [] and errors2 == []
     page.close()
     other.close()
+
+
+def test_a_damaged_url_is_refused_and_the_page_goes_on(browser, server) -> None:
+    page, errors = open_page(
+        browser, server, {"run": {"format": "gaitmodes-explore-1", "segments": "x"}}
+    )
+    page.wait_for_function("document.getElementById('error').textContent.length > 0")
+    assert "run.segments" in page.inner_text("#error")
+    t0 = page.evaluate("window.gaitmodes.time")
+    page.wait_for_timeout(500)
+    assert page.evaluate("window.gaitmodes.time") > t0  # a fresh run streams on
+    assert errors == []
+    page.close()
+    # And a hash that is not JSON at all is ignored.
+    page = browser.new_page()
+    page.goto(server + "#%7Bnot-json")
+    page.wait_for_function("window.gaitmodes.frames > 5")
+    page.close()

@@ -177,7 +177,18 @@ class Session:
         )
         if controls:
             raise TypeError(f"unknown controls: {', '.join(controls)}")
-        self.segments.append(new)
+        last = self.segments[-1]
+        if last.step == self.step and last.kick is None and last.reset is None:
+            self.segments[-1] = new  # nothing ran in it and it did nothing: replaced
+        elif len(self.segments) >= MAX_SEGMENTS:
+            from ..model import ConfigError
+
+            raise ConfigError(
+                f"segments: the run has {MAX_SEGMENTS} (the most a run may have); "
+                "export it, or reload the page for a new run"
+            )
+        else:
+            self.segments.append(new)
         self._enter(new)
 
     def _enter(self, seg: Segment) -> None:
