@@ -29,19 +29,10 @@ import sys
 import time
 from pathlib import Path
 
+from orbit import median_time
 from tables import append
 
 from gaitmodes.explore.session import Crowd, Player, Session
-
-
-def median_time(fn, rounds: int = 50) -> float:
-    fn()
-    times = []
-    for _ in range(rounds):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
 
 
 def engine_lines() -> list[str]:

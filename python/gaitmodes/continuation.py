@@ -27,7 +27,8 @@ from __future__ import annotations
 import math
 import threading
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -54,6 +55,26 @@ _Followed = tuple[
 ]
 STOP = threading.Event()
 """Set on Ctrl-C: the branches being followed on other threads stop at their next point."""
+
+
+@contextmanager
+def stoppable_pool(threads: int) -> Iterator[Any]:
+    """A thread pool whose tasks stop at their next point on Ctrl-C (:data:`STOP`)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    pool = ThreadPoolExecutor(threads)
+    try:
+        yield pool
+    except KeyboardInterrupt:
+        # Ctrl-C: every task in flight stops at its next point.
+        STOP.set()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        pool.shutdown()
+        STOP.clear()
+
+
 BIFURCATIONS = ("fold", "period-doubling", "torus", "branch-point", "end")
 """The bifurcation types a continuation reports."""
 DEFAULT_STEPS = 200
@@ -648,8 +669,6 @@ def continuation(
     on ``threads`` threads (the engine releases the GIL), each the same
     whatever the count.
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     if param not in PARAMS:
         raise refuse("param", param, ", ".join(map(repr, PARAMS)))
     lo = real("lo", lo, low=0.0, high=1e3)
@@ -703,8 +722,7 @@ def continuation(
             return None
         return _follow(fam, *first, lift, lo, hi, step, max_points, known)
 
-    pool = ThreadPoolExecutor(threads)
-    try:
+    with stoppable_pool(threads) as pool:
         starts = list(pool.map(found, gaits))
         todo = [(g, o) for g, o in zip(gaits, starts, strict=True) if o is not None]
         # Each branch's two directions are tasks of their own.
@@ -730,14 +748,6 @@ def continuation(
             for j, (_, fam, lift, c) in enumerate(points_of)
         ]
         switched = list(pool.map(branch_off, tasks)) if switch else [None] * len(tasks)
-    except KeyboardInterrupt:
-        # Ctrl-C: every branch in flight stops at its next point.
-        STOP.set()
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    finally:
-        pool.shutdown()
-        STOP.clear()
     branches: list[Branch] = []
     bifurcations: list[dict[str, Any]] = []
 

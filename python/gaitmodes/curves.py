@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from .checks import count, real, refuse
-from .continuation import DEFAULT_STEPS, PARAMS, STARTS, STOP, continuation
+from .continuation import DEFAULT_STEPS, PARAMS, STARTS, STOP, continuation, stoppable_pool
 from .model import ConfigError, Params, as_params
 from .orbit import GUESSES, ConvergenceError, _Model, orbit
 
@@ -241,8 +241,6 @@ def bifurcation_curves(
     ``lo2`` to ``hi2``), each then followed both ways within the box
     ``[lo, hi] × [lo2, hi2]`` in steps of ``step`` (a fraction of the box).
     """
-    from concurrent.futures import ThreadPoolExecutor
-
     if param not in PLANE_PARAMS:
         raise refuse("param", param, ", ".join(map(repr, PLANE_PARAMS)))
     lo = real("lo", lo, low=0.0, low_open=True, high=1e3)
@@ -341,14 +339,6 @@ def bifurcation_curves(
         c.period = [p[2] for p in joined]
         return c
 
-    pool = ThreadPoolExecutor(threads)
-    try:
+    with stoppable_pool(threads) as pool:
         curves = list(pool.map(follow, starts))
-    except KeyboardInterrupt:
-        STOP.set()
-        pool.shutdown(wait=True, cancel_futures=True)
-        raise
-    finally:
-        pool.shutdown()
-        STOP.clear()
     return Curves(param, v0, curves)

@@ -484,6 +484,8 @@ def _multiple_shooting(
 ) -> tuple[np.ndarray, float, int, float, list[np.ndarray], np.ndarray]:
     """Newton on the segments' states and the period: each segment ends where the next begins.
 
+    With one segment this is single shooting on the section.
+
     Unknowns: the first state but its θ_LF (on the section), the other
     segments' first states, and T. Equations: ``φ(y_j, T/m) = y_{j+1}``, and
     ``φ(y_{m−1}, T/m) = y_0 + 2πk``. Returns the first state, the period,
@@ -492,9 +494,10 @@ def _multiple_shooting(
     """
     n, seg = 10, segments
     per = m.steps // seg
-    start = m.flow(y0, period, sample=True)["samples"]
-    ys = [start[j * per].copy() for j in range(seg)]
-    ys[0] = y0.copy()
+    ys = [y0.copy()]
+    if seg > 1:
+        start = m.flow(y0, period, sample=True)["samples"]
+        ys += [start[j * per].copy() for j in range(1, seg)]
 
     def flows(ys: list[np.ndarray], period: float) -> list[dict[str, np.ndarray]]:
         return [m.flow(y, period / seg, steps=per, sample=True) for y in ys]
@@ -655,52 +658,12 @@ def orbit(
     winding[0] = 1
     lift = np.zeros(10)
     lift[:4] = 2 * np.pi * winding
-    if segments > 1:
-        y0, period, iterations, res, blocks, samples = _multiple_shooting(
-            m, y0, period, lift, int(segments), tol, int(max_iter)
-        )
-        mult = product_eigvals(blocks)
-        return _orbit_result(m, y0, period, winding, mult, iterations, res, samples, blocks)
-    iterations, res = 0, math.inf
-    f = m.flow(y0, period, sample=True)
-    for k in range(1, max_iter + 1):
-        iterations = k
-        r = f["end"] - y0 - lift
-        res = float(np.abs(r).max())
-        if res < tol:
-            break
-        jac = f["monodromy"] - np.eye(10)
-        a = np.column_stack([jac[:, 1:], f["d_period"]])
-        try:
-            du = np.linalg.solve(a, -r)
-        except np.linalg.LinAlgError:
-            raise ConvergenceError("no periodic orbit: a singular Newton step") from None
-        # Damped: halve the step while the residual grows. The trial's flow
-        # (with its variations and samples) is the next iteration's.
-        step = 1.0
-        for _ in range(20):
-            y1 = y0.copy()
-            y1[1:] += step * du[:9]
-            t1 = period + step * du[9]
-            if t1 > 0:
-                try:
-                    f1 = m.flow(y1, t1, sample=True)
-                    if np.abs(f1["end"] - y1 - lift).max() < res or step < 1e-3:
-                        break
-                except ConvergenceError:
-                    pass
-            step /= 2
-        else:
-            raise ConvergenceError("no periodic orbit: no Newton step lowers the residual")
-        y0, period, f = y1, t1, f1
-    else:
-        raise ConvergenceError(
-            f"no periodic orbit: Newton's iteration did not converge in {max_iter} steps "
-            f"(residual {res:.3g} > tol = {tol:g})"
-        )
-    mono = f["monodromy"]
+    # One segment is single shooting: the same equations, one map.
+    y0, period, iterations, res, blocks, samples = _multiple_shooting(
+        m, y0, period, lift, int(segments), tol, int(max_iter)
+    )
     return _orbit_result(
-        m, y0, period, winding, np.linalg.eigvals(mono), iterations, res, f["samples"], mono
+        m, y0, period, winding, product_eigvals(blocks), iterations, res, samples, blocks
     )
 
 
