@@ -1,6 +1,7 @@
 //! PyO3 binding of `gaitmodes-core`: array conversion, GIL release, errors.
 //! No numerics live here.
 
+use gaitmodes_core::control::{Body, JointMap, JointMode, StepOut, JOINTS};
 use gaitmodes_core::engine::{
     clear_interrupt, interrupt, on_threads, run_batch_threads_from, steps_done, Batch, Carried,
     Origin, Record, RunConfig, Simd, Start, Stats, CARRY_FIELDS,
@@ -10,7 +11,9 @@ use gaitmodes_core::model::{ModelError, Params, DIM, LEGS, MODES};
 use gaitmodes_core::noise;
 use gaitmodes_core::orbit;
 use gaitmodes_core::schedule::Schedule;
-use numpy::{IntoPyArray, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -475,6 +478,339 @@ fn simd_levels() -> Vec<&'static str> {
     Simd::available().into_iter().map(Simd::name).collect()
 }
 
+/// The joint map from its settings by name (unknown names refused).
+fn joint_map(settings: Option<&Bound<'_, PyDict>>) -> PyResult<JointMap> {
+    let mut m = JointMap::default();
+    if let Some(d) = settings {
+        for (k, v) in d.iter() {
+            let key: String = k.extract()?;
+            if key == "mode" {
+                let name: String = v.extract()?;
+                m.mode = JointMode::parse(&name).map_err(value_error)?;
+                continue;
+            }
+            let x: f64 = v.extract().map_err(|_| {
+                PyValueError::new_err(format!("joint map '{key}': allowed: a number"))
+            })?;
+            let slot = match key.as_str() {
+                "hip_amplitude" => &mut m.hip_amplitude,
+                "hip_offset" => &mut m.hip_offset,
+                "knee_lift" => &mut m.knee_lift,
+                "knee_offset" => &mut m.knee_offset,
+                "step_length" => &mut m.step_length,
+                "clearance" => &mut m.clearance,
+                "stance_height" => &mut m.stance_height,
+                "thigh" => &mut m.thigh,
+                "shin" => &mut m.shin,
+                "kp" => &mut m.kp,
+                "kd" => &mut m.kd,
+                "torque_limit" => &mut m.torque_limit,
+                _ => {
+                    return Err(PyValueError::new_err(format!(
+                        "joint map '{key}': not a setting (allowed: {})",
+                        JOINT_MAP_KEYS.join(", ")
+                    )))
+                }
+            };
+            *slot = x;
+        }
+    }
+    m.validate().map_err(value_error)?;
+    Ok(m)
+}
+
+/// The joint map's settings, in the order the docs list them.
+const JOINT_MAP_KEYS: [&str; 13] = [
+    "mode",
+    "hip_amplitude",
+    "hip_offset",
+    "knee_lift",
+    "knee_offset",
+    "step_length",
+    "clearance",
+    "stance_height",
+    "thigh",
+    "shin",
+    "kp",
+    "kd",
+    "torque_limit",
+];
+
+/// What one controller step gives (see `gaitmodes.control`).
+#[pyclass(frozen, module = "gaitmodes._engine")]
+struct ControllerOutput {
+    out: StepOut,
+    joints: [[f64; JOINTS]; LEGS],
+    feet: [[f64; 2]; LEGS],
+    torques: Option<[[f64; JOINTS]; LEGS]>,
+}
+
+fn legs_array<'py>(py: Python<'py>, v: &[[f64; 2]; LEGS]) -> Bound<'py, PyArray2<f64>> {
+    ndarray::Array2::from_shape_fn((LEGS, 2), |(i, j)| v[i][j]).into_pyarray(py)
+}
+
+#[pymethods]
+impl ControllerOutput {
+    /// Time at the end of the step (model units).
+    #[getter]
+    fn t(&self) -> f64 {
+        self.out.t
+    }
+    /// ω at the end of the step.
+    #[getter]
+    fn omega(&self) -> f64 {
+        self.out.omega
+    }
+    /// Phases wrapped to [0, 2π), legs LF, RF, LH, RH.
+    #[getter]
+    fn phase<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.phase.to_vec().into_pyarray(py)
+    }
+    /// Unwrapped phases.
+    #[getter]
+    fn phase_unwrapped<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.phase_unwrapped.to_vec().into_pyarray(py)
+    }
+    /// Stance flags (sin θ ≤ 0).
+    #[getter]
+    fn stance<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        self.out.stance.to_vec().into_pyarray(py)
+    }
+    /// Touchdown time within the step per leg (NaN: none).
+    #[getter]
+    fn touchdown<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.touchdown.to_vec().into_pyarray(py)
+    }
+    /// Lift-off time within the step per leg (NaN: none).
+    #[getter]
+    fn liftoff<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.liftoff.to_vec().into_pyarray(py)
+    }
+    /// Body modes μ_P, μ_T, μ_B at the end of the step.
+    #[getter]
+    fn mu<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.mu.to_vec().into_pyarray(py)
+    }
+    /// Their rates.
+    #[getter]
+    fn dmu<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.out.dmu.to_vec().into_pyarray(py)
+    }
+    /// Joint angle targets (rad), shape (4, 2): hip, knee per leg.
+    #[getter]
+    fn joints<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        legs_array(py, &self.joints)
+    }
+    /// Foot targets below the hip (m), shape (4, 2): forward, up.
+    #[getter]
+    fn feet<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        legs_array(py, &self.feet)
+    }
+    /// PD torques (N·m), shape (4, 2), in torque mode with measured joints; else None.
+    #[getter]
+    fn torques<'py>(&self, py: Python<'py>) -> Option<Bound<'py, PyArray2<f64>>> {
+        self.torques.as_ref().map(|t| legs_array(py, t))
+    }
+    /// The state went non-finite.
+    #[getter]
+    fn failed(&self) -> bool {
+        self.out.failed
+    }
+    fn __repr__(&self) -> String {
+        format!(
+            "ControllerOutput(t={}, omega={}, phase={:?}, stance={:?})",
+            self.out.t, self.out.omega, self.out.phase, self.out.stance
+        )
+    }
+}
+
+/// The model stepped once a call, with its joint map (see `gaitmodes.control`).
+#[pyclass(module = "gaitmodes._engine")]
+struct Stepper {
+    inner: gaitmodes_core::control::Stepper,
+    map: JointMap,
+}
+
+fn fixed<const K: usize>(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; K]> {
+    let xs: Vec<f64> = v
+        .extract()
+        .map_err(|_| PyValueError::new_err(format!("{name}: allowed: {K} numbers")))?;
+    <[f64; K]>::try_from(xs.as_slice()).map_err(|_| {
+        PyValueError::new_err(format!("{name}: allowed: {K} numbers, got {}", xs.len()))
+    })
+}
+
+#[pymethods]
+impl Stepper {
+    #[new]
+    #[pyo3(signature = (params, n, y0, *, method, seed, id, omega, joints=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params: PyReadonlyArray2<'_, f64>,
+        n: PyReadonlyArray3<'_, f64>,
+        y0: PyReadonlyArray1<'_, f64>,
+        method: &str,
+        seed: u64,
+        id: u32,
+        omega: f64,
+        joints: Option<&Bound<'_, PyDict>>,
+    ) -> PyResult<Self> {
+        let p = one_params(&params, &n)?;
+        let y = state_of(&y0)?;
+        let method = Method::parse(method).map_err(value_error)?;
+        Ok(Self {
+            inner: gaitmodes_core::control::Stepper::new(p, method, seed, id, &y, omega)
+                .map_err(value_error)?,
+            map: joint_map(joints)?,
+        })
+    }
+
+    /// One step: see `gaitmodes.control.GaitController.step`.
+    #[pyo3(signature = (dt, omega=None, body=None, q=None, qd=None))]
+    fn step(
+        &mut self,
+        dt: f64,
+        omega: Option<f64>,
+        body: Option<&Bound<'_, PyAny>>,
+        q: Option<&Bound<'_, PyAny>>,
+        qd: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<ControllerOutput> {
+        let body = match body {
+            None => None,
+            Some(b) => {
+                let xs: Vec<f64> = b.extract().map_err(|_| {
+                    PyValueError::new_err("body: allowed: 3 mode deflections or 4 heights")
+                })?;
+                Some(match xs.len() {
+                    MODES => Body::Modes([xs[0], xs[1], xs[2]]),
+                    LEGS => Body::Heights([xs[0], xs[1], xs[2], xs[3]]),
+                    k => {
+                        return Err(PyValueError::new_err(format!(
+                            "body: allowed: 3 mode deflections (P, T, B) or 4 heights (LF, RF, LH, RH), got {k} values"
+                        )))
+                    }
+                })
+            }
+        };
+        let measured = match (q, qd) {
+            (Some(q), Some(qd)) => Some((
+                fixed::<{ LEGS * JOINTS }>("q", q)?,
+                fixed::<{ LEGS * JOINTS }>("qd", qd)?,
+            )),
+            (None, None) => None,
+            _ => {
+                return Err(PyValueError::new_err(
+                    "q, qd: give both measured joint angles and rates, or neither",
+                ))
+            }
+        };
+        if let Some((q, qd)) = &measured {
+            if let Some(v) = q.iter().chain(qd).find(|v| !v.is_finite()) {
+                return Err(PyValueError::new_err(format!(
+                    "q, qd = {v}: allowed: finite numbers"
+                )));
+            }
+        }
+        let out = self.inner.step(dt, omega, body).map_err(value_error)?;
+        let map = &self.map;
+        let joints: [[f64; JOINTS]; LEGS] = std::array::from_fn(|i| map.targets(out.phase[i]));
+        let feet: [[f64; 2]; LEGS] = std::array::from_fn(|i| {
+            let (x, z) = map.forward_kinematics(joints[i]);
+            [x, z]
+        });
+        let torques = match (map.mode, &measured) {
+            (JointMode::Torque, Some((q, qd))) => Some(std::array::from_fn(|i| {
+                let k = i * JOINTS;
+                map.torques(joints[i], [q[k], q[k + 1]], [qd[k], qd[k + 1]])
+            })),
+            _ => None,
+        };
+        Ok(ControllerOutput {
+            out,
+            joints,
+            feet,
+            torques,
+        })
+    }
+
+    /// The state, phases unwrapped.
+    #[getter]
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        self.inner.state().to_vec().into_pyarray(py)
+    }
+    /// The carried state as one packed row (`CARRY_FIELDS`).
+    #[getter]
+    fn carry<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        let mut row = vec![0.0; gaitmodes_core::engine::Carry::COLS];
+        self.inner.carry().to_row(&mut row);
+        row.into_pyarray(py)
+    }
+    /// The time now.
+    #[getter]
+    fn time(&self) -> f64 {
+        self.inner.time()
+    }
+    /// Steps taken.
+    #[getter]
+    fn steps(&self) -> u64 {
+        self.inner.steps()
+    }
+    /// The last step's length (NaN before the first).
+    #[getter]
+    fn dt(&self) -> f64 {
+        self.inner.dt()
+    }
+    /// The clock: (step, time) where the current step length began.
+    #[getter]
+    fn origin(&self) -> (u64, f64) {
+        let o = self.inner.origin();
+        (o.step, o.time)
+    }
+    /// ω now.
+    #[getter]
+    fn omega(&self) -> f64 {
+        self.inner.omega()
+    }
+    /// Whether `body` may be given as four heights.
+    #[getter]
+    fn takes_heights(&self) -> bool {
+        self.inner.takes_heights()
+    }
+    /// The joint map's settings.
+    #[getter]
+    fn joints<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let m = &self.map;
+        let d = PyDict::new(py);
+        let mode = JointMode::NAMES
+            .iter()
+            .find(|(x, _)| *x == m.mode)
+            .map_or("", |(_, n)| n);
+        d.set_item("mode", mode)?;
+        for (k, v) in JOINT_MAP_KEYS[1..].iter().zip([
+            m.hip_amplitude,
+            m.hip_offset,
+            m.knee_lift,
+            m.knee_offset,
+            m.step_length,
+            m.clearance,
+            m.stance_height,
+            m.thigh,
+            m.shin,
+            m.kp,
+            m.kd,
+            m.torque_limit,
+        ]) {
+            d.set_item(*k, v)?;
+        }
+        Ok(d)
+    }
+    /// Joint angles that put a foot at `(x, z)` below its hip.
+    fn inverse_kinematics(&self, x: f64, z: f64) -> (f64, f64) {
+        let q = self.map.inverse_kinematics(x, z);
+        (q[0], q[1])
+    }
+}
+
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     // The vocabularies, defined once in the core.
@@ -495,5 +831,9 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simd_level, m)?)?;
     m.add_function(wrap_pyfunction!(simd_levels, m)?)?;
     m.add("PARAM_COLS", PARAM_COLS)?;
+    m.add("JOINT_MODES", JointMode::NAMES.map(|(_, n)| n).to_vec())?;
+    m.add("JOINT_MAP_KEYS", JOINT_MAP_KEYS.to_vec())?;
+    m.add_class::<Stepper>()?;
+    m.add_class::<ControllerOutput>()?;
     Ok(())
 }

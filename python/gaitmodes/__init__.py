@@ -13,6 +13,7 @@ pace, and bound as the leg frequency ω rises.
 from importlib.metadata import PackageNotFoundError, version
 
 from .continuation import Continuation, continuation
+from .control import ControllerOutput, GaitController
 from .curves import Curves, bifurcation_curves
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
 from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, preset
@@ -36,9 +37,11 @@ __all__ = [
     "PRESETS",
     "ConfigError",
     "Continuation",
+    "ControllerOutput",
     "ConvergenceError",
     "Curves",
     "Ensemble",
+    "GaitController",
     "GaitSummary",
     "IntegrationError",
     "Interrupted",

@@ -305,6 +305,7 @@ pub fn run_batch_from(
                 From {
                     step: start.step,
                     origin: start.origin,
+                    held_body: false,
                 },
             )
         })
@@ -354,6 +355,46 @@ pub fn run_batch_from(
         (out.window_t0, out.window_t1) = (t0, t1);
     }
     Ok(out)
+}
+
+/// One trajectory from `carry` at step `from_step` to `cfg.n_steps`, on the
+/// same kernel and the same single-lane path as a batch of one
+/// ([`run_batch_from`]), without the batch's checks, threads and allocations:
+/// the controller's stepper calls it once a step, having checked its inputs.
+/// `td`/`lo` are `(1, LEGS, K)` rings the run fills with the events of the
+/// window `cfg.stats` (NaN where none); `held_body` holds the body modes at
+/// their carried values over each step.
+#[allow(clippy::too_many_arguments)]
+pub fn run_one(
+    params: &Params,
+    schedule: &Schedule,
+    carry: Carry,
+    id: u32,
+    cfg: &RunConfig,
+    from_step: u64,
+    origin: Origin,
+    held_body: bool,
+    simd: Simd,
+    td: ArrayViewMut3<f64>,
+    lo: ArrayViewMut3<f64>,
+) -> Summary {
+    let traj = move |_: usize| (params, schedule, carry, id);
+    let mut rec = Array3::<f64>::zeros((1, 0, DIM));
+    simd.run(
+        Chunk {
+            j0: 0,
+            traj: &traj,
+            rec: rec.view_mut(),
+            td,
+            lo,
+        },
+        cfg,
+        From {
+            step: from_step,
+            origin,
+            held_body,
+        },
+    )[0]
 }
 
 /// The window analysed for each trajectory: `[start · dt, n_steps · dt]`,

@@ -83,6 +83,10 @@ pub(crate) struct BlockIn<'a, const L: usize> {
 pub(crate) struct From {
     pub step: u64,
     pub origin: Origin,
+    /// The body modes are held at their start values over each step (the
+    /// controller's measured body: the phases see them, and their own
+    /// equations are not integrated).
+    pub held_body: bool,
 }
 
 /// Integrate one block; `rec` is `(L, R, DIM)`, `td`/`lo` are `(L, LEGS, K)`.
@@ -219,22 +223,31 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
             }
         }
         let (y_ref, o_ref, m_ref) = (&mut y, &mut old, &mut modes);
-        let flags = match cfg.method {
-            Method::Euler => {
-                let w = [omega.at(t), [0.0; L], [0.0; L]];
-                step::<V, L, EULER>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
-            }
+        let w = match cfg.method {
+            Method::Euler => [omega.at(t), [0.0; L], [0.0; L]],
             Method::Heun => {
                 let w0 = omega.at(t);
-                let w = [w0, [0.0; L], omega.at(t + dt)];
-                step::<V, L, HEUN>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
+                [w0, [0.0; L], omega.at(t + dt)]
             }
             Method::Rk4 => {
                 let w0 = omega.at(t);
                 let w1 = omega.at(t + 0.5 * dt);
-                let w = [w0, w1, omega.at(t + dt)];
-                step::<V, L, RK4>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
+                [w0, w1, omega.at(t + dt)]
             }
+        };
+        macro_rules! step_with {
+            ($m:expr) => {
+                step::<V, L, { $m }>(&p, &w, dt, nz, y_ref, &thr, o_ref, m_ref, sample, flush)
+            };
+        }
+        // Held body modes only for a single trajectory (the controller's).
+        let flags = match (cfg.method, L == 1 && from.held_body) {
+            (Method::Euler, false) => step_with!(EULER),
+            (Method::Heun, false) => step_with!(HEUN),
+            (Method::Rk4, false) => step_with!(RK4),
+            (Method::Euler, true) => step_with!(EULER | HELD),
+            (Method::Heun, true) => step_with!(HEUN | HELD),
+            (Method::Rk4, true) => step_with!(RK4 | HELD),
         };
         if flags.bad {
             for l in 0..L {

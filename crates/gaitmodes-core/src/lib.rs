@@ -38,6 +38,7 @@
 // Index loops over legs and modes read like the equations they implement.
 #![allow(clippy::needless_range_loop)]
 
+pub mod control;
 pub mod engine;
 pub mod integrate;
 mod kernel;

@@ -70,7 +70,7 @@ impl<const L: usize> LaneParams<L> {
 
 /// The drift of the model on the lanes of one vector.
 #[inline(always)]
-pub(super) fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM]) -> [V; DIM] {
+pub(super) fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM], held: bool) -> [V; DIM] {
     // Written out: a loop this large would not be unrolled, and its arrays
     // would stay in memory.
     let sc = [
@@ -95,6 +95,12 @@ pub(super) fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM]) -> [V; 
         dy[LEGS + x] = v;
         dy[LEGS + MODES + x] = (-p.gamma[x]).mul_add(v, (-p.k[x]).mul_add(y[LEGS + x], force));
     }
+    if held {
+        // A constant at each call site: the engine's own steps never test it.
+        for d in &mut dy[LEGS..] {
+            *d = V::splat(0.0);
+        }
+    }
     dy
 }
 
@@ -109,7 +115,7 @@ pub(crate) fn drift_one(p: &crate::model::Params, omega: f64, y: &[f64; DIM]) ->
         n: p.n,
         noise: 0.0,
     };
-    drift::<f64>(&vp, omega, y)
+    drift::<f64>(&vp, omega, y, false)
 }
 
 /// `y + h·k`.
@@ -126,6 +132,8 @@ pub(super) fn axpy<V: Vector>(y: &[V; DIM], h: f64, k: &[V; DIM]) -> [V; DIM] {
 pub(super) const EULER: u8 = 0;
 pub(super) const HEUN: u8 = 1;
 pub(super) const RK4: u8 = 2;
+/// Added to a method code: the body modes are held over the step.
+pub(super) const HELD: u8 = 4;
 
 /// Which lanes need attention after a step.
 pub(super) struct Flags {
@@ -169,6 +177,7 @@ pub(super) fn step<V: Vector, const L: usize, const M: u8>(
     let mut due = [0u64; LEGS];
     let mut bad = false;
     let splat = V::splat;
+    let held = M & HELD != 0;
     for at in (0..L).step_by(V::W) {
         let pv = p.vector::<V>(at);
         let mut s = [splat(0.0); DIM];
@@ -193,30 +202,30 @@ pub(super) fn step<V: Vector, const L: usize, const M: u8>(
             s[i].store(&mut old[i][at..]);
         }
         let w0 = V::load(&w[0][at..]);
-        match M {
+        match M & !HELD {
             EULER => {
-                let k1 = drift(&pv, w0, &s);
+                let k1 = drift(&pv, w0, &s, held);
                 s = axpy(&s, dt, &k1);
             }
             HEUN => {
-                let k1 = drift(&pv, w0, &s);
+                let k1 = drift(&pv, w0, &s, held);
                 let mut pred = axpy(&s, dt, &k1);
                 if let Some(dw) = dw {
                     for i in 0..LEGS {
                         pred[i] = pred[i] + dw[i];
                     }
                 }
-                let k2 = drift(&pv, V::load(&w[2][at..]), &pred);
+                let k2 = drift(&pv, V::load(&w[2][at..]), &pred, held);
                 for j in 0..DIM {
                     s[j] = splat(0.5 * dt).mul_add(k1[j] + k2[j], s[j]);
                 }
             }
             _ => {
                 let w1 = V::load(&w[1][at..]);
-                let k1 = drift(&pv, w0, &s);
-                let k2 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k1));
-                let k3 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k2));
-                let k4 = drift(&pv, V::load(&w[2][at..]), &axpy(&s, dt, &k3));
+                let k1 = drift(&pv, w0, &s, held);
+                let k2 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k1), held);
+                let k3 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k2), held);
+                let k4 = drift(&pv, V::load(&w[2][at..]), &axpy(&s, dt, &k3), held);
                 for j in 0..DIM {
                     let sum = k2[j].mul_add(splat(2.0), k1[j]) + k3[j].mul_add(splat(2.0), k4[j]);
                     s[j] = splat(dt / 6.0).mul_add(sum, s[j]);
