@@ -320,8 +320,7 @@ impl Stepper {
                 ring.slice(ndarray::s![0, i, ..])
                     .iter()
                     .copied()
-                    .filter(|v| !v.is_nan())
-                    .next_back()
+                    .rfind(|v| !v.is_nan())
                     .unwrap_or(f64::NAN)
             }
         };
