@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.gaitmodes-installed
 SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install browser test test-python test-rust lint fmt reproduce demo bench planted mutants clean
+.PHONY: install browser egl test test-python test-rust lint fmt reproduce demo bench planted mutants clean
 
 install: $(STAMP)
 
@@ -17,10 +17,10 @@ $(BIN)/python:
 # Build the Rust extension (release) into the package and install the pinned deps.
 $(STAMP): $(BIN)/python $(SOURCES)
 	$(BIN)/pip install --quiet "maturin==1.16.0"
-	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev,explore
+	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev,explore,robot
 	touch $(STAMP)
 
-test: install browser lint test-rust test-python
+test: install browser egl lint test-rust test-python
 
 # Debian's Chromium for the explorer's browser tests (Playwright drives it;
 # nothing downloads a browser of its own). Where it cannot be installed, those
@@ -30,6 +30,14 @@ browser:
 	  { timeout 60 apt-get update -qq && \
 	    DEBIAN_FRONTEND=noninteractive timeout 180 apt-get install -y -qq chromium; } >/dev/null 2>&1 || \
 	  echo "note: Chromium could not be installed (apt-get install chromium): the browser tests are skipped"
+
+# EGL (Debian's libegl1, libegl-mesa0) for MuJoCo's offscreen rendering (the
+# robot's video and its test); without it those are skipped and say why.
+egl:
+	@{ [ -e /usr/lib/x86_64-linux-gnu/libEGL.so.1 ] && [ -e /usr/lib/x86_64-linux-gnu/libEGL_mesa.so.0 ]; } || \
+	  { timeout 60 apt-get update -qq && \
+	    DEBIAN_FRONTEND=noninteractive timeout 180 apt-get install -y -qq libegl1 libegl-mesa0; } >/dev/null 2>&1 || \
+	  echo "note: EGL could not be installed (apt-get install libegl1 libegl-mesa0): the video test is skipped"
 
 test-rust:
 	cargo test -p gaitmodes-core --quiet

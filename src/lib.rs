@@ -499,9 +499,13 @@ fn joint_map(settings: Option<&Bound<'_, PyDict>>) -> PyResult<JointMap> {
                 "knee_offset" => &mut m.knee_offset,
                 "step_length" => &mut m.step_length,
                 "clearance" => &mut m.clearance,
+                "lift_power" => &mut m.lift_power,
                 "stance_height" => &mut m.stance_height,
+                "press" => &mut m.press,
                 "thigh" => &mut m.thigh,
                 "shin" => &mut m.shin,
+                "fore_knee" => &mut m.fore_knee,
+                "hind_knee" => &mut m.hind_knee,
                 "kp" => &mut m.kp,
                 "kd" => &mut m.kd,
                 "torque_limit" => &mut m.torque_limit,
@@ -520,7 +524,7 @@ fn joint_map(settings: Option<&Bound<'_, PyDict>>) -> PyResult<JointMap> {
 }
 
 /// The joint map's settings, in the order the docs list them.
-const JOINT_MAP_KEYS: [&str; 13] = [
+const JOINT_MAP_KEYS: [&str; 17] = [
     "mode",
     "hip_amplitude",
     "hip_offset",
@@ -528,9 +532,13 @@ const JOINT_MAP_KEYS: [&str; 13] = [
     "knee_offset",
     "step_length",
     "clearance",
+    "lift_power",
     "stance_height",
+    "press",
     "thigh",
     "shin",
+    "fore_knee",
+    "hind_knee",
     "kp",
     "kd",
     "torque_limit",
@@ -713,7 +721,7 @@ impl Stepper {
         }
         let out = self.inner.step(dt, omega, body).map_err(value_error)?;
         let map = &self.map;
-        let joints: [[f64; JOINTS]; LEGS] = std::array::from_fn(|i| map.targets(out.phase[i]));
+        let joints: [[f64; JOINTS]; LEGS] = std::array::from_fn(|i| map.targets(i, out.phase[i]));
         let feet: [[f64; 2]; LEGS] = std::array::from_fn(|i| {
             let (x, z) = map.forward_kinematics(joints[i]);
             [x, z]
@@ -793,9 +801,13 @@ impl Stepper {
             m.knee_offset,
             m.step_length,
             m.clearance,
+            m.lift_power,
             m.stance_height,
+            m.press,
             m.thigh,
             m.shin,
+            m.fore_knee,
+            m.hind_knee,
             m.kp,
             m.kd,
             m.torque_limit,
@@ -804,10 +816,25 @@ impl Stepper {
         }
         Ok(d)
     }
-    /// Joint angles that put a foot at `(x, z)` below its hip.
-    fn inverse_kinematics(&self, x: f64, z: f64) -> (f64, f64) {
-        let q = self.map.inverse_kinematics(x, z);
-        (q[0], q[1])
+    /// The joint map's hip and knee targets of leg `leg` at a phase.
+    fn targets(&self, leg: usize, phase: f64) -> PyResult<(f64, f64)> {
+        if leg >= LEGS {
+            return Err(PyValueError::new_err(format!("leg = {leg}: allowed 0..3 (LF, RF, LH, RH)")));
+        }
+        let q = self.map.targets(leg, phase);
+        Ok((q[0], q[1]))
+    }
+    /// Joint angles that put leg `leg`'s foot at `(x, z)` below its hip.
+    fn inverse_kinematics(&self, leg: usize, x: f64, z: f64) -> PyResult<(f64, f64)> {
+        if leg >= LEGS {
+            return Err(PyValueError::new_err(format!("leg = {leg}: allowed 0..3 (LF, RF, LH, RH)")));
+        }
+        let q = self.map.inverse_kinematics(leg, x, z);
+        Ok((q[0], q[1]))
+    }
+    /// Where joint angles put a foot below its hip.
+    fn forward_kinematics(&self, hip: f64, knee: f64) -> (f64, f64) {
+        self.map.forward_kinematics([hip, knee])
     }
 }
 

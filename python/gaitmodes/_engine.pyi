@@ -5,18 +5,25 @@ the number of recorded states, ``K`` the event capacity per leg.
 """
 
 from collections.abc import Callable
+from typing import final
+
+from typing_extensions import disjoint_base
 
 import numpy as np
 import numpy.typing as npt
 
 __all__ = [
     "CARRY_FIELDS",
+    "JOINT_MAP_KEYS",
+    "JOINT_MODES",
     "LEGS",
     "METHODS",
     "MODES",
     "PAIRS",
     "PARAM_COLS",
     "STATUS",
+    "ControllerOutput",
+    "Stepper",
     "initial_phases",
     "measure_windows",
     "normals4",
@@ -43,6 +50,89 @@ CARRY_FIELDS: list[tuple[str, int]]
 """The fields of a packed carried-state row (``carry``), in order, with their widths."""
 PARAM_COLS: int
 """Columns of the parameter table: g, gamma_P, gamma_T, gamma_B, k_P, k_T, k_B, sigma."""
+JOINT_MODES: list[str]
+"""How a controller maps phases to joints: position, foot, torque."""
+JOINT_MAP_KEYS: list[str]
+"""The joint map's settings, ``mode`` first."""
+
+@final
+@disjoint_base
+class ControllerOutput:
+    """What one controller step gives."""
+
+    @property
+    def t(self) -> float: ...
+    @property
+    def omega(self) -> float: ...
+    @property
+    def phase(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def phase_unwrapped(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def stance(self) -> npt.NDArray[np.bool_]: ...
+    @property
+    def touchdown(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def liftoff(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def mu(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def dmu(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def joints(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def feet(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def torques(self) -> npt.NDArray[np.float64] | None: ...
+    @property
+    def failed(self) -> bool: ...
+
+@final
+@disjoint_base
+class Stepper:
+    """The model stepped once a call, with its joint map."""
+
+    def __new__(
+        cls,
+        params: npt.NDArray[np.float64],
+        n: npt.NDArray[np.float64],
+        y0: npt.NDArray[np.float64],
+        *,
+        method: str,
+        seed: int,
+        id: int,
+        omega: float,
+        joints: dict[str, object] | None = None,
+    ) -> Stepper: ...
+    def step(
+        self,
+        dt: float,
+        omega: float | None = None,
+        body: object | None = None,
+        q: object | None = None,
+        qd: object | None = None,
+    ) -> ControllerOutput: ...
+    @property
+    def state(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def carry(self) -> npt.NDArray[np.float64]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def steps(self) -> int: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def origin(self) -> tuple[int, float]: ...
+    @property
+    def omega(self) -> float: ...
+    @property
+    def takes_heights(self) -> bool: ...
+    @property
+    def joints(self) -> dict[str, object]: ...
+    def targets(self, leg: int, phase: float) -> tuple[float, float]: ...
+    def inverse_kinematics(self, leg: int, x: float, z: float) -> tuple[float, float]: ...
+    def forward_kinematics(self, hip: float, knee: float) -> tuple[float, float]: ...
 
 def run_batch(
     params: npt.NDArray[np.float64],

@@ -52,8 +52,10 @@ JOINT_MODES: tuple[str, ...] = tuple(_engine.JOINT_MODES)
 JOINT_MAP_KEYS: tuple[str, ...] = tuple(_engine.JOINT_MAP_KEYS)
 """The joint map's settings (``mode`` and the numbers of docs/control.md)."""
 
-DEFAULT_TIME_SCALE = 0.1
-"""Seconds of robot time per model time unit (ω = 1.5 is then a 2.4 Hz stride)."""
+DEFAULT_TIME_SCALE = 0.05
+"""Seconds of robot time per model time unit (ω = 1.5 rad per unit is then
+30 rad/s, a 4.8 Hz stride); the shipped quadruped's trunk rings at the
+model's mode frequencies near this scale (docs/robot.md)."""
 
 
 class GaitController:
@@ -181,8 +183,11 @@ class GaitController:
 
     @property
     def state(self) -> RunState:
-        """The state as a :class:`~gaitmodes.RunState`: ``gaitmodes.simulate(state=c.state)``
-        goes on from here (with the stepper's last dt)."""
+        """The state as a :class:`~gaitmodes.RunState`.
+
+        ``gaitmodes.simulate(state=c.state)`` goes on from here, with the
+        stepper's last dt.
+        """
         if self.steps == 0:
             raise ConfigError("state: allowed after at least one step (the state has no dt yet)")
         dt = float(self._s.dt)
@@ -208,9 +213,18 @@ class GaitController:
         """Model time of robot seconds (a tick's ``dt`` from its length in seconds)."""
         return float(seconds) / self.time_scale
 
-    def inverse_kinematics(self, x: float, z: float) -> tuple[float, float]:
-        """Hip and knee angles that put a foot at ``(x, z)`` m below its hip."""
-        return tuple(self._s.inverse_kinematics(float(x), float(z)))  # type: ignore[return-value]
+    def targets(self, phases: Sequence[float] | np.ndarray | None = None) -> np.ndarray:
+        """The joint map's targets (4, 2) at ``phases`` (default: the phases now)."""
+        ph = self.y[:4] if phases is None else np.asarray(phases, dtype=float)
+        return np.array([self._s.targets(i, float(p)) for i, p in enumerate(ph)])
+
+    def inverse_kinematics(self, leg: int, x: float, z: float) -> tuple[float, float]:
+        """Hip and knee angles that put leg ``leg``'s foot at ``(x, z)`` m below its hip."""
+        return tuple(self._s.inverse_kinematics(int(leg), float(x), float(z)))  # type: ignore[return-value]
+
+    def forward_kinematics(self, hip: float, knee: float) -> tuple[float, float]:
+        """Where joint angles put a foot below its hip: ``(x forward, z up)`` m."""
+        return tuple(self._s.forward_kinematics(float(hip), float(knee)))  # type: ignore[return-value]
 
 
 def _finite(x: Any) -> bool:

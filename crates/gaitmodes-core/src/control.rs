@@ -385,8 +385,8 @@ impl JointMode {
 ///   `lift = knee_lift·max(sin θ, 0)` (the hip follows half the knee's extra
 ///   flexion, so that the foot lifts instead of swinging back);
 /// - foot: the foot at `x = −(step_length/2)·cos θ` (forward),
-///   `z = −stance_height + clearance·max(sin θ, 0)` below the hip, then
-///   inverse kinematics of a thigh and a shin;
+///   `z = −stance_height + clearance·max(sin θ, 0) + press·min(sin θ, 0)`
+///   below the hip, then inverse kinematics of a thigh and a shin;
 /// - torque: `τ = kp·(q* − q) − kd·q̇`, clipped to `±torque_limit`, on the
 ///   foot mode's angles.
 ///
@@ -408,12 +408,26 @@ pub struct JointMap {
     pub step_length: f64,
     /// Foot lift at mid-swing (m): one model unit of leg height.
     pub clearance: f64,
-    /// Hip height above the foot in stance (m).
+    /// The lift's shape: the foot rises as `max(sin θ, 0)^lift_power`
+    /// (1: the model's leg height; below 1 the foot leaves the ground and
+    /// comes down more sharply near lift-off and touchdown).
+    pub lift_power: f64,
+    /// Hip height above the foot at touchdown and lift-off (m).
     pub stance_height: f64,
+    /// How far the foot presses below that at mid-stance (m), so that a
+    /// stance leg keeps its load.
+    pub press: f64,
     /// Thigh length (m).
     pub thigh: f64,
     /// Shin length (m).
     pub shin: f64,
+    /// The fore knees' direction (+1: the shin folds back, the knee points
+    /// forward; −1: the shin folds forward, the knee points back, as a
+    /// mammal's elbow).
+    pub fore_knee: f64,
+    /// The hind knees' direction; the defaults (−1, +1) point both knees
+    /// inward, so that the legs mirror about the trunk's middle.
+    pub hind_knee: f64,
     /// Proportional gain (N·m/rad), torque mode.
     pub kp: f64,
     /// Derivative gain (N·m·s/rad), torque mode.
@@ -430,11 +444,15 @@ impl Default for JointMap {
             hip_offset: 0.0,
             knee_lift: 0.6,
             knee_offset: 0.3,
-            step_length: 0.10,
-            clearance: 0.05,
-            stance_height: 0.30,
-            thigh: 0.18,
-            shin: 0.18,
+            step_length: 0.04,
+            clearance: 0.06,
+            lift_power: 0.5,
+            stance_height: 0.19,
+            press: 0.005,
+            thigh: 0.12,
+            shin: 0.12,
+            fore_knee: -1.0,
+            hind_knee: 1.0,
             kp: 60.0,
             kd: 1.5,
             torque_limit: 30.0,
@@ -487,6 +505,8 @@ impl JointMap {
         )?;
         check("thigh", self.thigh, self.thigh > 0.0, pos)?;
         check("shin", self.shin, self.shin > 0.0, pos)?;
+        check("fore_knee", self.fore_knee, self.fore_knee.abs() == 1.0, "+1 or -1")?;
+        check("hind_knee", self.hind_knee, self.hind_knee.abs() == 1.0, "+1 or -1")?;
         check(
             "step_length",
             self.step_length,
@@ -503,7 +523,9 @@ impl JointMap {
             pos,
         )?;
         let reach = self.thigh + self.shin;
-        let lowest = self.stance_height;
+        check("press", self.press, self.press >= 0.0, "a finite number >= 0")?;
+        check("lift_power", self.lift_power, self.lift_power > 0.0 && self.lift_power <= 4.0, "a number in (0, 4]")?;
+        let lowest = self.stance_height + self.press;
         let highest = self.stance_height - self.clearance;
         let far = (0.5 * self.step_length).hypot(lowest);
         check(
@@ -518,28 +540,48 @@ impl JointMap {
         Ok(())
     }
 
+    /// The lift profile of `sin θ`: 0 in stance, 1 at mid-swing.
+    pub fn lift(&self, sin: f64) -> f64 {
+        if sin > 0.0 {
+            sin.powf(self.lift_power)
+        } else {
+            0.0
+        }
+    }
+
     /// The foot's target below the hip: `(x forward, z up)`.
     pub fn foot(&self, phase: f64) -> (f64, f64) {
         let (s, c) = phase.sin_cos();
         (
             -0.5 * self.step_length * c,
-            -self.stance_height + self.clearance * s.max(0.0),
+            -self.stance_height + self.clearance * self.lift(s) + self.press * s.min(0.0),
         )
     }
 
-    /// Hip and knee angles that put the foot at `(x, z)` below the hip
-    /// (clamped to the reach).
-    pub fn inverse_kinematics(&self, x: f64, z: f64) -> [f64; JOINTS] {
+    /// The direction leg `leg`'s knee bends: +1 folds the shin back (the
+    /// knee points forward), −1 folds it forward.
+    pub fn knee_sign(&self, leg: usize) -> f64 {
+        if leg < 2 {
+            self.fore_knee
+        } else {
+            self.hind_knee
+        }
+    }
+
+    /// Hip and knee angles that put leg `leg`'s foot at `(x, z)` below its
+    /// hip (clamped to the reach).
+    pub fn inverse_kinematics(&self, leg: usize, x: f64, z: f64) -> [f64; JOINTS] {
         let (l1, l2) = (self.thigh, self.shin);
+        let sign = self.knee_sign(leg);
         let r2 = x * x + z * z;
         let cos_knee = ((r2 - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)).clamp(-1.0, 1.0);
         let knee = cos_knee.acos();
         let toward = x.atan2(-z);
-        let back = (l2 * knee.sin()).atan2(l1 + l2 * knee.cos());
-        [toward + back, knee]
+        let turn = (l2 * knee.sin()).atan2(l1 + l2 * knee.cos());
+        [toward + sign * turn, sign * knee]
     }
 
-    /// Where hip and knee angles put the foot (forward kinematics).
+    /// Where hip and knee angles put a foot (forward kinematics).
     pub fn forward_kinematics(&self, q: [f64; JOINTS]) -> (f64, f64) {
         let (a, b) = (q[0], q[1]);
         (
@@ -548,23 +590,24 @@ impl JointMap {
         )
     }
 
-    /// The joint angle targets of one leg at `phase`.
-    pub fn targets(&self, phase: f64) -> [f64; JOINTS] {
+    /// The joint angle targets of leg `leg` at `phase`.
+    pub fn targets(&self, leg: usize, phase: f64) -> [f64; JOINTS] {
         match self.mode {
             JointMode::Position => {
                 let (s, c) = phase.sin_cos();
-                let lift = self.knee_lift * s.max(0.0);
-                // The hip turns forward by half the extra knee flexion, so
-                // that the foot lifts rather than swings back (exactly so for
-                // a thigh and a shin of one length).
+                let sign = self.knee_sign(leg);
+                let lift = self.knee_lift * self.lift(s);
+                // The hip turns with half the extra knee flexion, so that the
+                // foot lifts rather than swings (exactly so for a thigh and a
+                // shin of one length).
                 [
-                    self.hip_offset - self.hip_amplitude * c + 0.5 * lift,
-                    self.knee_offset + lift,
+                    self.hip_offset - self.hip_amplitude * c + 0.5 * sign * lift,
+                    sign * (self.knee_offset + lift),
                 ]
             }
             JointMode::Foot | JointMode::Torque => {
                 let (x, z) = self.foot(phase);
-                self.inverse_kinematics(x, z)
+                self.inverse_kinematics(leg, x, z)
             }
         }
     }
@@ -590,13 +633,15 @@ mod tests {
     #[test]
     fn inverse_kinematics_inverts_forward_kinematics() {
         let map = JointMap::default();
-        for k in 0..64 {
-            let phase = k as f64 * TAU / 64.0;
-            let (x, z) = map.foot(phase);
-            let q = map.inverse_kinematics(x, z);
-            let (fx, fz) = map.forward_kinematics(q);
-            assert!((fx - x).abs() < 1e-12 && (fz - z).abs() < 1e-12, "{phase}");
-            assert!(q[1] > 0.0, "the knee bends one way: {q:?}");
+        for leg in 0..LEGS {
+            for k in 0..64 {
+                let phase = k as f64 * TAU / 64.0;
+                let (x, z) = map.foot(phase);
+                let q = map.inverse_kinematics(leg, x, z);
+                let (fx, fz) = map.forward_kinematics(q);
+                assert!((fx - x).abs() < 1e-12 && (fz - z).abs() < 1e-12, "{phase}");
+                assert!(q[1] * map.knee_sign(leg) > 0.0, "the knee bends its way: {q:?}");
+            }
         }
     }
 
@@ -608,11 +653,13 @@ mod tests {
                 ..JointMap::default()
             };
             // The foot's forward position, from the joint targets.
-            let x = |p: f64| map.forward_kinematics(map.targets(p)).0;
+            for leg in 0..LEGS {
+            let x = |p: f64| map.forward_kinematics(map.targets(leg, p)).0;
             let swing = [0.0, 0.25 * PI, 0.5 * PI, 0.75 * PI, PI];
             let stance = [PI, 1.25 * PI, 1.5 * PI, 1.75 * PI, TAU - 1e-9];
             assert!(swing.windows(2).all(|w| x(w[0]) < x(w[1])), "{mode:?}");
             assert!(stance.windows(2).all(|w| x(w[0]) > x(w[1])), "{mode:?}");
+            }
         }
     }
 

@@ -16,6 +16,7 @@ from . import (  # noqa: F401
     hysteresis,
     orbit,
     reproduce,
+    robot,
     simulate,
     sweep,
 )
