@@ -7,8 +7,6 @@ the number of recorded states, ``K`` the event capacity per leg.
 from collections.abc import Callable
 from typing import final
 
-from typing_extensions import disjoint_base
-
 import numpy as np
 import numpy.typing as npt
 
@@ -56,7 +54,6 @@ JOINT_MAP_KEYS: list[str]
 """The joint map's settings, ``mode`` first."""
 
 @final
-@disjoint_base
 class ControllerOutput:
     """What one controller step gives."""
 
@@ -88,7 +85,6 @@ class ControllerOutput:
     def failed(self) -> bool: ...
 
 @final
-@disjoint_base
 class Stepper:
     """The model stepped once a call, with its joint map."""
 

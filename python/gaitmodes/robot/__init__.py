@@ -129,8 +129,9 @@ def trunk_gains(
 
     In the model, one leg lifted (sin θ = 1) pushes mode X with a unit force
     and deflects it by 1/k_X. On the robot a leg lifted takes its share W/4
-    of the weight off its corner, a torque (W/4)·r_X about joint X, and one model unit of height is the
-    foot's lift C, an angle C/r_X at the corner. So
+    of the weight off its corner, a torque (W/4)·r_X about joint X, and one
+    model unit of height is the foot's lift C, an angle C/r_X at the corner.
+    So
 
         K_X = s_K · k_X · (W/4) · r_X² / C
 
