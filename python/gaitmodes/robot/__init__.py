@@ -74,6 +74,10 @@ FALL_TILT = 1.0
 
 
 def _mujoco() -> Any:
+    if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+        # Offscreen rendering without a display: EGL (Debian's libegl1,
+        # libegl-mesa0). Set before MuJoCo is first imported.
+        os.environ["MUJOCO_GL"] = "egl"
     try:
         import mujoco  # type: ignore[import-untyped]
     except ImportError:
