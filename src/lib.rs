@@ -639,10 +639,17 @@ struct Stepper {
     map: JointMap,
 }
 
+/// Numbers from a float64 array (no copy through Python objects) or any sequence.
+fn numbers(v: &Bound<'_, PyAny>) -> Option<Vec<f64>> {
+    if let Ok(a) = v.extract::<PyReadonlyArray1<'_, f64>>() {
+        return Some(a.as_array().to_vec());
+    }
+    v.extract().ok()
+}
+
 fn fixed<const K: usize>(name: &str, v: &Bound<'_, PyAny>) -> PyResult<[f64; K]> {
-    let xs: Vec<f64> = v
-        .extract()
-        .map_err(|_| PyValueError::new_err(format!("{name}: allowed: {K} numbers")))?;
+    let xs: Vec<f64> =
+        numbers(v).ok_or_else(|| PyValueError::new_err(format!("{name}: allowed: {K} numbers")))?;
     <[f64; K]>::try_from(xs.as_slice()).map_err(|_| {
         PyValueError::new_err(format!("{name}: allowed: {K} numbers, got {}", xs.len()))
     })
@@ -686,7 +693,7 @@ impl Stepper {
         let body = match body {
             None => None,
             Some(b) => {
-                let xs: Vec<f64> = b.extract().map_err(|_| {
+                let xs: Vec<f64> = numbers(b).ok_or_else(|| {
                     PyValueError::new_err("body: allowed: 3 mode deflections or 4 heights")
                 })?;
                 Some(match xs.len() {
@@ -819,7 +826,9 @@ impl Stepper {
     /// The joint map's hip and knee targets of leg `leg` at a phase.
     fn targets(&self, leg: usize, phase: f64) -> PyResult<(f64, f64)> {
         if leg >= LEGS {
-            return Err(PyValueError::new_err(format!("leg = {leg}: allowed 0..3 (LF, RF, LH, RH)")));
+            return Err(PyValueError::new_err(format!(
+                "leg = {leg}: allowed 0..3 (LF, RF, LH, RH)"
+            )));
         }
         let q = self.map.targets(leg, phase);
         Ok((q[0], q[1]))
@@ -827,7 +836,9 @@ impl Stepper {
     /// Joint angles that put leg `leg`'s foot at `(x, z)` below its hip.
     fn inverse_kinematics(&self, leg: usize, x: f64, z: f64) -> PyResult<(f64, f64)> {
         if leg >= LEGS {
-            return Err(PyValueError::new_err(format!("leg = {leg}: allowed 0..3 (LF, RF, LH, RH)")));
+            return Err(PyValueError::new_err(format!(
+                "leg = {leg}: allowed 0..3 (LF, RF, LH, RH)"
+            )));
         }
         let q = self.map.inverse_kinematics(leg, x, z);
         Ok((q[0], q[1]))

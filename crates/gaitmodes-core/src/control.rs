@@ -505,8 +505,18 @@ impl JointMap {
         )?;
         check("thigh", self.thigh, self.thigh > 0.0, pos)?;
         check("shin", self.shin, self.shin > 0.0, pos)?;
-        check("fore_knee", self.fore_knee, self.fore_knee.abs() == 1.0, "+1 or -1")?;
-        check("hind_knee", self.hind_knee, self.hind_knee.abs() == 1.0, "+1 or -1")?;
+        check(
+            "fore_knee",
+            self.fore_knee,
+            self.fore_knee.abs() == 1.0,
+            "+1 or -1",
+        )?;
+        check(
+            "hind_knee",
+            self.hind_knee,
+            self.hind_knee.abs() == 1.0,
+            "+1 or -1",
+        )?;
         check(
             "step_length",
             self.step_length,
@@ -523,8 +533,18 @@ impl JointMap {
             pos,
         )?;
         let reach = self.thigh + self.shin;
-        check("press", self.press, self.press >= 0.0, "a finite number >= 0")?;
-        check("lift_power", self.lift_power, self.lift_power > 0.0 && self.lift_power <= 4.0, "a number in (0, 4]")?;
+        check(
+            "press",
+            self.press,
+            self.press >= 0.0,
+            "a finite number >= 0",
+        )?;
+        check(
+            "lift_power",
+            self.lift_power,
+            self.lift_power > 0.0 && self.lift_power <= 4.0,
+            "a number in (0, 4]",
+        )?;
         let lowest = self.stance_height + self.press;
         let highest = self.stance_height - self.clearance;
         let far = (0.5 * self.step_length).hypot(lowest);
@@ -640,7 +660,10 @@ mod tests {
                 let q = map.inverse_kinematics(leg, x, z);
                 let (fx, fz) = map.forward_kinematics(q);
                 assert!((fx - x).abs() < 1e-12 && (fz - z).abs() < 1e-12, "{phase}");
-                assert!(q[1] * map.knee_sign(leg) > 0.0, "the knee bends its way: {q:?}");
+                assert!(
+                    q[1] * map.knee_sign(leg) > 0.0,
+                    "the knee bends its way: {q:?}"
+                );
             }
         }
     }
@@ -654,11 +677,11 @@ mod tests {
             };
             // The foot's forward position, from the joint targets.
             for leg in 0..LEGS {
-            let x = |p: f64| map.forward_kinematics(map.targets(leg, p)).0;
-            let swing = [0.0, 0.25 * PI, 0.5 * PI, 0.75 * PI, PI];
-            let stance = [PI, 1.25 * PI, 1.5 * PI, 1.75 * PI, TAU - 1e-9];
-            assert!(swing.windows(2).all(|w| x(w[0]) < x(w[1])), "{mode:?}");
-            assert!(stance.windows(2).all(|w| x(w[0]) > x(w[1])), "{mode:?}");
+                let x = |p: f64| map.forward_kinematics(map.targets(leg, p)).0;
+                let swing = [0.0, 0.25 * PI, 0.5 * PI, 0.75 * PI, PI];
+                let stance = [PI, 1.25 * PI, 1.5 * PI, 1.75 * PI, TAU - 1e-9];
+                assert!(swing.windows(2).all(|w| x(w[0]) < x(w[1])), "{mode:?}");
+                assert!(stance.windows(2).all(|w| x(w[0]) > x(w[1])), "{mode:?}");
             }
         }
     }

@@ -49,6 +49,10 @@ JOINT_NAMES = tuple(f"{j}_{leg}" for leg in LEGS for j in ("hip", "knee"))
 INSTALL = "pip install 'gaitmodes[robot]'  (in this repo: make install)"
 """The command that installs MuJoCo and Gymnasium."""
 
+TRUNK_STIFFENING = 4.0
+"""How many times stiffer the trunk joints are than one leg's load deflecting
+them by the model's 1/k_X would make them (:func:`trunk_gains`)."""
+
 GRAVITY = 9.81
 """m/s², as quadruped.xml has it."""
 
@@ -135,11 +139,16 @@ def trunk_gains(
     and deflects it by 1/k_X. On the robot a leg lifted takes its share W/4
     of the weight off its corner, a torque (W/4)·r_X about joint X, and one
     model unit of height is the foot's lift C, an angle C/r_X at the corner.
-    So
+    So ``k_X · (W/4) · r_X² / C`` would deflect the joint by the model's
+    1/k_X units for that load; the rule takes :data:`TRUNK_STIFFENING` times
+    that,
 
-        K_X = s_K · k_X · (W/4) · r_X² / C
+        K_X = s_K · S · k_X · (W/4) · r_X² / C,   S = 4,
 
-    deflects the joint by the model's 1/k_X units for that load. The damping
+    because the model's body has no ground to strike: in a trot two lifted
+    legs deflect the twist by 2/k_T = half a unit, and a robot's lifted
+    corners sagging by half the foot's lift put its feet down mid-swing
+    (docs/robot.md shows the runs at S = 1). The damping
     keeps the model's damping ratio γ_X / (2√k_X) at the joint's effective
     inertia I_X:
 
@@ -153,7 +162,7 @@ def trunk_gains(
     k = (params.k_P, params.k_T, params.k_B)
     g = (params.gamma_P, params.gamma_T, params.gamma_B)
     stiff = tuple(
-        stiffness_scale * kx * (weight / 4) * r * r / clearance
+        stiffness_scale * TRUNK_STIFFENING * kx * (weight / 4) * r * r / clearance
         for kx, r in zip(k, lever, strict=True)
     )
     damp = tuple(
@@ -205,6 +214,10 @@ class RobotRun:
     trace_omega: np.ndarray = field(repr=False)
     trace_x: np.ndarray = field(repr=False)
     """The trunk's forward position (m) at each physics step."""
+    trace_contact: np.ndarray = field(repr=False)
+    """Each foot in contact (n, 4), bounces removed, at each physics step."""
+    trace_stance: np.ndarray = field(repr=False)
+    """Each leg in stance by its phase (sin θ ≤ 0), (n, 4), at each physics step."""
 
     def speed_between(self, t0: float, t1: float) -> float:
         """Mean forward speed (m/s) between two model times."""
@@ -476,23 +489,61 @@ def _debounce(x: np.ndarray, t: np.ndarray, span: np.ndarray) -> np.ndarray:
     return y
 
 
-def contact_events(
-    times: np.ndarray, flags: np.ndarray, omega: np.ndarray
-) -> tuple[list[np.ndarray], list[np.ndarray]]:
-    """Touchdown and lift-off times of each leg from its contact flags.
+def debounced(times: np.ndarray, flags: np.ndarray, omega: np.ndarray) -> np.ndarray:
+    """Contact flags (n, 4), one row per physics step, with bounces removed.
 
-    ``flags`` is (n, 4), one row per physics step; bounces are removed
-    (:data:`DEBOUNCE`).
+    A gap in a contact shorter than :data:`DEBOUNCE` of the stride 2π/ω is
+    filled, then a contact that short is dropped.
     """
     t = np.asarray(times)
     span = DEBOUNCE * 2 * np.pi / np.maximum(np.abs(np.asarray(omega)), 0.2)
+    f = np.asarray(flags, dtype=bool)
+    out = np.empty(f.shape, dtype=bool)
+    for i in range(f.shape[1]):
+        out[:, i] = _debounce(f[:, i], t, span)
+    return out
+
+
+def _edges(times: np.ndarray, contact: np.ndarray) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    t = np.asarray(times)
     td, lo = [], []
-    for i in range(flags.shape[1]):
-        x = _debounce(np.asarray(flags[:, i], dtype=bool), t, span)
-        dx = np.diff(x.astype(np.int8))
+    for i in range(contact.shape[1]):
+        dx = np.diff(contact[:, i].astype(np.int8))
         td.append(t[1:][dx == 1])
         lo.append(t[1:][dx == -1])
     return td, lo
+
+
+def contact_events(
+    times: np.ndarray, flags: np.ndarray, omega: np.ndarray
+) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """Touchdown and lift-off times of each leg from its contact flags (:func:`debounced`)."""
+    return _edges(times, debounced(times, flags, omega))
+
+
+def footfall_figure(r: RobotRun, span: float = 30.0) -> Any:
+    """The last ``span`` model units of a run, as footfalls.
+
+    The feet's contacts (MuJoCo) above, the controller's phases below.
+    """
+    from ..plot import _pyplot, footfall_axes
+
+    plt = _pyplot()
+    t = r.trace_t
+    sel = t >= t[-1] - span
+    step = max(1, int(sel.sum() // 2000))
+    ts = t[sel][::step]
+    fig, axes = plt.subplots(2, 1, figsize=(9, 3.6), sharex=True)
+    footfall_axes(axes[0], ts, r.trace_contact[sel][::step])
+    axes[0].set_title(
+        f"{r.params.label()} robot, body {r.body}, ω = {r.omega}: contacts → {r.gait.gait}",
+        fontsize=9,
+    )
+    footfall_axes(axes[1], ts, r.trace_stance[sel][::step])
+    axes[1].set_title(f"the controller's phases → {r.phase_gait.gait}", fontsize=9)
+    axes[1].set_xlabel("time (model units)")
+    fig.tight_layout()
+    return fig
 
 
 def run(
@@ -583,6 +634,7 @@ def run(
     pel = robot._pelvis
     omegas = np.empty(n)
     xs = np.empty(n)
+    stance = np.zeros((n, 4), dtype=bool)
     nsteps = n
     for k in range(n):
         t_next = (k + 1) * robot.dt
@@ -592,6 +644,7 @@ def run(
         times[k] = robot.t
         omegas[k] = w
         xs[k] = robot.data.xpos[pel][0]
+        stance[k] = out.stance
         flags[k] = contact
         for i in range(4):
             if out.touchdown[i] == out.touchdown[i]:
@@ -625,7 +678,8 @@ def run(
     if writer is not None:
         writer.close()
     times, flags, omegas, xs = times[:nsteps], flags[:nsteps], omegas[:nsteps], xs[:nsteps]
-    td, lo = contact_events(times, flags, omegas)
+    contact = debounced(times, flags, omegas)
+    td, lo = _edges(times, contact)
     t_last = float(times[-1])
     wnd = (min(t0, t_last), t_last)
     gait = analyse_events(td, lo, wnd)
@@ -661,6 +715,8 @@ def run(
         trace_t=times,
         trace_omega=omegas,
         trace_x=xs,
+        trace_contact=contact,
+        trace_stance=stance[:nsteps],
     )
 
 

@@ -57,7 +57,7 @@ OMEGA_RANGE = (0.0, 5.0)
 class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
     """The quadruped as a Gymnasium environment (see the module docs)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 25}  # noqa: RUF012 (Gymnasium's)
 
     def __init__(
         self,
@@ -88,6 +88,7 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
         )
         low = -high
         low[-4:] = 0.0
+        self._low, self._high = low, high
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self._contact = np.zeros(4, dtype=bool)
         self._last: Any = None
@@ -104,7 +105,7 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
         obs = np.concatenate(
             [np.sin(phase), np.cos(phase), mu, [roll, pitch, speed], self._contact.astype(float)]
         )
-        return np.clip(obs, self.observation_space.low, self.observation_space.high)
+        return np.clip(obs, self._low, self._high)
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -147,7 +148,7 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
         info = {"t": r.t, "omega": w, "speed": speed, "work": work, "fell": fell}
         return self._observe(), float(reward), fell, False, info
 
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         """The side camera's view (``render_mode="rgb_array"``)."""
         if self.render_mode != "rgb_array":
             return None

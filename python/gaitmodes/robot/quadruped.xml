@@ -17,7 +17,7 @@
 
   <default>
     <joint armature="0.005" damping="0.02"/>
-    <geom contype="0" conaffinity="0" density="0" rgba="0.55 0.6 0.7 1"/>
+    <geom contype="0" conaffinity="0" density="0" material="limb"/>
     <default class="hip">
       <joint axis="0 -1 0" range="-1.2 1.6"/>
     </default>
@@ -52,9 +52,12 @@
   </default>
 
   <asset>
+    <texture name="sky" type="skybox" builtin="gradient" rgb1="0.75 0.82 0.9" rgb2="0.35 0.42 0.5"
+             width="64" height="64"/>
     <texture name="grid" type="2d" builtin="checker" width="256" height="256"
              rgb1="0.82 0.84 0.86" rgb2="0.70 0.73 0.76"/>
     <material name="grid" texture="grid" texrepeat="8 8" reflectance="0.05"/>
+    <material name="limb" rgba="0.55 0.58 0.62 1"/>
     <material name="fore" rgba="0.80 0.45 0.30 1"/>
     <material name="hind" rgba="0.30 0.50 0.75 1"/>
     <material name="saddle" rgba="0.45 0.70 0.45 1"/>
@@ -67,7 +70,7 @@
     <!-- The hind half of the trunk carries the free joint. -->
     <body name="pelvis" pos="0 0 0.22">
       <freejoint name="root"/>
-      <camera name="side" pos="0.1 -1.3 0.15" xyaxes="1 0 0 0 0.12 1" mode="trackcom"/>
+      <camera name="side" pos="0 -1.15 0.35" xyaxes="1 0 0 0 0.3 1" mode="trackcom"/>
       <geom name="pelvis" type="box" pos="-0.14 0 0" size="0.14 0.09 0.03" mass="3.0" material="hind"/>
       <geom name="girdle_H" type="capsule" fromto="-0.25 0.11 0 -0.25 -0.11 0" size="0.03" mass="2.0" material="hind"/>
       <site name="hip_LH" pos="-0.25 0.13 0" size="0.01"/>
