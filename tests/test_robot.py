@@ -4,11 +4,15 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
 
+if not os.environ.get("DISPLAY"):
+    # Offscreen rendering (the GIF test) by EGL, chosen before MuJoCo is imported.
+    os.environ.setdefault("MUJOCO_GL", "egl")
 mujoco = pytest.importorskip("mujoco", reason="the 'robot' extra is not installed")
 
 from click.testing import CliRunner  # noqa: E402
@@ -285,11 +289,12 @@ def test_a_gif_of_the_run_is_written(tmp_path) -> None:
         robot.run(
             "horse", 3.0, t_end=30.0, body="model", video=str(path), video_seconds=0.5, fps=20
         )
-    except Exception as exc:  # no EGL: everything else still works (the tests above)
+    except robot.MissingExtra as exc:  # no EGL: everything else still works (the tests above)
         pytest.skip(f"offscreen rendering is not available here: {exc}")
-    im = Image.open(path)
-    assert im.format == "GIF" and im.n_frames >= 10
-    assert im.size == (320, 240)
+    with Image.open(path) as im:
+        assert im.format == "GIF" and im.n_frames >= 10
+        assert im.size == (320, 240)
+        assert im.info["duration"] == 50  # 20 fps
 
 
 def test_the_gymnasium_environment_passes_gymnasiums_checks() -> None:

@@ -15,14 +15,14 @@ BODY_CHOICE = _Choice(["physics", "model"])
 
 
 def _robot() -> Any:
-    try:
-        import mujoco  # type: ignore[import-untyped]  # noqa: F401
-    except ImportError:
-        from ..robot import INSTALL
-
-        raise MissingExtra(f"the robot needs the 'robot' extra (MuJoCo): {INSTALL}") from None
     from .. import robot
 
+    try:
+        robot._mujoco()
+    except MissingExtra:
+        raise MissingExtra(
+            f"the robot needs the 'robot' extra (MuJoCo): {robot.INSTALL}"
+        ) from None
     return robot
 
 

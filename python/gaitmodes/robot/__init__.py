@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import MissingExtra, refuse
+from ..checks import MissingExtra, refuse, show
 from ..control import DEFAULT_TIME_SCALE, GaitController
 from ..gait import GaitSummary, analyse_events, gait_along
 from ..hysteresis import Transition, find_transitions
@@ -743,7 +743,13 @@ class _VideoWriter:
         if t < start or t < self.next_t:
             return
         if self.renderer is None:
-            self.renderer = r.mj.Renderer(r.model, 240, 320)
+            try:
+                self.renderer = r.mj.Renderer(r.model, 240, 320)
+            except Exception as exc:
+                raise MissingExtra(
+                    f"offscreen rendering is not available ({show(str(exc))}): apt-get install "
+                    "libegl1 libegl-mesa0 and set MUJOCO_GL=egl (or osmesa), or leave out --video"
+                ) from None
         self.next_t = max(t, start) + r.controller.model_time(1.0 / self.fps)
         self.renderer.update_scene(r.data, camera="side")
         self.frames.append(self.renderer.render().copy())
