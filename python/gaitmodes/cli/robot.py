@@ -20,9 +20,7 @@ def _robot() -> Any:
     try:
         robot._mujoco()
     except MissingExtra:
-        raise MissingExtra(
-            f"the robot needs the 'robot' extra (MuJoCo): {robot.INSTALL}"
-        ) from None
+        raise MissingExtra(f"the robot needs the 'robot' extra (MuJoCo): {robot.INSTALL}") from None
     return robot
 
 
