@@ -228,6 +228,7 @@ def test_the_cli_gives_the_issues_json_and_refuses_bad_input() -> None:
         (["--video", "x.avi"], "--video = 'x.avi'"),
         (["--set", "k_B=-2"], "k_B = -2.0"),
         (["--stiffness-scale", "inf"], "--stiffness-scale = inf"),
+        (["--set", "n=[[1,0,0],[1,0,0],[1,0,0],[1,0,0]]"], "n = [[1.0, 0.0, 0.0]"),
     ]:
         r = CliRunner().invoke(main, ["robot", "run", *args])
         assert r.exit_code == 2 and r.output.startswith(f"error: {fragment}"), (args, r.output)

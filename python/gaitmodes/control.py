@@ -177,6 +177,11 @@ class GaitController:
         return np.asarray(self._s.state)
 
     @property
+    def takes_heights(self) -> bool:
+        """Whether ``body`` may be four heights (the coupling and the heave span the legs)."""
+        return bool(self._s.takes_heights)
+
+    @property
     def joint_map(self) -> dict[str, Any]:
         """The joint map's settings, defaults filled in."""
         return dict(self._s.joints)

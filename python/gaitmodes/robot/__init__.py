@@ -332,6 +332,13 @@ class Robot:
             joints=joint_map,
             time_scale=time_scale,
         )
+        if body == "physics" and not self.controller.takes_heights:
+            raise refuse(
+                "n",
+                np.asarray(self.params.coupling).tolist(),
+                "a coupling whose columns and the heave span the four legs "
+                "(the physical body feeds back the four hips' heights)",
+            )
         self.dt = self.controller.model_time(self.timestep)
         self.time_scale = float(time_scale)
         jm = self.controller.joint_map
