@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.gaitmodes-installed
 SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install browser egl test test-python test-rust lint fmt reproduce demo bench planted mutants clean
+.PHONY: install browser egl robot-study test test-python test-rust lint fmt reproduce demo bench planted mutants clean
 
 install: $(STAMP)
 
@@ -61,6 +61,11 @@ fmt: install
 # The main job: the paper reproduced claim by claim, in report/ (index.html, report.md, report.json, figures/).
 reproduce: install
 	$(BIN)/gaitmodes reproduce --out report
+
+# The robot study behind docs/robot.md: tables, footfalls and the README's
+# animation into report/robot/ (about 70 s).
+robot-study: install
+	$(BIN)/python tools/robot_study.py --out report/robot
 
 demo: install
 	$(BIN)/gaitmodes demo --out demo

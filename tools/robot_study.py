@@ -1,11 +1,11 @@
 """The robot study behind docs/robot.md: what the physical body does with the model's legs.
 
-Writes docs/robot/results.md (tables), results.json, footfall figures and the
-README's GIF. Every number comes from ``gaitmodes.robot`` runs at the shipped
-defaults unless a table says what it varies; nothing here is tuned toward a
-label. About 3 minutes on 2 cores:
+Writes report/robot/ (ignored: generated): results.md (tables),
+results.json, footfall figures and the README's GIF. Every number comes
+from ``gaitmodes.robot`` runs at the shipped defaults unless a table says
+what it varies; nothing here is tuned toward a label. About 70 s on 2 cores:
 
-    .venv/bin/python tools/robot_study.py [--out docs/robot] [--quick]
+    make robot-study    (.venv/bin/python tools/robot_study.py [--out report/robot] [--quick])
 """
 
 from __future__ import annotations
@@ -70,6 +70,33 @@ def sweep_job(job: dict[str, Any]) -> dict[str, Any]:
     }
 
 
+def agreement(pool: Any, seeds: range, s: float) -> tuple[list[dict[str, Any]], list[list[Any]]]:
+    """``--body model`` runs at stiffness scale ``s``: the runs, and a row per preset and ω."""
+    jobs = [
+        {"preset": p, "omega": w, "body": "model", "seed": seed, "s": s}
+        for p in PRESETS
+        for w in OMEGAS
+        for seed in seeds
+    ]
+    runs = pool.map(one, jobs)
+    rows = []
+    for p in PRESETS:
+        for w in OMEGAS:
+            these = [r for r in runs if r["preset"] == p and r["omega"] == w]
+            same = sum(r["gait"] == r["phase_gait"] and not r["fell"] for r in these)
+            rows.append(
+                [
+                    p,
+                    w,
+                    these[0]["phase_gait"],
+                    f"{same}/{len(these)}",
+                    ", ".join(r["gait"] for r in these),
+                    sum(r["fell"] for r in these),
+                ]
+            )
+    return runs, rows
+
+
 def table(rows: list[list[Any]], head: list[str]) -> str:
     """A Markdown table."""
     out = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
@@ -85,7 +112,7 @@ def fmt(x: Any, f: str = "{:.2f}") -> str:
 def main() -> None:
     """Run the study and write its results."""
     ap = argparse.ArgumentParser(description=__doc__)
-    ap.add_argument("--out", default="docs/robot")
+    ap.add_argument("--out", default="report/robot")
     ap.add_argument("--quick", action="store_true", help="fewer seeds and a smaller grid")
     a = ap.parse_args()
     out = Path(a.out)
@@ -101,30 +128,10 @@ def main() -> None:
     res: dict[str, Any] = {}
     with Pool(2) as pool:
         # 1. The model's own body: do the contacts show the phases' gait?
-        jobs = [
-            {"preset": p, "omega": w, "body": "model", "seed": s}
-            for p in PRESETS
-            for w in OMEGAS
-            for s in seeds
-        ]
-        agree = pool.map(one, jobs)
-        res["model_body"] = agree
-        rows = []
-        for p in PRESETS:
-            for w in OMEGAS:
-                runs = [r for r in agree if r["preset"] == p and r["omega"] == w]
-                same = sum(r["gait"] == r["phase_gait"] and not r["fell"] for r in runs)
-                labels = ", ".join(f"{r['seed']}: {r['gait']}" for r in runs)
-                rows.append(
-                    [
-                        p,
-                        w,
-                        runs[0]["phase_gait"],
-                        f"{same}/{len(runs)}",
-                        labels,
-                        sum(r["fell"] for r in runs),
-                    ]
-                )
+        # 1b. The same without the rule's stiffening (stiffness scale 1/4: S = 1).
+        agree, rows = agreement(pool, seeds, 1.0)
+        soft, rows_soft = agreement(pool, seeds, 0.25)
+        res["model_body"], res["model_body_unstiffened"] = agree, soft
         md += [
             "## 1. `--body model`: contact labels beside phase labels",
             "",
@@ -133,29 +140,7 @@ def main() -> None:
             ),
             "",
         ]
-        # 1b. The same without the rule's stiffening (stiffness scale 1/4: S = 1).
-        jobs = [
-            {"preset": p, "omega": w, "body": "model", "seed": s, "s": 0.25}
-            for p in PRESETS
-            for w in OMEGAS
-            for s in seeds
-        ]
-        soft = pool.map(one, jobs)
-        res["model_body_unstiffened"] = soft
-        rows = []
-        for p in PRESETS:
-            for w in OMEGAS:
-                runs = [r for r in soft if r["preset"] == p and r["omega"] == w]
-                same = sum(r["gait"] == r["phase_gait"] and not r["fell"] for r in runs)
-                rows.append(
-                    [
-                        p,
-                        w,
-                        runs[0]["phase_gait"],
-                        f"{same}/{len(runs)}",
-                        ", ".join(sorted({r["gait"] for r in runs})),
-                    ]
-                )
+        rows = [[*r[:4], ", ".join(sorted(set(r[4].split(", "))))] for r in rows_soft]
         md += [
             "### 1b. The same at the unstiffened rule (`--stiffness-scale 0.25`, S = 1)",
             "",
@@ -369,7 +354,7 @@ def main() -> None:
         "## 6. The README's animation",
         "",
         "`gaitmodes robot run --preset horse --omega 3.0 --t-end 300 --body physics "
-        "--video docs/robot/robot.gif --video-seconds 6 --fps 20`",
+        "--video report/robot/robot.gif --video-seconds 6 --fps 20`",
         "",
         "![the robot bounding](robot.gif)",
         "",

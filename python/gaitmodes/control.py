@@ -27,14 +27,13 @@ since the model's leg height is ``sin θ``. See docs/control.md.
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 
 from . import _engine
-from .checks import count, refuse
+from .checks import count, real, refuse
 from .model import ConfigError, Params, as_params
 from .simulate import initial_state
 from .state import RunState
@@ -99,13 +98,11 @@ class GaitController:
         if method not in _engine.METHODS:
             raise refuse("method", method, ", ".join(_engine.METHODS))
         self.method = method
-        if not _finite(omega):
-            raise refuse("omega", omega, "a finite number")
-        self._omega0 = float(omega)
+        self._omega0 = real("omega", omega)
         self.trajectory_id = count("trajectory_id", trajectory_id, low=0, high=2**32 - 1)
-        if not (_finite(time_scale) and time_scale > 0):
-            raise refuse("time_scale", time_scale, "a finite number > 0 (seconds per model unit)")
-        self.time_scale = float(time_scale)
+        self.time_scale = real(
+            "time_scale", time_scale, low=0, low_open=True, why="seconds per model unit"
+        )
         if joints is not None and not isinstance(joints, dict):
             raise refuse("joints", joints, f"a dict of {', '.join(JOINT_MAP_KEYS)}")
         self._joints = dict(joints or {})
@@ -230,11 +227,3 @@ class GaitController:
     def forward_kinematics(self, hip: float, knee: float) -> tuple[float, float]:
         """Where joint angles put a foot below its hip: ``(x forward, z up)`` m."""
         return tuple(self._s.forward_kinematics(float(hip), float(knee)))  # type: ignore[return-value]
-
-
-def _finite(x: Any) -> bool:
-    return (
-        isinstance(x, (int, float, np.integer, np.floating))
-        and not isinstance(x, bool)
-        and math.isfinite(float(x))
-    )

@@ -29,7 +29,7 @@ from .result import Ensemble, Simulation
 from .schedule import Schedule
 from .simulate import MAX_CAPACITY, ensemble
 
-__all__ = ["Sweep", "Transition", "find_transitions", "hysteresis"]
+__all__ = ["Sweep", "Transition", "find_transitions", "hysteresis", "loop_widths"]
 
 
 @dataclass(frozen=True)
@@ -83,21 +83,7 @@ class Sweep:
 
     def widths(self) -> list[dict[str, Any]]:
         """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
-        out = []
-        downs = [x for x in self.transitions if x.direction == "down"]
-        for up in (x for x in self.transitions if x.direction == "up"):
-            back = [d for d in downs if d.from_gait == up.to_gait and d.to_gait == up.from_gait]
-            if back:
-                d = back[0]
-                out.append(
-                    {
-                        "gaits": f"{up.from_gait}/{up.to_gait}",
-                        "omega_up": up.omega,
-                        "omega_down": d.omega,
-                        "width": up.omega - d.omega,
-                    }
-                )
-        return out
+        return loop_widths(self.transitions)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: transitions, windowed labels, loop widths."""
@@ -117,6 +103,25 @@ class Sweep:
                 )
             ],
         }
+
+
+def loop_widths(transitions: list[Transition]) -> list[dict[str, Any]]:
+    """Hysteresis loops: each up transition A→B paired with the first down transition B→A."""
+    out = []
+    downs = [x for x in transitions if x.direction == "down"]
+    for up in (x for x in transitions if x.direction == "up"):
+        back = [d for d in downs if d.from_gait == up.to_gait and d.to_gait == up.from_gait]
+        if back:
+            d = back[0]
+            out.append(
+                {
+                    "gaits": f"{up.from_gait}/{up.to_gait}",
+                    "omega_up": up.omega,
+                    "omega_down": d.omega,
+                    "width": up.omega - d.omega,
+                }
+            )
+    return out
 
 
 def find_transitions(

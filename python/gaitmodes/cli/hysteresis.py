@@ -14,6 +14,7 @@ from .options import (
     REAL,
     _emit_json,
     _write_figure,
+    echo_transitions,
     parse_init,
     parse_sets,
     plot_target,
@@ -94,9 +95,4 @@ def hysteresis(
         f"{sweep.params.label()}: ω {omega_min:g} → {omega_max:g} → {omega_min:g} at rate "
         f"{rate:g}, σ = {sigma:g}, {method}, dt = {dt:g}, seed {seed}"
     )
-    for tr in sweep.transitions:
-        click.echo(f"  {tr.direction:>4}  ω = {tr.omega:.3f}  {tr.from_gait} → {tr.to_gait}")
-    for w in sweep.widths():
-        click.echo(f"  hysteresis {w['gaits']}: width {w['width']:.3f}")
-    if not sweep.transitions:
-        click.echo("  no transition between stable gaits")
+    echo_transitions(sweep.transitions, sweep.widths())

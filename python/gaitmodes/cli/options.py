@@ -105,6 +105,16 @@ class _Command(click.Command):
             _fail(3, f"error: {exc}")
 
 
+def echo_transitions(transitions: Sequence[Any], widths: Sequence[dict[str, Any]]) -> None:
+    """Print a sweep's transitions and hysteresis loops, a line each."""
+    for tr in transitions:
+        click.echo(f"  {tr.direction:>4}  ω = {tr.omega:.3f}  {tr.from_gait} → {tr.to_gait}")
+    for w in widths:
+        click.echo(f"  hysteresis {w['gaits']}: width {w['width']:.3f}")
+    if not transitions:
+        click.echo("  no transition between stable gaits")
+
+
 def parse_omega(text: str) -> float | Schedule:
     """``"1.5"`` or knots ``"0:0.35,26500:3.0,53000:0.35"``."""
     text = text.strip()

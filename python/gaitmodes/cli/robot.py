@@ -9,7 +9,16 @@ import click
 
 from ..checks import MissingExtra
 from .app import main
-from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _Command, _emit_json, parse_sets
+from .options import (
+    COUNT,
+    PRESET_CHOICE,
+    REAL,
+    _Choice,
+    _Command,
+    _emit_json,
+    echo_transitions,
+    parse_sets,
+)
 
 BODY_CHOICE = _Choice(["physics", "model"])
 
@@ -73,13 +82,25 @@ def _common(f: Any) -> Any:
     return f
 
 
-def _kwargs(
-    time_scale: float | None, stiffness_scale: float, damping_scale: float
-) -> dict[str, Any]:
-    out: dict[str, Any] = {"stiffness_scale": stiffness_scale, "damping_scale": damping_scale}
+def _settings(
+    progress: bool | None,
+    total: float,
+    time_scale: float | None,
+    stiffness_scale: float,
+    damping_scale: float,
+    sets: tuple[str, ...],
+) -> tuple[bool, dict[str, Any]]:
+    """Whether progress shows, and the keyword arguments both commands pass."""
+    show = sys.stderr.isatty() if progress is None else progress
+    kw: dict[str, Any] = {
+        "progress": _progress(show, total),
+        "stiffness_scale": stiffness_scale,
+        "damping_scale": damping_scale,
+        **parse_sets(sets),
+    }
     if time_scale is not None:
-        out["time_scale"] = time_scale
-    return out
+        kw["time_scale"] = time_scale
+    return show, kw
 
 
 class _Group(click.Group):
@@ -126,7 +147,7 @@ def run_cmd(
         raise refuse("--fps", fps, "1 <= fps <= 60")
     if not 0 < video_seconds <= 60:
         raise refuse("--video-seconds", video_seconds, "0 < seconds <= 60")
-    show = sys.stderr.isatty() if progress is None else progress
+    show, kw = _settings(progress, t_end, time_scale, stiffness_scale, damping_scale, sets)
     r = rb.run(
         preset,
         omega,
@@ -137,9 +158,7 @@ def run_cmd(
         video=video,
         video_seconds=video_seconds,
         fps=fps,
-        progress=_progress(show, t_end),
-        **_kwargs(time_scale, stiffness_scale, damping_scale),
-        **parse_sets(sets),
+        **kw,
     )
     if show:
         click.echo("", err=True)
@@ -188,8 +207,8 @@ def sweep_cmd(
 ) -> None:
     """Ramp ω up and back down on the robot; its transitions, as ``hysteresis`` gives them."""
     rb = _robot()
-    show = sys.stderr.isatty() if progress is None else progress
     total = 2 * abs(omega_to - omega_from) / rate if rate > 0 else 0.0
+    show, kw = _settings(progress, total, time_scale, stiffness_scale, damping_scale, sets)
     sw = rb.sweep(
         preset,
         omega_from=omega_from,
@@ -199,9 +218,7 @@ def sweep_cmd(
         seed=seed,
         width=width,
         step=step,
-        progress=_progress(show, total),
-        **_kwargs(time_scale, stiffness_scale, damping_scale),
-        **parse_sets(sets),
+        **kw,
     )
     if show:
         click.echo("", err=True)
@@ -212,11 +229,6 @@ def sweep_cmd(
         f"{sw.run.params.label()} robot, body {body}: ω {omega_from:g} → {omega_to:g} → "
         f"{omega_from:g} at rate {rate:g}, seed {seed}"
     )
-    for tr in sw.transitions:
-        click.echo(f"  {tr.direction:>4}  ω = {tr.omega:.3f}  {tr.from_gait} → {tr.to_gait}")
-    for w in sw.widths():
-        click.echo(f"  hysteresis {w['gaits']}: width {w['width']:.3f}")
-    if not sw.transitions:
-        click.echo("  no transition between stable gaits")
+    echo_transitions(sw.transitions, sw.widths())
     if sw.run.fell:
         click.echo(f"  fell at t = {sw.run.fell_at:.1f}")

@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import MissingExtra, refuse, show
+from ..checks import MissingExtra, real, refuse, show
 from ..control import DEFAULT_TIME_SCALE, GaitController
 from ..gait import GaitSummary, analyse_events, gait_along
-from ..hysteresis import Transition, find_transitions
+from ..hysteresis import Transition, find_transitions, loop_widths
 from ..model import LEGS, MODES, ConfigError, Params, as_params
 from ..result import IntegrationError
 
@@ -295,23 +295,13 @@ class Robot:
         **overrides: Any,
     ) -> None:
         mj = _mujoco()
-        if not (isinstance(settle, (int, float)) and math.isfinite(settle) and 0 <= settle <= 1e5):
-            raise refuse("settle", settle, "a number in [0, 1e5] (model time units)")
-        self.settle = float(settle)
+        self.settle = real("settle", settle, low=0, high=1e5, why="model time units")
         if body not in BODIES:
             raise refuse("body", body, " or ".join(BODIES))
         for name, v in (("stiffness_scale", stiffness_scale), ("damping_scale", damping_scale)):
-            if not (isinstance(v, (int, float)) and math.isfinite(v) and 0 < v <= 1e3):
-                raise refuse(name, v, "a number in (0, 1000]")
+            real(name, v, low=0, low_open=True, high=1e3)
         lo, hi = TIME_SCALES
-        if not (
-            isinstance(time_scale, (int, float))
-            and math.isfinite(time_scale)
-            and lo <= time_scale <= hi
-        ):
-            raise refuse(
-                "time_scale", time_scale, f"a number in [{lo}, {hi}] (seconds per model unit)"
-            )
+        real("time_scale", time_scale, low=lo, high=hi, why="seconds per model unit")
         self.params = as_params(model, overrides)
         self.body = body
         self.mj = mj
@@ -372,11 +362,9 @@ class Robot:
             jid = m.dof_jntid[dof]
             m.jnt_stiffness[jid] = self.gains.stiffness[j]
             m.dof_damping[dof] = self.gains.damping[j]
-        for name, gain in (("kp", kp), ("kv", kv)):
-            if gain is not None and not (
-                isinstance(gain, (int, float)) and math.isfinite(gain) and 0 <= gain <= 1e4
-            ):
-                raise refuse(name, gain, "a number in [0, 10000] (N·m/rad, N·m·s/rad)")
+        for name, gain, unit in (("kp", kp, "N·m/rad"), ("kv", kv, "N·m·s/rad")):
+            if gain is not None:
+                real(name, gain, low=0, high=1e4, why=unit)
         if kp is not None:
             m.actuator_gainprm[:, 0] = kp
             m.actuator_biasprm[:, 1] = -kp
@@ -442,8 +430,7 @@ class Robot:
 
     def heights(self) -> np.ndarray:
         """The hips' heights from their mean, in model units (the foot's lift = 1)."""
-        z = self.data.site_xpos[self._hips, 2]
-        return (z - z.mean()) / self.clearance
+        return relative_heights(self.data.site_xpos[self._hips, 2], self.clearance)
 
     def step(self, omega: float | None = None) -> tuple[Any, np.ndarray, np.ndarray]:
         """One physics step: the controller's output, the touch forces, the actuators' power (W)."""
@@ -585,19 +572,18 @@ def run(
     the same window beside it. ``video`` writes the last ``video_seconds`` of
     robot time (``.gif`` or ``.mp4``) from an offscreen camera.
     """
-    if not (isinstance(t_end, (int, float)) and math.isfinite(t_end) and 0 < t_end <= 1e6):
-        raise refuse("t_end", t_end, "a number in (0, 1e6] (model time units)")
-    win = 0.5 * t_end if window is None else window
-    if not (isinstance(win, (int, float)) and math.isfinite(win) and 0 < win <= t_end):
-        raise refuse("window", window, f"a number in (0, t_end = {t_end}]")
+    t_end = real("t_end", t_end, low=0, low_open=True, high=1e6, why="model time units")
+    win = (
+        0.5 * t_end
+        if window is None
+        else real("window", window, low=0, low_open=True, high=t_end, why="at most t_end")
+    )
     w_of: Callable[[float], float]
     if callable(omega):
         w_of = omega
         w0 = float(omega(0.0))
     else:
-        if not (isinstance(omega, (int, float)) and math.isfinite(omega) and 0 <= omega <= 20):
-            raise refuse("omega", omega, "a number in [0, 20]")
-        w0 = float(omega)
+        w0 = real("omega", omega, low=0, high=20)
         w_of = lambda _t: w0  # noqa: E731
     robot = Robot(
         model,
@@ -625,49 +611,27 @@ def run(
         )
     writer = _VideoWriter(robot, video, fps, video_seconds) if video is not None else None
     t0 = t_end - win
-    times = np.empty(n)
+    # Everything the run reports is traced a row per physics step and
+    # reduced once at the end.
+    times, omegas, xs, work = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
     flags = np.zeros((n, 4), dtype=bool)
-    ph_td: list[list[float]] = [[] for _ in range(4)]
-    ph_lo: list[list[float]] = [[] for _ in range(4)]
-    modes_sq = np.zeros(3)
-    joints_sq = np.zeros(3)
-    samples = 0
-    work = 0.0
-    x_start: float | None = None
-    t_start = 0.0
+    stance = np.zeros((n, 4), dtype=bool)
+    ph_td, ph_lo = np.full((n, 4), np.nan), np.full((n, 4), np.nan)
+    hip_z, trunk_q = np.empty((n, 4)), np.empty((n, 3))
     fell_at: float | None = None
     contact = np.zeros(4, dtype=bool)
     on, off = robot._touch_on, 0.5 * robot._touch_on
-    pel = robot._pelvis
-    omegas = np.empty(n)
-    xs = np.empty(n)
-    stance = np.zeros((n, 4), dtype=bool)
+    d, pel = robot.data, robot._pelvis
     nsteps = n
     for k in range(n):
-        t_next = (k + 1) * robot.dt
-        w = w_of(t_next)
+        w = w_of((k + 1) * robot.dt)
         out, touch, power = robot.step(w)
         contact = np.where(contact, touch > off, touch > on)
-        times[k] = robot.t
-        omegas[k] = w
-        xs[k] = robot.data.xpos[pel][0]
-        stance[k] = out.stance
-        flags[k] = contact
-        for i in range(4):
-            if out.touchdown[i] == out.touchdown[i]:
-                ph_td[i].append(float(out.touchdown[i]) - robot.t_offset)
-            if out.liftoff[i] == out.liftoff[i]:
-                ph_lo[i].append(float(out.liftoff[i]) - robot.t_offset)
-        if robot.t >= t0:
-            if x_start is None:
-                x_start, t_start = float(robot.data.xpos[pel][0]), robot.t
-            work += float(np.clip(power, 0.0, None).sum()) * robot.timestep
-            h = robot.heights()
-            mu = _modes_of(h, robot.params)
-            modes_sq += mu * mu
-            q = robot.data.qpos[robot._trunk_q]
-            joints_sq += q * q
-            samples += 1
+        times[k], omegas[k], xs[k] = robot.t, w, d.xpos[pel][0]
+        work[k] = np.clip(power, 0.0, None).sum()
+        flags[k], stance[k] = contact, out.stance
+        ph_td[k], ph_lo[k] = out.touchdown, out.liftoff
+        hip_z[k], trunk_q[k] = d.site_xpos[robot._hips, 2], d.qpos[robot._trunk_q]
         if writer is not None:
             writer.frame(robot.t, t_end)
         if progress is not None and k % 2000 == 0:
@@ -684,19 +648,30 @@ def run(
                 break
     if writer is not None:
         writer.close()
-    times, flags, omegas, xs = times[:nsteps], flags[:nsteps], omegas[:nsteps], xs[:nsteps]
+    sl = slice(0, nsteps)
+    times, flags, omegas, xs = times[sl], flags[sl], omegas[sl], xs[sl]
     contact = debounced(times, flags, omegas)
     td, lo = _edges(times, contact)
+    phase_td = [c[~np.isnan(c)] - robot.t_offset for c in ph_td[sl].T]
+    phase_lo = [c[~np.isnan(c)] - robot.t_offset for c in ph_lo[sl].T]
     t_last = float(times[-1])
     wnd = (min(t0, t_last), t_last)
     gait = analyse_events(td, lo, wnd)
-    phase_gait = analyse_events([np.array(x) for x in ph_td], [np.array(x) for x in ph_lo], wnd)
-    distance = float(robot.data.xpos[pel][0]) - (x_start if x_start is not None else 0.0)
-    span_s = robot.seconds(t_last - t_start) if x_start is not None else 0.0
+    phase_gait = analyse_events(phase_td, phase_lo, wnd)
+    inside = times >= t0
+    if inside.any():
+        first = int(np.argmax(inside))
+        distance = float(xs[-1] - xs[first])
+        span_s = robot.seconds(t_last - float(times[first]))
+        mu = relative_heights(hip_z[sl][inside], robot.clearance) @ _modes_of(robot.params).T
+        rms = np.sqrt(np.mean(mu * mu, axis=0))
+        jrms = np.sqrt(np.mean(trunk_q[sl][inside] ** 2, axis=0))
+        energy = float(work[sl][inside].sum()) * robot.timestep
+    else:  # the robot fell before the window
+        distance, span_s, energy = 0.0, 0.0, 0.0
+        rms, jrms = np.zeros(3), np.zeros(3)
     speed = distance / span_s if span_s > 0 else 0.0
-    cot = work / (robot.mass * GRAVITY * distance) if distance > 1e-6 else math.inf
-    rms = np.sqrt(modes_sq / max(samples, 1))
-    jrms = np.sqrt(joints_sq / max(samples, 1))
+    cot = energy / (robot.mass * GRAVITY * distance) if distance > 1e-6 else math.inf
     return RobotRun(
         params=robot.params,
         omega=omega if not callable(omega) else "schedule",
@@ -717,8 +692,8 @@ def run(
         time_scale=robot.time_scale,
         touchdowns=td,
         liftoffs=lo,
-        phase_touchdowns=[np.array(x) for x in ph_td],
-        phase_liftoffs=[np.array(x) for x in ph_lo],
+        phase_touchdowns=phase_td,
+        phase_liftoffs=phase_lo,
         trace_t=times,
         trace_omega=omegas,
         trace_x=xs,
@@ -727,10 +702,14 @@ def run(
     )
 
 
-def _modes_of(h: np.ndarray, params: Params) -> np.ndarray:
-    """Mode deflections of four heights: the least-squares fit of ``n μ`` to them."""
-    n = np.asarray(params.coupling, dtype=float)
-    return np.linalg.lstsq(n, h, rcond=None)[0]
+def relative_heights(z: np.ndarray, clearance: float) -> np.ndarray:
+    """Hip heights (…, 4) in m as the controller's body: from their mean, over the clearance."""
+    return (z - z.mean(axis=-1, keepdims=True)) / clearance
+
+
+def _modes_of(params: Params) -> np.ndarray:
+    """The (3, 4) map from four heights to the modes: the least-squares fit of ``n μ``."""
+    return np.linalg.pinv(np.asarray(params.coupling, dtype=float))
 
 
 class _VideoWriter:
@@ -806,20 +785,7 @@ class RobotSweep:
 
     def widths(self) -> list[dict[str, Any]]:
         """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
-        downs = [x for x in self.transitions if x.direction == "down"]
-        out = []
-        for up in (x for x in self.transitions if x.direction == "up"):
-            back = [d for d in downs if d.from_gait == up.to_gait and d.to_gait == up.from_gait]
-            if back:
-                out.append(
-                    {
-                        "gaits": f"{up.from_gait}/{up.to_gait}",
-                        "omega_up": up.omega,
-                        "omega_down": back[0].omega,
-                        "width": up.omega - back[0].omega,
-                    }
-                )
-        return out
+        return loop_widths(self.transitions)
 
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``gaitmodes robot sweep --json`` (keys as ``gaitmodes hysteresis``)."""
@@ -885,8 +851,7 @@ def sweep(
         ("width", width, 1.0, 1e4),
         ("step", step, 0.1, 1e4),
     ):
-        if not (isinstance(v, (int, float)) and math.isfinite(v) and lo <= v <= hi):
-            raise refuse(name, v, f"a number in [{lo:g}, {hi:g}]")
+        real(name, v, low=lo, high=hi)
     if omega_to == omega_from:
         raise refuse("omega_to", omega_to, f"a value other than omega_from = {omega_from}")
     half = abs(omega_to - omega_from) / rate

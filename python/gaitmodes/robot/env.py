@@ -31,7 +31,7 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from ..checks import refuse
+from ..checks import real, refuse
 from . import GRAVITY, Robot, _mujoco
 
 _mujoco()  # before gymnasium or a renderer imports MuJoCo
@@ -69,12 +69,7 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
         render_mode: str | None = None,
         **robot: Any,
     ) -> None:
-        if not (
-            isinstance(control_period, (int, float))
-            and math.isfinite(control_period)
-            and 0.001 <= control_period <= 1.0
-        ):
-            raise refuse("control_period", control_period, "seconds in [0.001, 1]")
+        real("control_period", control_period, low=0.001, high=1.0, why="seconds")
         if render_mode not in (None, "rgb_array"):
             raise refuse("render_mode", render_mode, "None or 'rgb_array'")
         self.robot = Robot(preset, body=body, **robot)
