@@ -208,6 +208,8 @@ def test_vocabularies_come_from_the_engine() -> None:
     [
         (lambda c: c.step(-0.01), "dt"),
         (lambda c: c.step(float("nan")), "dt"),
+        (lambda c: c.step("x"), "dt"),
+        (lambda c: c.step(0.01, omega="fast"), "omega"),
         (lambda c: c.step(0.3), "dt"),
         (lambda c: c.step(0.01, omega=float("inf")), "omega"),
         (lambda c: c.step(0.01, body=[1.0, 2.0]), "body"),

@@ -150,8 +150,14 @@ class GaitController:
         """
         try:
             return self._s.step(dt, omega, body, q, qd)
-        except (ValueError, TypeError) as e:
-            raise ConfigError(str(e).replace("Error: ", "")) from None
+        except TypeError:
+            # Only on a refusal: name the argument that is not a number.
+            real("dt", dt, low=0, low_open=True)
+            if omega is not None:
+                real("omega", omega)
+            raise
+        except ValueError as e:
+            raise ConfigError(str(e)) from None
 
     @property
     def t(self) -> float:
