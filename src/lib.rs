@@ -851,6 +851,14 @@ impl Stepper {
 
 #[pymodule]
 fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // rust-numpy loads NumPy's C API and its borrow checker on first use, by
+    // running Python code, and panics if that fails. A Ctrl-C landing on the
+    // first `run_batch` of a process turned into a PanicException (a
+    // traceback, not exit 130). Load both here, where a KeyboardInterrupt is
+    // an ordinary failed import.
+    drop(numpy::PyArrayMethods::try_readonly(
+        &PyArray1::<f64>::zeros(m.py(), 0, false),
+    )?);
     // The vocabularies, defined once in the core.
     m.add("METHODS", Method::ALL.map(Method::name).to_vec())?;
     m.add("STATUS", gaitmodes_core::engine::status::NAMES.to_vec())?;

@@ -97,6 +97,19 @@ def last_line(err):
     return re.sub(r"^.*(?:-:--:--|\d:\d\d:\d\d)\s*(?=\S)", "", line)
 
 
+def test_the_engine_loads_numpys_api_when_it_is_imported():
+    # rust-numpy loads NumPy's C API and its borrow checker lazily, by running
+    # Python code, and panics if that fails: a Ctrl-C on the first engine
+    # call of a process came out as a PanicException (CI, test_hysteresis_...
+    # below). Importing the engine loads both, so no engine call runs that code.
+    code = (
+        "import numpy, gaitmodes._engine; "
+        "print(hasattr(numpy._core.multiarray, '_RUST_NUMPY_BORROW_CHECKING_API'))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout == "True\n"
+
+
 def test_a_long_simulation_stops_within_a_second():
     # One trajectory of 10^9 steps: a single engine call, stopped mid-run.
     code, out, err, took = interrupt(["simulate", "--t-end", "1e7", "--json", "--progress"])

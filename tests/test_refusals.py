@@ -209,6 +209,35 @@ def test_internal_errors_and_missing_extras_have_their_exit_codes(monkeypatch):
     assert r.stderr == "error: the robot extra is missing: pip install 'gaitmodes[robot]'\n"
 
 
+def test_a_rust_panic_is_an_internal_error_or_an_interrupt(monkeypatch):
+    # pyo3 raises a panic as PanicException, a BaseException, so `except
+    # Exception` misses it; one whose cause was a Ctrl-C is an interrupt.
+    import sys
+
+    class PanicException(BaseException):
+        pass
+
+    module = sys.modules["gaitmodes.simulate"]
+    for message, code in [
+        ("index out of bounds: the len is 4 but the index is 4", 70),
+        (
+            "Failed to access NumPy array API capsule: PyErr { type: <class 'KeyboardInterrupt'> }",
+            130,
+        ),
+    ]:
+
+        def panic(*args, message=message, **kwargs):
+            raise PanicException(message)
+
+        monkeypatch.setattr(module, "simulate", panic)
+        r = cli("simulate", "--t-end", 10)
+        assert r.exit_code == code, r.output
+        assert r.stderr.count("\n") == 1 and "Traceback" not in r.output
+        assert r.stderr.startswith(
+            "internal error: PanicException" if code == 70 else "interrupted"
+        )
+
+
 def test_a_wrong_grid_type_is_one_message(tmp_path):
     bad = SPEC.replace("omega = [0.7, 1.5]", "omega = [0.7, 1.5]\nk_B = [1e308, 1e309]")
     r = cli("sweep", spec_file(tmp_path, bad), "--out", tmp_path / "out")

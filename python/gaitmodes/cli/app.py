@@ -33,14 +33,28 @@ class _Main(click.Group):
         except click.exceptions.ClickException as exc:
             _fail(exc.exit_code, f"error: {exc.format_message()}")
         except Exception as exc:
-            if os.environ.get("GAITMODES_TRACEBACK"):
+            _internal(exc)
+        except BaseException as exc:
+            # A Rust panic reaches Python as pyo3's PanicException, a
+            # BaseException: an internal error too, or an interrupt where
+            # Python code that Rust ran was stopped by a Ctrl-C.
+            if type(exc).__name__ != "PanicException":
                 raise
-            _fail(
-                70,
-                f"internal error: {type(exc).__name__}: {show(str(exc))}; please report it at "
-                f"{REPORT} with the command line (GAITMODES_TRACEBACK=1 shows the traceback)",
-            )
+            if "KeyboardInterrupt" in str(exc):
+                _fail(130, "interrupted")
+            _internal(exc)
         sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _internal(exc: BaseException) -> None:
+    """Exit 70 with one line that says how to report it."""
+    if os.environ.get("GAITMODES_TRACEBACK"):
+        raise exc
+    _fail(
+        70,
+        f"internal error: {type(exc).__name__}: {show(str(exc))}; please report it at "
+        f"{REPORT} with the command line (GAITMODES_TRACEBACK=1 shows the traceback)",
+    )
 
 
 @click.group(cls=_Main)
