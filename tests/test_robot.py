@@ -116,22 +116,8 @@ def test_the_trunk_gains_follow_the_documented_rule() -> None:
         ("horse", 3.0),
         ("camel", 1.5),
         ("camel", 3.0),
-        pytest.param(
-            "horse",
-            0.7,
-            marks=pytest.mark.xfail(
-                reason="the robot's walk: its feet touch down and lift off off the phases "
-                "(docs/robot.md, 'The walk')",
-                strict=True,
-            ),
-        ),
-        pytest.param(
-            "camel",
-            0.7,
-            marks=pytest.mark.xfail(
-                reason="the robot's walk (docs/robot.md, 'The walk')", strict=True
-            ),
-        ),
+        ("horse", 0.7),
+        ("camel", 0.7),
     ],
 )
 def test_with_the_model_body_the_contacts_show_the_phases_gait(preset: str, omega: float) -> None:
@@ -144,13 +130,48 @@ def test_with_the_model_body_the_contacts_show_the_phases_gait(preset: str, omeg
     assert r.gait.gait == r.phase_gait.gait
 
 
-@pytest.mark.parametrize("preset", ["horse", "camel"])
-def test_with_the_model_body_the_walk_stands(preset: str) -> None:
-    # The walk's labels differ (see above), but the robot walks on its feet.
-    r = robot.run(preset, 0.7, t_end=200.0, body="model", seed=0)
-    assert not r.fell
+def test_without_the_reach_reflex_the_walk_stands_but_its_hind_feet_touch_down_off_the_phases():
+    # docs/robot.md, "The walk": the trunk tips, a stance foot loses its load
+    # and the hind feet touch down three times a stride. The robot still
+    # walks on its feet.
+    r = robot.run("horse", 0.7, t_end=200.0, body="model", seed=0, reach=False)
+    assert not r.reach and not r.fell
     assert r.phase_gait.gait == "walk"
-    assert all(n >= 4 for n in r.gait.n_touchdowns)
+    assert r.gait.gait != "walk"
+    assert min(r.gait.n_touchdowns[2:]) > 2 * max(r.phase_gait.n_touchdowns[2:])
+
+
+def test_the_reach_reflex_is_each_legs_own_and_bounded():
+    # The floor's contacts removed: no foot is ever loaded, so a leg in
+    # stance reaches down at REACH_RATE up to REACH_MAX and lets go in swing.
+    # Recomputed here from each leg's own stance and touch alone.
+    r0 = robot.Robot("horse", 1.5, body="model", settle=50)
+    assert r0.reach and not robot.Robot("horse", 1.5, body="physics", settle=0).reach
+    r0.model.geom_conaffinity[r0.model.geom("floor").id] = 0
+    ext = np.zeros(4)
+    h = r0.timestep
+    seen = []
+    for _ in range(3000):
+        touch = r0.data.sensordata[:4].copy()
+        out, _, _ = r0.step()
+        unloaded = out.stance & (touch < r0._touch_on)
+        rate = np.where(out.stance, 0.0, 1.0 / robot.REACH_RELEASE)
+        ext = np.clip(ext + h * (robot.REACH_RATE * unloaded - rate * ext), 0, robot.REACH_MAX)
+        np.testing.assert_allclose(r0.extension, ext, rtol=0, atol=1e-15)
+        # The drives' targets put each foot lower by its extension.
+        for i in range(4):
+            x0, z0 = r0.controller.forward_kinematics(*out.joints[i])
+            x, z = r0.controller.forward_kinematics(*r0.data.ctrl[2 * i : 2 * i + 2])
+            assert x == pytest.approx(x0, abs=1e-9) and z == pytest.approx(z0 - ext[i], abs=1e-9)
+        seen.append(ext.copy())
+    seen = np.array(seen)
+    assert seen.max() == robot.REACH_MAX  # a stance long enough reaches the limit
+    assert (seen == 0).any(axis=0).all()  # and every leg let go in swing
+
+
+def test_the_reach_reflex_is_refused_unless_a_flag() -> None:
+    with pytest.raises(ConfigError, match=r"^reach = 'yes': allowed True, False or None"):
+        robot.Robot("horse", 1.5, reach="yes", settle=0)  # type: ignore[arg-type]
 
 
 def test_stance_comes_from_the_contacts_not_the_phases() -> None:

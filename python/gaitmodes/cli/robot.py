@@ -72,6 +72,11 @@ def _common(f: Any) -> Any:
             click.option(
                 "--set", "sets", multiple=True, metavar="NAME=VALUE", help="override a parameter"
             ),
+            click.option(
+                "--reach/--no-reach",
+                default=None,
+                help="the legs' reach reflex [default: on with --body model, off with physics]",
+            ),
             click.option("--json", "as_json", is_flag=True, help="print one JSON object"),
             click.option(
                 "--progress/--no-progress", default=None, help="default: on for a terminal"
@@ -89,6 +94,7 @@ def _settings(
     stiffness_scale: float,
     damping_scale: float,
     sets: tuple[str, ...],
+    reach: bool | None,
 ) -> tuple[bool, dict[str, Any]]:
     """Whether progress shows, and the keyword arguments both commands pass."""
     show = sys.stderr.isatty() if progress is None else progress
@@ -96,6 +102,7 @@ def _settings(
         "progress": _progress(show, total),
         "stiffness_scale": stiffness_scale,
         "damping_scale": damping_scale,
+        "reach": reach,
         **parse_sets(sets),
     }
     if time_scale is not None:
@@ -128,6 +135,7 @@ def run_cmd(
     stiffness_scale: float,
     damping_scale: float,
     sets: tuple[str, ...],
+    reach: bool | None,
     as_json: bool,
     progress: bool | None,
     omega: float,
@@ -147,7 +155,7 @@ def run_cmd(
         raise refuse("--fps", fps, "1 <= fps <= 60")
     if not 0 < video_seconds <= 60:
         raise refuse("--video-seconds", video_seconds, "0 < seconds <= 60")
-    show, kw = _settings(progress, t_end, time_scale, stiffness_scale, damping_scale, sets)
+    show, kw = _settings(progress, t_end, time_scale, stiffness_scale, damping_scale, sets, reach)
     r = rb.run(
         preset,
         omega,
@@ -171,6 +179,7 @@ def run_cmd(
     click.echo(
         f"{r.params.label()} robot, body {body}, ω = {omega:g}, seed {seed}: "
         f"{r.gait.gait} from the contacts ({r.phase_gait.gait} from the phases)"
+        + (", reach reflex on" if r.reach else "")
     )
     click.echo(
         "  duty factor "
@@ -197,6 +206,7 @@ def sweep_cmd(
     stiffness_scale: float,
     damping_scale: float,
     sets: tuple[str, ...],
+    reach: bool | None,
     as_json: bool,
     progress: bool | None,
     omega_from: float,
@@ -208,7 +218,7 @@ def sweep_cmd(
     """Ramp ω up and back down on the robot; its transitions, as ``hysteresis`` gives them."""
     rb = _robot()
     total = 2 * abs(omega_to - omega_from) / rate if rate > 0 else 0.0
-    show, kw = _settings(progress, total, time_scale, stiffness_scale, damping_scale, sets)
+    show, kw = _settings(progress, total, time_scale, stiffness_scale, damping_scale, sets, reach)
     sw = rb.sweep(
         preset,
         omega_from=omega_from,

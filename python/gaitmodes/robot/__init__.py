@@ -63,6 +63,18 @@ TOUCH_ON = 0.25
 """A foot touches down when its sensed normal force exceeds this share of its
 quarter of the weight, and lifts off when it falls below half of that."""
 
+REACH_RATE = 0.5
+"""The reach reflex (``reach=True``): a leg whose phase says stance but whose
+foot carries less than :data:`TOUCH_ON` of its share of the weight lowers
+its foot target at this speed (m/s)..."""
+REACH_MAX = 0.04
+"""... by at most this much (m) ..."""
+REACH_HOLD = 0.1
+"""... and, once the foot is loaded again, lets the extension go with this
+time constant (s) ..."""
+REACH_RELEASE = 0.02
+"""... or with this one (s) in swing."""
+
 TIME_SCALES = (0.005, 1.0)
 """The robot's time scale range (s per model unit): its 1 ms physics step is
 one controller step of 0.001/τ model units, which the model's step limit and
@@ -206,6 +218,8 @@ class RobotRun:
     """RMS of the trunk joints' angles (rad) in the window."""
     gains: TrunkGains
     time_scale: float
+    reach: bool
+    """Whether the legs' reach reflex was on."""
     touchdowns: list[np.ndarray]
     liftoffs: list[np.ndarray]
     phase_touchdowns: list[np.ndarray]
@@ -253,6 +267,7 @@ class RobotRun:
             "joint_amplitude": self.joint_amplitude,
             "trunk": self.gains.to_dict(),
             "time_scale": self.time_scale,
+            "reach": self.reach,
             "units": {
                 "time": "model units (seconds = time_scale x model time)",
                 "speed": "m/s",
@@ -292,6 +307,7 @@ class Robot:
         kp: float | None = None,
         kv: float | None = None,
         init: Any = "random",
+        reach: bool | None = None,
         **overrides: Any,
     ) -> None:
         mj = _mujoco()
@@ -304,6 +320,9 @@ class Robot:
         real("time_scale", time_scale, low=lo, high=hi, why="seconds per model unit")
         self.params = as_params(model, overrides)
         self.body = body
+        if reach is not None and not isinstance(reach, bool):
+            raise refuse("reach", reach, "True, False or None (None: on with the model's body)")
+        self.reach = body == "model" if reach is None else reach
         self.mj = mj
         self.model = mj.MjModel.from_xml_path(model_path())
         self.data = mj.MjData(self.model)
@@ -426,6 +445,8 @@ class Robot:
         # The controller's time when the robot starts (its events are shifted by it).
         self.t_offset = self.controller.t
         self.in_contact = np.zeros(4, dtype=bool)
+        self.extension = np.zeros(4)
+        """Each foot's reach (m, :data:`REACH_RATE`)."""
         self.z0 = float(self.data.xpos[self._pelvis][2])
 
     def heights(self) -> np.ndarray:
@@ -437,11 +458,35 @@ class Robot:
         body = self.heights() if self.body == "physics" else None
         out = self.controller.step(self.dt, omega, body)
         d = self.data
-        d.ctrl[:] = out.joints.reshape(-1)
+        joints = self._reach(out.stance, out.joints) if self.reach else out.joints
+        d.ctrl[:] = joints.reshape(-1)
         self.mj.mj_step(self.model, d)
         self.t += self.dt
         power = d.actuator_force * d.qvel[self._vadr]
         return out, d.sensordata[:4].copy(), power
+
+    def _reach(self, stance: np.ndarray, joints: np.ndarray) -> np.ndarray:
+        """The joint targets with each foot lowered by its reach.
+
+        A local reflex, each leg on its own phase and its own touch sensor
+        (no signal passes between legs): a stance foot that is not loaded
+        reaches down (:data:`REACH_RATE`, up to :data:`REACH_MAX`), a loaded
+        one lets the extension go in :data:`REACH_HOLD`, a swinging one in
+        :data:`REACH_RELEASE`.
+        """
+        h = self.timestep
+        unloaded = stance & (self.data.sensordata[:4] < self._touch_on)
+        release = np.where(stance, np.where(unloaded, 0.0, 1.0 / REACH_HOLD), 1.0 / REACH_RELEASE)
+        ext = self.extension + h * (REACH_RATE * unloaded - release * self.extension)
+        self.extension = ext = np.clip(ext, 0.0, REACH_MAX)
+        if not ext.any():
+            return joints
+        c = self.controller
+        out = joints.copy()
+        for i in np.flatnonzero(ext):
+            x, z = c.forward_kinematics(joints[i, 0], joints[i, 1])
+            out[i] = c.inverse_kinematics(int(i), x, z - ext[i])
+        return out
 
     def seconds(self, t: float) -> float:
         """Robot seconds of a model time."""
@@ -562,6 +607,7 @@ def run(
     kp: float | None = None,
     kv: float | None = None,
     init: Any = "random",
+    reach: bool | None = None,
     **overrides: Any,
 ) -> RobotRun:
     """Run the robot for ``t_end`` model time units; analyse the last ``window``.
@@ -570,7 +616,9 @@ def run(
     classified from the feet's contacts in ``[t_end − window, t_end]``
     (default: the second half), with the controller's phases classified in
     the same window beside it. ``video`` writes the last ``video_seconds`` of
-    robot time (``.gif`` or ``.mp4``) from an offscreen camera.
+    robot time (``.gif`` or ``.mp4``) from an offscreen camera. ``reach``
+    switches the legs' reach reflex (:meth:`Robot._reach`); None, the
+    default, has it with the model's body and not with the physical one.
     """
     t_end = real("t_end", t_end, low=0, low_open=True, high=1e6, why="model time units")
     win = (
@@ -599,6 +647,7 @@ def run(
         kp=kp,
         kv=kv,
         init=init,
+        reach=reach,
         **overrides,
     )
     n = round(t_end / robot.dt)
@@ -690,6 +739,7 @@ def run(
         joint_amplitude={j: float(v) for j, v in zip(TRUNK_JOINTS, jrms, strict=True)},
         gains=robot.gains,
         time_scale=robot.time_scale,
+        reach=robot.reach,
         touchdowns=td,
         liftoffs=lo,
         phase_touchdowns=phase_td,
