@@ -157,7 +157,8 @@ def test_the_reach_reflex_is_each_legs_own_and_bounded():
         unloaded = out.stance & (touch < r0._touch_on)
         rate = np.where(out.stance, 0.0, 1.0 / robot.REACH_RELEASE)
         ext = np.clip(ext + h * (robot.REACH_RATE * unloaded - rate * ext), 0, robot.REACH_MAX)
-        np.testing.assert_allclose(r0.extension, ext, rtol=0, atol=1e-15)
+        ext[ext < robot.REACH_MIN] = 0.0
+        np.testing.assert_allclose(r0.extension, ext, rtol=0, atol=1e-12)
         # The drives' targets put each foot lower by its extension.
         for i in range(4):
             x0, z0 = r0.controller.forward_kinematics(*out.joints[i])

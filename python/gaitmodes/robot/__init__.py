@@ -73,7 +73,9 @@ REACH_HOLD = 0.1
 """... and, once the foot is loaded again, lets the extension go with this
 time constant (s) ..."""
 REACH_RELEASE = 0.02
-"""... or with this one (s) in swing."""
+"""... or with this one (s) in swing ..."""
+REACH_MIN = 1e-6
+"""... and is zero below this (m)."""
 
 TIME_SCALES = (0.005, 1.0)
 """The robot's time scale range (s per model unit): its 1 ms physics step is
@@ -474,18 +476,25 @@ class Robot:
         one lets the extension go in :data:`REACH_HOLD`, a swinging one in
         :data:`REACH_RELEASE`.
         """
-        h = self.timestep
-        unloaded = stance & (self.data.sensordata[:4] < self._touch_on)
-        release = np.where(stance, np.where(unloaded, 0.0, 1.0 / REACH_HOLD), 1.0 / REACH_RELEASE)
-        ext = self.extension + h * (REACH_RATE * unloaded - release * self.extension)
-        self.extension = ext = np.clip(ext, 0.0, REACH_MAX)
-        if not ext.any():
-            return joints
-        c = self.controller
-        out = joints.copy()
-        for i in np.flatnonzero(ext):
-            x, z = c.forward_kinematics(joints[i, 0], joints[i, 1])
-            out[i] = c.inverse_kinematics(int(i), x, z - ext[i])
+        h, on = self.timestep, self._touch_on
+        touch, ext, c = self.data.sensordata, self.extension, self.controller
+        out = joints
+        for i in range(4):  # four legs: plain floats are faster than arrays here
+            e = float(ext[i])
+            if not stance[i]:
+                e -= h * e / REACH_RELEASE
+            elif touch[i] < on:
+                e = min(e + h * REACH_RATE, REACH_MAX)
+            else:
+                e -= h * e / REACH_HOLD
+            if e < REACH_MIN:
+                e = 0.0
+            ext[i] = e
+            if e > 0.0:
+                if out is joints:
+                    out = joints.copy()
+                x, z = c.forward_kinematics(joints[i, 0], joints[i, 1])
+                out[i] = c.inverse_kinematics(i, x, z - e)
         return out
 
     def seconds(self, t: float) -> float:
