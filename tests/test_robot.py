@@ -142,20 +142,24 @@ def test_without_the_reach_reflex_the_walk_stands_but_its_hind_feet_touch_down_o
 
 
 def test_the_reach_reflex_is_each_legs_own_and_bounded():
-    # The floor's contacts removed: no foot is ever loaded, so a leg in
+    # Recomputed here from each leg's own stance and touch alone: first on
+    # the floor (the walk: feet loaded and unloaded), then with the floor's
+    # contacts removed, where no foot is ever loaded, so that a leg in
     # stance reaches down at REACH_RATE up to REACH_MAX and lets go in swing.
-    # Recomputed here from each leg's own stance and touch alone.
-    r0 = robot.Robot("horse", 1.5, body="model", settle=50)
+    r0 = robot.Robot("horse", 0.7, body="model", settle=50)
     assert r0.reach and not robot.Robot("horse", 1.5, body="physics", settle=0).reach
-    r0.model.geom_conaffinity[r0.model.geom("floor").id] = 0
     ext = np.zeros(4)
     h = r0.timestep
     seen = []
-    for _ in range(3000):
+    for k in range(6000):
+        if k == 3000:
+            r0.model.geom_conaffinity[r0.model.geom("floor").id] = 0
         touch = r0.data.sensordata[:4].copy()
         out, _, _ = r0.step()
         unloaded = out.stance & (touch < r0._touch_on)
-        rate = np.where(out.stance, 0.0, 1.0 / robot.REACH_RELEASE)
+        rate = np.where(
+            out.stance, np.where(unloaded, 0.0, 1.0 / robot.REACH_HOLD), 1.0 / robot.REACH_RELEASE
+        )
         ext = np.clip(ext + h * (robot.REACH_RATE * unloaded - rate * ext), 0, robot.REACH_MAX)
         ext[ext < robot.REACH_MIN] = 0.0
         np.testing.assert_allclose(r0.extension, ext, rtol=0, atol=1e-12)
@@ -166,8 +170,12 @@ def test_the_reach_reflex_is_each_legs_own_and_bounded():
             assert x == pytest.approx(x0, abs=1e-9) and z == pytest.approx(z0 - ext[i], abs=1e-9)
         seen.append(ext.copy())
     seen = np.array(seen)
-    assert seen.max() == robot.REACH_MAX  # a stance long enough reaches the limit
-    assert (seen == 0).any(axis=0).all()  # and every leg let go in swing
+    on_floor, lifted = seen[:3000], seen[3000:]
+    # On the floor the walk's feet reach (the fore feet of a tipping trunk
+    # to the limit) and let go again.
+    assert on_floor.max() > 0 and (on_floor == 0).any(axis=0).all()
+    assert lifted.max() == robot.REACH_MAX  # a stance long enough reaches the limit
+    assert (lifted == 0).any(axis=0).all()  # and every leg let go in swing
 
 
 def test_the_reach_reflex_is_refused_unless_a_flag() -> None:
