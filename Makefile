@@ -63,7 +63,7 @@ reproduce: install
 	$(BIN)/gaitmodes reproduce --out report
 
 # The robot study behind docs/robot.md: tables, footfalls and the README's
-# animation into report/robot/ (about 70 s).
+# animation into report/robot/ (about 6 min).
 robot-study: install
 	$(BIN)/python tools/robot_study.py --out report/robot
 

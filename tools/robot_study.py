@@ -36,6 +36,7 @@ def one(job: dict[str, Any]) -> dict[str, Any]:
         seed=job.get("seed", 0),
         stiffness_scale=job.get("s", 1.0),
         damping_scale=job.get("d", 1.0),
+        reach=job.get("reach"),
     )
     return {
         **job,
@@ -70,10 +71,91 @@ def sweep_job(job: dict[str, Any]) -> dict[str, Any]:
     }
 
 
-def agreement(pool: Any, seeds: range, s: float) -> tuple[list[dict[str, Any]], list[list[Any]]]:
+def answer(job: dict[str, Any]) -> dict[str, Any]:
+    """The trunk's answer to the legs, against the model's.
+
+    One mode measured on the robot driven by the model's own body (no reach
+    reflex, as with the physical body), fitted at the stride's frequency
+    against the model's own μ of that mode.
+    """
+    from gaitmodes import robot
+
+    r = robot.Robot(job["preset"], job["omega"], body="model", seed=0, reach=False)
+    fit = np.linalg.pinv(np.asarray(r.params.coupling, dtype=float))
+    j = "PTB".index(job["mode"])
+    n = round(200.0 / r.dt)
+    t, measured, model, theta = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    for k in range(n):
+        r.step()
+        t[k] = r.t
+        measured[k] = (fit @ r.heights())[j]
+        y = r.controller.y
+        model[k], theta[k] = y[4 + j], y[0]
+    keep = t >= 100.0
+    t, measured, model, theta = t[keep], measured[keep], model[keep], theta[keep]
+    # The stride's frequency: LF's mean phase velocity over the window.
+    w = (theta[-1] - theta[0]) / (t[-1] - t[0])
+    basis = np.column_stack([np.cos(w * t), np.sin(w * t), np.ones_like(t)])
+
+    def phasor(x: np.ndarray) -> complex:
+        a, b, _ = np.linalg.lstsq(basis, x, rcond=None)[0]
+        return complex(a, -b)
+
+    ratio = phasor(measured) / phasor(model)
+    return {
+        **job,
+        "amplitude_ratio": abs(ratio),
+        "phase_deg": float(np.degrees(np.angle(ratio))),
+    }
+
+
+def support_margin(preset: str, omega: float = 0.7) -> dict[str, Any]:
+    """How far the centre of the hips lies inside the stance feet's support.
+
+    Over one stride (one turn of LF's phase) of the controller's own walk
+    (open loop, steps of 0.01), each stance foot where the joint map puts it
+    under its hip (the robot's hips); the signed distance (m) from the hips'
+    centre to the support polygon (negative outside; with two feet, minus
+    the distance to their segment).
+    """
+    from scipy.spatial import ConvexHull
+
+    from gaitmodes import robot
+
+    r = robot.Robot(preset, omega, body="model", seed=0, settle=200.0)
+    hips = np.array([r.model.site_pos[h][:2] for h in r._hips])
+    hips[:2, 0] += r.model.body("chest").pos[0]
+    centre = hips.mean(axis=0)
+    c = r.controller
+    margins: dict[int, list[float]] = {2: [], 3: [], 4: []}
+    theta0 = float(c.y[0])
+    while c.y[0] - theta0 < 2 * np.pi:  # one stride of LF
+        out = c.step(0.01)
+        feet = np.array(
+            [hips[i] + [c.forward_kinematics(*out.joints[i])[0], 0.0] for i in range(4)]
+        )[out.stance]
+        k = len(feet)
+        if k == 2:
+            a, b = feet
+            u = np.clip(np.dot(centre - a, b - a) / np.dot(b - a, b - a), 0.0, 1.0)
+            margins[2].append(-float(np.linalg.norm(centre - (a + u * (b - a)))))
+        elif k >= 3:
+            eq = ConvexHull(feet).equations
+            margins[k].append(-float(np.max(eq[:, :2] @ centre + eq[:, 2])))
+    total = sum(len(v) for v in margins.values())
+    return {
+        "preset": preset,
+        "share": {k: len(v) / total for k, v in margins.items()},
+        "range": {k: (min(v), max(v)) for k, v in margins.items() if v},
+    }
+
+
+def agreement(
+    pool: Any, seeds: range, s: float, reach: bool | None = None
+) -> tuple[list[dict[str, Any]], list[list[Any]]]:
     """``--body model`` runs at stiffness scale ``s``: the runs, and a row per preset and ω."""
     jobs = [
-        {"preset": p, "omega": w, "body": "model", "seed": seed, "s": s}
+        {"preset": p, "omega": w, "body": "model", "seed": seed, "s": s, "reach": reach}
         for p in PRESETS
         for w in OMEGAS
         for seed in seeds
@@ -130,13 +212,26 @@ def main() -> None:
         # 1. The model's own body: do the contacts show the phases' gait?
         # 1b. The same without the rule's stiffening (stiffness scale 1/4: S = 1).
         agree, rows = agreement(pool, seeds, 1.0)
+        bare, rows_bare = agreement(pool, seeds, 1.0, reach=False)
         soft, rows_soft = agreement(pool, seeds, 0.25)
         res["model_body"], res["model_body_unstiffened"] = agree, soft
+        res["model_body_without_reach"] = bare
+        rows = [[*r, b[3], b[4]] for r, b in zip(rows, rows_bare, strict=True)]
         md += [
             "## 1. `--body model`: contact labels beside phase labels",
             "",
             table(
-                rows, ["preset", "ω", "phases", "contacts agree", "contact label by seed", "falls"]
+                rows,
+                [
+                    "preset",
+                    "ω",
+                    "phases",
+                    "contacts agree",
+                    "contact label by seed",
+                    "falls",
+                    "without the reach reflex",
+                    "its labels by seed",
+                ],
             ),
             "",
         ]
@@ -202,6 +297,58 @@ def main() -> None:
                     "fell",
                 ],
             ),
+            "",
+        ]
+        # 2b. The physical body with the reach reflex on (a different body).
+        jobs = [
+            {"preset": p, "omega": w, "body": "physics", "seed": 0, "reach": True}
+            for p in PRESETS
+            for w in grid
+        ]
+        reach = pool.map(one, jobs)
+        res["omega_grid_reach"] = reach
+        rows = [
+            [
+                r["preset"],
+                r["omega"],
+                r["phase_gait"],
+                r["gait"],
+                fmt(r["speed"]),
+                fmt(r["cot"]),
+                "yes" if r["fell"] else "",
+            ]
+            for r in reach
+        ]
+        md += [
+            "### 2b. `--body physics --reach` (seed 0)",
+            "",
+            table(rows, ["preset", "ω", "phases", "contacts", "speed m/s", "CoT", "fell"]),
+            "",
+        ]
+        # 2c. The trunk's answer to the legs, against the model's.
+        jobs = [
+            {"gait": "horse trot", "preset": "horse", "omega": 1.5, "mode": "T"},
+            {"gait": "camel pace", "preset": "camel", "omega": 1.5, "mode": "P"},
+            {"gait": "horse bound", "preset": "horse", "omega": 3.0, "mode": "B"},
+        ]
+        answers = pool.map(answer, jobs)
+        res["trunk_answer"] = answers
+        rows = [
+            [
+                f"{a['gait']}, ω = {a['omega']}",
+                a["mode"],
+                f"{a['amplitude_ratio']:.3f}",
+                f"{a['phase_deg']:.0f}°",
+            ]
+            for a in answers
+        ]
+        md += [
+            "### 2c. The trunk's answer to the legs (`--body model --no-reach`, seed 0)",
+            "",
+            "The mode measured from the hips' heights against the model's own μ of that "
+            "mode, both fitted at the stride's frequency over the second half of 200 units.",
+            "",
+            table(rows, ["gait", "mode", "measured / model amplitude", "phase of measured"]),
             "",
         ]
         # 3. The trunk's stiffness and damping.
@@ -297,8 +444,8 @@ def main() -> None:
             figs.append((p, w, b, name))
     # 1c. Where the walk's contacts leave its phases.
     rows = []
-    for p in PRESETS:
-        r = robot.run(p, 0.7, t_end=200.0, body="model", seed=0)
+    for p, reach_on in ((p, x) for x in (False, True) for p in PRESETS):
+        r = robot.run(p, 0.7, t_end=200.0, body="model", seed=0, reach=reach_on)
         t0w, t1w = r.window
         for i, leg in enumerate(("LF", "RF", "LH", "RH")):
 
@@ -315,6 +462,7 @@ def main() -> None:
             rows.append(
                 [
                     p,
+                    "on" if reach_on else "off",
                     leg,
                     offsets(r.touchdowns[i], r.phase_touchdowns[i]),
                     offsets(r.liftoffs[i], r.phase_liftoffs[i]),
@@ -329,7 +477,32 @@ def main() -> None:
         "the nearest event of the same kind from the phases, with their count, and the "
         "share of the window each foot is in contact (the phases give 0.69-0.70).",
         "",
-        table(rows, ["preset", "leg", "touchdown offset", "lift-off offset", "contact share"]),
+        table(
+            rows,
+            ["preset", "reach", "leg", "touchdown offset", "lift-off offset", "contact share"],
+        ),
+        "",
+    ]
+    rows = []
+    for p in PRESETS:
+        m = support_margin(p)
+        rows += [
+            [
+                p,
+                k,
+                f"{m['share'][k]:.2f}",
+                " to ".join(f"{100 * x:+.1f}" for x in m["range"][k]) if k in m["range"] else "–",
+            ]
+            for k in (2, 3, 4)
+        ]
+    res["walk_support_margin"] = rows
+    md += [
+        "### 1d. The walk's support (ω = 0.7, the controller's phases and foot path)",
+        "",
+        "The share of the stride with k feet in stance by the phases, and the signed "
+        "distance (cm) from the hips' centre to their support polygon (negative: outside).",
+        "",
+        table(rows, ["preset", "feet in stance", "share of the stride", "margin cm"]),
         "",
     ]
     md += ["## 5. Footfalls: physics next to the model's own body", ""]
