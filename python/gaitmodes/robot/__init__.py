@@ -14,6 +14,10 @@ Two bodies drive the controller's feedback (:data:`BODIES`):
   heights of the four hips (from their mean, in units of the foot's lift)
   are the controller's ``body``.
 
+With the model's body the legs have a reach reflex by default
+(:meth:`Robot._reach`, ``reach=``): a stance foot that finds no load reaches
+for the ground, each leg on its own phase and its own touch sensor.
+
 Stance and swing for the gait analysis come from the feet's touch sensors
 (MuJoCo's contacts), never from the controller's phases; the same classifier
 labels them. Needs the ``robot`` extra (``pip install 'gaitmodes[robot]'``).
