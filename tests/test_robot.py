@@ -250,6 +250,7 @@ def test_the_cli_gives_the_issues_json_and_refuses_bad_input() -> None:
     ):
         assert key in d, key
     assert len(d["duty_factor"]) == 4 and d["body"] == "model" and d["seed"] == 3
+    assert d["reach"] is True  # the model body's default
     for args, fragment in [
         (["--omega", "-1"], "--omega = -1.0: allowed"),
         (["--t-end", "nan"], "--t-end = nan"),
@@ -298,6 +299,7 @@ def test_a_short_sweep_reports_as_hysteresis_does() -> None:
     assert r.exit_code == 0, r.output
     d = json.loads(r.output)
     assert {"transitions", "hysteresis", "windows", "trunk"} <= set(d)
+    assert d["reach"] is False  # the physical body's default
     w = d["windows"]
     assert w[0]["direction"] == "up" and w[-1]["direction"] == "down"
     assert max(x["omega"] for x in w) <= 3.0 + 1e-9

@@ -884,6 +884,7 @@ class RobotSweep:
             ],
             "trunk": r.gains.to_dict(),
             "time_scale": r.time_scale,
+            "reach": r.reach,
         }
 
 
