@@ -120,23 +120,30 @@ def test_a_model_parameter_is_continued_within_its_allowed_range() -> None:
 
 @pytest.mark.subprocess
 def test_ctrl_c_stops_a_continuation_within_a_second() -> None:
+    # Stopped once it has computed 3 s of CPU (the branches are being
+    # followed on two threads, whatever the machine's load); "within a
+    # second" is at most a second of work per core after the signal.
+    import os
     import signal
     import subprocess
     import sys
-    import time
     from pathlib import Path
 
+    from procs import assert_prompt, started, stop, wait_for_cpu
+
     exe = Path(sys.executable).parent / "gaitmodes"
-    p = subprocess.Popen(
-        [exe, "continue", "--preset", "horse"], stdout=subprocess.PIPE, stderr=subprocess.PIPE
-    )
-    time.sleep(2.5)  # the branches are being followed on two threads
-    t0 = time.perf_counter()
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=30)
-    assert p.returncode == 130 and time.perf_counter() - t0 < 1.0
+    with started(
+        [exe, "continue", "--preset", "horse"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    ) as p:
+        wait_for_cpu(p, 3.0)
+        s = stop(p)
+    assert s.returncode == 130
+    assert_prompt(s, cpu=float(os.cpu_count() or 1))
     # click ends the line the terminal echoed ^C on, then the one line.
-    assert out == b"" and err.decode().strip() == "interrupted"
+    assert s.out == b"" and s.err.decode().strip() == "interrupted"
 
 
 def test_the_branch_off_the_trots_end_joins_the_bounds_start(horse) -> None:

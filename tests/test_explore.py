@@ -244,30 +244,27 @@ def test_the_cli_refuses_bad_settings_and_names_a_missing_extra(monkeypatch) -> 
 @pytest.mark.subprocess
 def test_a_public_address_is_warned_of_and_ctrl_c_stops_it(tmp_path) -> None:
     import signal
-    import socket
     import subprocess
     import sys
-    import time
     from pathlib import Path
 
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        port = s.getsockname()[1]
+    from procs import assert_prompt, free_port, started, stop, wait_for_port
+
+    port = free_port()
     exe = Path(sys.executable).with_name("gaitmodes")
-    proc = subprocess.Popen(
-        [str(exe), "explore", "--no-browser", "--host", "0.0.0.0", "--port", str(port)],
+    with started(
+        [exe, "explore", "--no-browser", "--host", "0.0.0.0", "--port", port],
         stderr=subprocess.PIPE,
         text=True,
-    )
-    first = proc.stderr.readline()
-    assert first.startswith("warning: --host 0.0.0.0 is not a loopback address"), first
-    assert "at http://127.0.0.1:" in proc.stderr.readline()
-    time.sleep(0.5)
-    t = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    _, rest = proc.communicate(timeout=5)
-    assert time.monotonic() - t < 1.0
-    assert proc.returncode == 130 and rest.strip().splitlines()[-1] == "interrupted", rest
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    ) as proc:
+        first = proc.stderr.readline()
+        assert first.startswith("warning: --host 0.0.0.0 is not a loopback address"), first
+        assert "at http://127.0.0.1:" in proc.stderr.readline()
+        wait_for_port(port, proc)  # serving, not starting
+        s = stop(proc)
+    assert_prompt(s)
+    assert s.returncode == 130 and s.err.strip().splitlines()[-1] == "interrupted", s.err
 
 
 def test_running_ahead_shows_what_frame_by_frame_shows() -> None:
@@ -339,3 +336,109 @@ def test_changes_where_nothing_ran_make_one_segment_and_runs_are_bounded(monkeyp
     s.advance(0.5)
     with pytest.raises(Exception, match="segments: the run has 4"):
         s.change(omega=1.4)
+
+
+def test_the_ensemble_view_started_inside_a_window_counts_the_sessions_windows() -> None:
+    # The crowd once asked the engine for the whole label window while it
+    # had run only the end of it, and every frame failed. Started at any
+    # step, it keeps the session's steps, clock and windows; and a crowd
+    # advanced frame by frame is one ensemble run in one call, bit for bit.
+    from collections import Counter
+
+    import gaitmodes as gm
+    from gaitmodes.explore.session import Crowd, Player
+
+    p = Player(Session(seed=4))
+    p.change(omega=1.5)
+    p.advance(7.31)  # inside the first window
+    crowd = Crowd.beside(p, 24)
+    start, start_time = crowd.start, crowd.start_time
+    assert start == p.shown and start_time == p.time
+    while len(p.labels) < 2:
+        p.advance(0.73)
+        crowd.advance(p)
+        assert crowd.step == p.shown
+    # The second window: the session's, whole.
+    assert crowd.histogram_window == tuple(p.last_gait["window"])
+    assert sum(crowd.histogram.values()) == 24
+    t0, t1 = crowd.histogram_window
+
+    def one(t_end, window):
+        return gm.ensemble(
+            "horse",
+            1.5,
+            n=24,
+            t_end=t_end,
+            dt=0.01,
+            method="rk4",
+            seed=crowd.seed,
+            step0=start,
+            t0=start_time,
+            window=window,
+            sigma=0.0,
+        )
+
+    assert dict(Counter(str(x) for x in one(t1, t1 - t0).labels)) == crowd.histogram
+    rest = one(p.time, p.time - t1)  # the window now open, and every state
+    np.testing.assert_array_equal(rest.state.carry, crowd.state.carry)
+    # A change of dt (a new clock) and a reset on it: no refusal, the same clock.
+    p.change(dt=0.005)
+    p.advance(3.3)
+    crowd.advance(p)
+    p.change(reset=5)
+    for _ in range(30):
+        f = p.advance(2.5)
+        crowd.advance(p)
+        assert crowd.step == p.shown
+        assert crowd._time(p.session, crowd.step, p.current.dt) == pytest.approx(p.time, abs=1e-9)
+    assert f.t[-1] == pytest.approx(p.time, abs=1e-9)
+    assert sum(crowd.histogram.values()) == 24
+
+
+def test_a_reset_after_a_change_of_dt_goes_on_from_the_runs_time() -> None:
+    # The engine's clock of a run started afresh at a step is step * dt;
+    # after a change of dt that is not the run's time. The reset's frames
+    # go on from where the run was, and the replay is the same run.
+    s = Session(seed=2)
+    s.advance(10.0)
+    s.change(dt=0.005)
+    s.advance(10.0)
+    s.change(reset=3)
+    f = s.advance(1.0)
+    assert f.t[0] == pytest.approx(20.0, abs=1e-12) and f.t[-1] == pytest.approx(21.0)
+    assert f.t == sorted(f.t)
+    assert same_state(replay(s.to_dict()), s)
+
+
+def test_the_ensemble_view_started_mid_window_streams_frames(client) -> None:
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        hello(ws)
+        ws.send_json({"type": "advance", "span": 13.37})  # inside the first window
+        assert ws.receive_json()["type"] == "frame"
+        ws.send_json({"type": "ensemble", "n": 16})
+        assert ws.receive_json()["type"] == "ok"
+        for _ in range(12):
+            ws.send_json({"type": "advance", "span": 9.5})
+            f = ws.receive_json()
+            assert f["type"] == "frame" and f["error"] is None, f
+        assert sum(f["ensemble"].values()) == 16
+        assert f["ensemble_window"][1] == f["gait"]["window"][1]
+
+
+def test_a_control_the_engine_would_refuse_is_refused_when_set(client) -> None:
+    # Noise with RK4 (the default method) is refused at the `set`, in the
+    # user's words, and the run goes on with what it had.
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        hello(ws)
+        ws.send_json({"type": "set", "sigma": 0.01})
+        m = ws.receive_json()
+        assert m == {
+            "type": "error",
+            "error": "sigma = 0.01: method 'rk4' is deterministic (sigma = 0); "
+            "use 'euler' or 'heun' with noise",
+        }
+        ws.send_json({"type": "advance", "span": 1.0})
+        assert ws.receive_json()["type"] == "frame"
+        ws.send_json({"type": "export", "id": 7})
+        got = ws.receive_json()
+        assert got["id"] == 7 and got["run"]["segments"][-1]["params"]["sigma"] == 0.0

@@ -12,16 +12,16 @@ import json
 import math
 import os
 import shutil
-import socket
+import signal
 import subprocess
 import sys
-import time
 import urllib.parse
 from pathlib import Path
 
 import pytest
 
 from gaitmodes.explore.session import replay
+from procs import assert_prompt, free_port, started, stop, wait_for_port
 
 pytest.importorskip("starlette", reason="the 'explore' extra is not installed")
 sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed")
@@ -30,35 +30,25 @@ if CHROMIUM is None:
     pytest.skip("no Chromium (apt-get install chromium)", allow_module_level=True)
 
 pytestmark = pytest.mark.subprocess
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+LONG = 120_000
+"""Milliseconds a condition may take on a loaded machine (a bound for a hang, not a timing)."""
 
 
 @pytest.fixture(scope="module")
 def server():
     port = free_port()
     exe = Path(sys.executable).with_name("gaitmodes")
-    proc = subprocess.Popen(
-        [str(exe), "explore", "--no-browser", "--port", str(port)],
+    with started(
+        [exe, "explore", "--no-browser", "--port", port],
         stderr=subprocess.PIPE,
         text=True,
-    )
-    for _ in range(100):
-        try:
-            socket.create_connection(("127.0.0.1", port), timeout=0.1).close()
-            break
-        except OSError:
-            time.sleep(0.1)
-    yield f"http://127.0.0.1:{port}/"
-    t = time.monotonic()
-    proc.send_signal(2)  # Ctrl-C: a clean stop within a second
-    _, err = proc.communicate(timeout=5)
-    assert time.monotonic() - t < 1.5
-    assert proc.returncode == 130 and err.strip().endswith("interrupted"), err
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    ) as proc:
+        wait_for_port(port, proc)
+        yield f"http://127.0.0.1:{port}/"
+        s = stop(proc)  # Ctrl-C: a clean stop within a second
+    assert_prompt(s)
+    assert s.returncode == 130 and s.err.strip().endswith("interrupted"), s.err
 
 
 @pytest.fixture(scope="module")
@@ -71,6 +61,7 @@ def browser():
 
 def open_page(browser, url: str, state: dict | None = None):
     page = browser.new_page()
+    page.set_default_timeout(LONG)
     errors: list[str] = []
     page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
     page.on("pageerror", lambda e: errors.append(str(e)))
@@ -102,12 +93,14 @@ def test_the_page_loads_draws_and_keeps_its_frame_rate(browser, server) -> None:
     page, errors = open_page(browser, server)
     shot = "document.getElementById('body').toDataURL()"
     a = page.evaluate(shot)
-    page.wait_for_timeout(300)
-    assert page.evaluate(shot) != a  # the body moves: pixels change between frames
-    f0 = page.evaluate("window.gaitmodes.frames")
-    page.wait_for_timeout(2000)
-    fps = (page.evaluate("window.gaitmodes.frames") - f0) / 2.0
-    assert fps >= 10, fps
+    # The body moves: its pixels change from frame to frame.
+    page.wait_for_function(f"(a) => {shot} !== a", arg=a)
+    # The frame loop never waits on the engine: 30 frames come at a rate no
+    # loaded machine explains (a generous floor; the frame rate is for benches/).
+    f0, t0 = page.evaluate("[window.gaitmodes.frames, performance.now()]")
+    page.wait_for_function(f"window.gaitmodes.frames >= {f0 + 30}")
+    fps = 30 / ((page.evaluate("performance.now()") - t0) / 1000)
+    assert fps >= 2, fps
     assert errors == []
     page.close()
 
@@ -127,7 +120,7 @@ def test_each_label_is_the_replayed_runs(browser, server, preset: str, moves) ->
     for omega, gait in moves:
         move_omega(page, omega)
         n = windows(page)
-        page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 3}", timeout=30_000)
+        page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 3}")
         run = paused_run(page)
         label = page.inner_text("#gait-label")
         again = replay(run)
@@ -158,7 +151,7 @@ def test_the_ramp_draws_the_loop_that_hysteresis_finds(browser, server) -> None:
     }
     page, errors = open_page(browser, server, state)
     end = 2 * (hi - lo) / rate
-    page.wait_for_function(f"window.gaitmodes.time >= {end}", timeout=60_000)
+    page.wait_for_function(f"window.gaitmodes.time >= {end}", timeout=4 * LONG)
     page.click("#pause")
     got = page.evaluate("window.gaitmodes.windows")
     [sweep] = hysteresis("horse", rate=rate, seed=1, width=60.0, step=60.0)
@@ -194,13 +187,17 @@ def test_the_url_reopens_the_run_and_every_export_replays_it(browser, server, tm
     page, errors = open_page(browser, server, {"settings": {"speed": 600}})
     move_omega(page, 1.5)
     n = windows(page)
-    page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 2}", timeout=30_000)
+    page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 2}")
+    t = page.evaluate("window.gaitmodes.time")
     page.click("#kick")
-    page.wait_for_timeout(300)
+    page.wait_for_function(f"window.gaitmodes.time > {t + 5}")  # run on from it
     run = paused_run(page)
-    page.wait_for_timeout(1300)  # the URL is written at most once a second
+    # The URL is the paused run: written on the pause, whatever the URL held
+    # before (a link shared right after pausing is the run on screen).
+    page.wait_for_function(f"window.gaitmodes.urlStep === {run['step']}")
     url = page.url
-    assert json.loads(urllib.parse.unquote(url.split("#", 1)[1]))["run"]["segments"]
+    assert json.loads(urllib.parse.unquote(url.split("#", 1)[1]))["run"] == run
+    assert run["segments"][-1]["kick"] is not None
 
     # Every export, from the paused page.
     got = {}
@@ -236,7 +233,7 @@ def test_the_url_reopens_the_run_and_every_export_replays_it(browser, server, tm
     other, errors2 = open_page(browser, url)
     later = paused_run(other)
     assert later["segments"][: len(run["segments"])] == run["segments"]
-    assert later["step"] >= run["step"]
+    assert later["step"] >= run["step"]  # replayed to the URL's step, then on
     a, b = replay(run), replay(later, upto=run["step"])
     assert a.step == b.step and np.array_equal(a.state.carry, b.state.carry, equal_nan=True)
     assert errors == [] and errors2 == []
@@ -251,12 +248,55 @@ def test_a_damaged_url_is_refused_and_the_page_goes_on(browser, server) -> None:
     page.wait_for_function("document.getElementById('error').textContent.length > 0")
     assert "run.segments" in page.inner_text("#error")
     t0 = page.evaluate("window.gaitmodes.time")
-    page.wait_for_timeout(500)
-    assert page.evaluate("window.gaitmodes.time") > t0  # a fresh run streams on
+    page.wait_for_function(f"window.gaitmodes.time > {t0}")  # a fresh run streams on
     assert errors == []
     page.close()
     # And a hash that is not JSON at all is ignored.
     page = browser.new_page()
+    page.set_default_timeout(LONG)
     page.goto(server + "#%7Bnot-json")
     page.wait_for_function("window.gaitmodes.frames > 5")
+    page.close()
+
+
+def set_ensemble(page, n: int) -> None:
+    page.evaluate(
+        """(n) => { const e = document.getElementById('ensemble-n'); e.value = n;
+                    e.dispatchEvent(new Event('change')); }""",
+        n,
+    )
+
+
+@pytest.mark.parametrize(("n", "speed"), [(16, 1), (64, 20), (256, 1000)])
+def test_the_ensemble_view_runs_beside_the_run(browser, server, n: int, speed: int) -> None:
+    # Turning the ensemble on once froze the run: the crowd, started inside
+    # a label window, asked the engine for the whole window, and every frame
+    # came back as an error. Now time advances, ω follows the slider, the
+    # label follows ω, the histogram counts all n trajectories, and no error
+    # is shown.
+    page, errors = open_page(browser, server, {"settings": {"speed": speed}})
+    t0 = page.evaluate("window.gaitmodes.time")
+    page.wait_for_function(f"window.gaitmodes.time > {t0}")  # inside the first window
+    set_ensemble(page, n)
+    move_omega(page, 1.5)
+    page.wait_for_function("window.gaitmodes.omega === 1.5")  # the frames' ω: the slider's
+    t1 = page.evaluate("window.gaitmodes.time")
+    page.wait_for_function(f"window.gaitmodes.time > {t1 + min(speed, 20) * 0.5}")
+    if speed >= 20:  # a window is 60 time units: at speed 1, a minute a window
+        k = windows(page)
+        page.wait_for_function(f"window.gaitmodes.windows.length >= {k + 3}")
+        page.wait_for_function(
+            f"""window.gaitmodes.ensemble !== null &&
+                Object.values(window.gaitmodes.ensemble).reduce((a, b) => a + b, 0) === {n}"""
+        )
+        assert page.inner_text("#gait-label") == "trot"  # the horse's at ω = 1.5
+        hist = page.evaluate("window.gaitmodes.ensemble")
+        assert set(hist) <= set(page.evaluate("window.gaitmodes.hello.gaits")), hist
+    assert page.inner_text("#error") == ""
+    set_ensemble(page, 0)  # off: the frames after it carry no histogram
+    page.wait_for_function("window.gaitmodes.ensemble === null")
+    t2 = page.evaluate("window.gaitmodes.time")
+    page.wait_for_function(f"window.gaitmodes.time > {t2}")
+    assert page.evaluate("window.gaitmodes.ensemble") is None
+    assert errors == []
     page.close()

@@ -5,8 +5,12 @@ only with --partial, marked incomplete.
 Each test runs the installed command with stderr on a terminal (a pty, or
 where there is none a pipe with FORCE_COLOR set), as a user at a prompt, and
 sends SIGINT once the progress bar shows the work under way: start-up and
-speed differ a lot between machines, so it waits for the bar, never a fixed
-time. The runs are far longer than the test, so they are stopped mid-run.
+speed differ a lot between machines, so it waits for the bar (or for CPU
+time spent), never a fixed time. The runs are far longer than the test, so
+they are stopped mid-run. "Within a second" is measured as the CPU time the
+process spends after the signal (a second of work per core it computes on),
+with a generous wall-clock bound for a hang: a loaded machine stretches the
+wall time of a prompt stop, but not its CPU time (tests/procs.py).
 """
 
 from __future__ import annotations
@@ -23,16 +27,22 @@ from pathlib import Path
 import pytest
 
 import gaitmodes as gm
+from procs import assert_prompt, cpu_seconds, started, stop, wait_for_cpu
 
 EXE = Path(sys.executable).parent / "gaitmodes"
 pytestmark = pytest.mark.subprocess
+THREADS = float(os.cpu_count() or 1)
+"""CPU seconds a stop within a second may cost a command that computes on every core."""
 
 
-def interrupt(args, started=rb"\d+:\d\d:\d\d", *, extra_wait=0.0):
-    """Run ``gaitmodes ARGS``, Ctrl-C it once stderr matches ``started``.
+def interrupt(args, when=rb"\d+:\d\d:\d\d", *, cpu_after=0.0):
+    """Run ``gaitmodes ARGS``, Ctrl-C it once stderr matches ``when``.
 
-    Returns (exit code, stdout, stderr without terminal codes, seconds from
-    the signal to the exit)."""
+    ``cpu_after``: CPU seconds it must also have computed since the match
+    (work under way for a while, whatever the machine's load). Returns
+    (exit code, stdout, stderr without terminal codes, the stop: wall and
+    CPU time after the signal, as tests/procs.py measures them).
+    """
     import pty
     import select
 
@@ -44,41 +54,30 @@ def interrupt(args, started=rb"\d+:\d\d:\d\d", *, extra_wait=0.0):
         env = {**os.environ, "FORCE_COLOR": "1"}
     # A job started in the background (`make test &`) inherits SIGINT ignored,
     # and Python keeps it so: restore the default, as a terminal has it.
-    proc = subprocess.Popen(
-        [str(EXE), *map(str, args)],
+    with started(
+        [EXE, *args],
         stdout=subprocess.PIPE,
         stderr=slave,
         text=True,
         env=env,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    os.close(slave)
-    seen, deadline = b"", time.time() + 120
-    try:
-        while not re.search(started, seen):
-            assert time.time() < deadline, f"no progress shown: {seen[-300:]!r}"
-            assert proc.poll() is None, f"finished before the interrupt: {seen[-300:]!r}"
-            if select.select([master], [], [], 0.1)[0]:
-                seen += os.read(master, 65536)
-        time.sleep(extra_wait)
-        sent = time.time()
-        proc.send_signal(signal.SIGINT)
-        out, _ = proc.communicate(timeout=60)
-        took = time.time() - sent
-        while True:
-            try:
-                chunk = os.read(master, 65536)
-            except OSError:  # the child closed the terminal
-                break
-            if not chunk:
-                break
-            seen += chunk
-    finally:
-        os.close(master)
-        if proc.poll() is None:
-            proc.kill()
+    ) as proc:
+        os.close(slave)
+        seen, deadline = b"", time.monotonic() + 120
+        try:
+            while not re.search(when, seen):
+                assert time.monotonic() < deadline, f"no progress shown: {seen[-300:]!r}"
+                assert proc.poll() is None, f"finished before the interrupt: {seen[-300:]!r}"
+                if select.select([master], [], [], 0.1)[0]:
+                    seen += os.read(master, 65536)
+            if cpu_after:
+                wait_for_cpu(proc, cpu_seconds(proc.pid) + cpu_after)
+            stopped = stop(proc, drain=master)
+            seen += stopped.terminal
+        finally:
+            os.close(master)
     err = re.sub(r"\x1b\[[0-9;?]*[A-Za-z]", "", seen.decode(errors="replace"))
-    return proc.returncode, out, err, took
+    return proc.returncode, stopped.out, err, stopped
 
 
 def sweep_spec(tmp_path, *, num, seeds, t_end):
@@ -115,33 +114,24 @@ def test_a_long_simulation_stops_within_a_second():
     code, out, err, took = interrupt(["simulate", "--t-end", "1e7", "--json", "--progress"])
     assert code == 130 and out == ""
     assert last_line(err) == "interrupted"
-    assert took < 1.0
+    assert_prompt(took)  # one thread
 
 
 def test_an_ensemble_without_a_bar_stops_within_a_second():
     # The whole ensemble is one engine call (no chunks) and no bar is drawn:
     # wait for it to be computing (its CPU time), then stop it.
-    proc = subprocess.Popen(
-        [str(EXE), "ensemble", "--n", "4096", "--t-end", "1e5", "--json", "--no-progress"],
+    with started(
+        [EXE, "ensemble", "--n", "4096", "--t-end", "1e5", "--json", "--no-progress"],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
-    )
-    stat = Path(f"/proc/{proc.pid}/stat")
-    deadline = time.time() + 60
-    while True:  # user + system CPU time beyond start-up's
-        fields = stat.read_text().rsplit(")", 1)[1].split()
-        if (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK") > 3.0:
-            break
-        assert time.time() < deadline and proc.poll() is None
-        time.sleep(0.1)
-    sent = time.time()
-    proc.send_signal(signal.SIGINT)
-    out, err = proc.communicate(timeout=30)
-    assert time.time() - sent < 1.0
-    assert proc.returncode == 130 and out == ""
-    assert err == "interrupted after 0 of 4096 trajectories\n"
+    ) as proc:
+        wait_for_cpu(proc, 3.0)  # beyond start-up's
+        s = stop(proc)
+    assert_prompt(s, cpu=THREADS)
+    assert s.returncode == 130 and s.out == ""
+    assert s.err == "interrupted after 0 of 4096 trajectories\n"
 
 
 def test_interrupted_ensemble_exits_130_and_prints_nothing():
@@ -151,7 +141,7 @@ def test_interrupted_ensemble_exits_130_and_prints_nothing():
     assert code == 130
     assert out == ""
     assert "interrupted after" in err and "of 65536 trajectories" in err
-    assert took < 1.0
+    assert_prompt(took, cpu=THREADS)
 
 
 def test_interrupted_ensemble_with_partial_prints_what_finished():
@@ -177,7 +167,7 @@ def test_hysteresis_shows_progress_and_stops():
     assert "trajectories" in err  # the bar, on a terminal
     assert code == 130 and out == "", err
     assert last_line(err) == "interrupted"
-    assert took < 1.0
+    assert_prompt(took, cpu=THREADS)
 
 
 def test_an_interrupted_sweep_says_how_to_resume_and_resumes(tmp_path):
@@ -187,7 +177,7 @@ def test_an_interrupted_sweep_says_how_to_resume_and_resumes(tmp_path):
         ["sweep", spec, "--out", out_dir, "--progress"], rb"[1-9][0-9]*/1024"
     )
     assert code == 130 and out == ""
-    assert took < 1.0
+    assert_prompt(took, cpu=THREADS)
     assert last_line(err) == (
         f"interrupted: the finished chunks are stored in {out_dir}; "
         f"'gaitmodes sweep {spec} --out {out_dir} --resume' finishes the sweep"
@@ -204,10 +194,12 @@ def test_an_interrupted_dask_sweep_closes_its_cluster_within_5_s(tmp_path):
     code, out, err, took = interrupt(
         ["sweep", spec, "--out", out_dir, "--workers", "2", "--progress"],
         rb"runs",
-        extra_wait=3.0,
+        cpu_after=1.0,
     )
     assert code == 130 and out == ""
-    assert took < 5.0
+    # Closing the cluster waits on its worker processes, which the CPU time
+    # of this one does not count: opt-in (-m slow), so timed on the wall.
+    assert took.wall < 5.0
     assert last_line(err).startswith("interrupted: the finished chunks are stored in")
     assert "Task was destroyed" not in err and "CancelledError" not in err
     assert "Traceback" not in err

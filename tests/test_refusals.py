@@ -97,12 +97,12 @@ CASES = [
     (["simulate", "--set", "n=" + "[" * 5_000], 2, "error: --set n = '[[[[[[[[["),
     (["simulate", "--set", "x" * 100_000 + "=1"], 2, "(100002 characters): allowed one of g,"),
     (["simulate", "--window", "50", "--t-end", "10"], 2, "error: --window = 50.0: allowed 0 <"),
-    (["simulate", "--plot", "/nonexistent/f.png"], 2, "allowed a file in an existing folder"),
+    (["simulate", "--plot", "NODIR/f.png"], 2, "allowed a file in an existing folder"),
     (["simulate", "--plot", "f.txt"], 2, "error: --plot = 'f.txt': allowed a file ending in .png"),
-    (["hysteresis", "--plot", "/nonexistent/f.png"], 2, "allowed a file in an existing folder"),
+    (["hysteresis", "--plot", "NODIR/f.png"], 2, "allowed a file in an existing folder"),
     (["sweep", "--workers", "-2", "SPEC"], 2, "error: --workers = -2: allowed an integer 1 <="),
     (["sweep", "--threads", "-1", "SPEC"], 2, "error: --threads = -1: allowed an integer 0 <="),
-    (["sweep", "--plot", "/nonexistent/m.png", "SPEC"], 2, "allowed a file in an existing folder"),
+    (["sweep", "--plot", "NODIR/m.png", "SPEC"], 2, "allowed a file in an existing folder"),
     (["sweep", "--hildebrand", "h.doc", "SPEC"], 2, "allowed a file ending in .png, .svg, .pdf"),
     (["sweep", "BINARY"], 2, "allowed a TOML text file (this one is not UTF-8 text)"),
     (["sweep", "MISSING"], 2, "allowed a sweep spec file (no such file)"),
@@ -119,7 +119,8 @@ def test_cli_refusals(tmp_path, monkeypatch, args, code, fragment):
     monkeypatch.chdir(tmp_path)
     (tmp_path / "bin.toml").write_bytes(bytes(range(256)))
     subs = {"SPEC": spec_file(tmp_path), "BINARY": tmp_path / "bin.toml", "MISSING": "nope.toml"}
-    args = [str(subs.get(a, a)) for a in args]
+    missing = tmp_path / "no-such-folder"  # a folder of this test's own, never made
+    args = [str(subs.get(a, a)).replace("NODIR", str(missing)) for a in args]
     if args[0] in ("simulate", "ensemble") and "--t-end" not in args:
         args += ["--t-end", "30", "--window", "10"]
     if args[0] == "sweep":
@@ -133,7 +134,7 @@ def test_cli_refusals(tmp_path, monkeypatch, args, code, fragment):
     assert not any(word in r.stderr for word in INTERNAL), r.stderr
     assert len(r.stderr.splitlines()[-1]) < 400
     assert not (tmp_path / "out").exists()
-    assert not list(tmp_path.glob("f.*"))
+    assert not list(tmp_path.glob("f.*")) and not missing.exists()
 
 
 def test_huge_initial_phases_run_at_once_and_where_they_should():

@@ -25,6 +25,7 @@ from click.testing import CliRunner
 import gaitmodes as gm
 from gaitmodes.cli import main
 from gaitmodes.sweeps import FIELDS, PROGRESS, STORE, verify
+from procs import started
 
 EXE = Path(sys.executable).parent / "gaitmodes"
 SPEC = """
@@ -59,22 +60,44 @@ def reference(tmp_path_factory):
     return spec, gm.open_sweep(d / "out").load(), time.perf_counter() - t0
 
 
+def _reached(out: Path, when: str) -> bool:
+    """Whether a sweep into ``out`` has reached the stage ``when`` names."""
+    if when == "set-up":
+        return (out / f".{STORE}.partial").exists() or (out / STORE).exists()
+    prog = out / PROGRESS
+    try:
+        return len(json.loads(prog.read_text())["done"]) >= int(when.split()[1])
+    except (OSError, ValueError, KeyError):
+        return False
+
+
 @pytest.mark.subprocess
 def test_a_sweep_killed_at_any_moment_resumes_bit_identically(tmp_path, reference):
+    # 20 moments drawn as fractions of the reference run's time, and three
+    # kills on conditions that reach each stage on any machine, loaded or
+    # not: at once (nothing written yet), once the store is being set up, and
+    # once 3 chunks are recorded.
     spec, expect, took = reference
     assert len(gm.load_spec(SPEC).chunks()) == 12
-    moments = random.Random(20261216).sample(range(1000), 20)
+    moments: list[float | str] = random.Random(20261216).sample(range(1000), 20)
+    moments += ["at once", "set-up", "chunks 3"]
     stages = set()
     for k, m in enumerate(moments):
         out = tmp_path / f"k{k}"
-        proc = subprocess.Popen(
+        with started(
             [EXE, "sweep", spec, "--out", out, "--no-progress"],
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
-        )
-        time.sleep(took * m / 1000)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
+        ) as proc:
+            if isinstance(m, int):
+                time.sleep(took * m / 1000)
+            elif m != "at once":
+                deadline = time.monotonic() + 120
+                while not _reached(out, m) and proc.poll() is None:
+                    assert time.monotonic() < deadline, m
+                    time.sleep(0.002)
+            proc.send_signal(signal.SIGKILL)
+            proc.wait()
         # Where the kill left it: nothing yet, a store being built, a store
         # without progress, or some chunks recorded.
         if (out / STORE).exists():

@@ -123,12 +123,18 @@ def test_workers_start_a_local_cluster_of_that_many_single_threaded_workers(tmp_
     class InProcess(distributed.LocalCluster):
         def __init__(self, **kw):
             made.append(kw)
-            super().__init__(**{**kw, "processes": False}, dashboard_address=None)
+            super().__init__(**{**kw, "processes": False})
 
     monkeypatch.setattr(distributed, "LocalCluster", InProcess)
     ds = sweep(TINY, tmp_path / "dask", workers=2)
     assert made == [
-        {"n_workers": 2, "threads_per_worker": 1, "processes": True, "silence_logs": logging.ERROR}
+        {
+            "n_workers": 2,
+            "threads_per_worker": 1,
+            "processes": True,
+            "silence_logs": logging.ERROR,
+            "dashboard_address": None,  # no port 8787 on every interface
+        }
     ]
     assert_same(ds, sweep(TINY, tmp_path / "local"))
 

@@ -122,12 +122,14 @@ def run_spec(
     schedules: Sequence[Schedule],
     state: RunState | None = None,
     step0: int | None = None,
+    t0: float | None = None,
 ) -> RunSpec:
     """Check run settings against the parameters and build a :class:`RunSpec`.
 
     With ``state`` the run goes on from the step it ended at, on its clock
     (a new ``dt`` starts a new clock there); with ``step0`` alone a new run
-    starts at that step (its noise and time are those of that step).
+    starts at that step (its noise and time are those of that step), and
+    ``t0`` sets the time of that step (default ``step0 * dt``).
     """
     if not isinstance(method, str) or method not in METHODS:
         raise refuse("method", method, ", ".join(map(repr, METHODS)))
@@ -137,6 +139,8 @@ def run_spec(
     if state is not None:
         if step0 is not None and step0 != state.step:
             raise refuse("step0", step0, f"the state's step {state.step} (or leave step0 out)")
+        if t0 is not None:
+            raise refuse("t0", t0, "left out: a continued run keeps the state's clock")
         step0 = state.step
         origin = state.origin if dt == state.dt else (state.step, state.time)
         if seed is None:
@@ -145,6 +149,9 @@ def run_spec(
         step0 = 0
     else:
         step0 = count("step0", step0, low=0, high=2**53, high_text="2**53")
+    if t0 is not None and state is None:
+        t0 = real("t0", t0, low=0.0, high=1e15)
+        origin = (step0, t0)
     t0 = origin[1] + float(step0 - origin[0]) * dt
     n_steps = origin[0] + round((t_end - origin[1]) / dt)
     if n_steps <= step0:
@@ -419,6 +426,7 @@ def ensemble(
     keep: str = "all",
     state: RunState | None = None,
     step0: int | None = None,
+    t0: float | None = None,
     **overrides: Any,
 ) -> Any:
     """Integrate ``n`` trajectories in parallel and analyse each one's gait.
@@ -478,6 +486,9 @@ def ensemble(
         The step a run from ``init`` starts at (default 0): its time is
         ``step0 * dt`` and its noise that of those steps. With ``state`` it
         must be the state's step.
+    t0 : float, optional
+        The time of ``step0`` for a run from ``init`` (default ``step0 * dt``):
+        a run that starts where another, on another clock, stands.
     **overrides
         Model parameters to override (``gamma_P=1.9``); the coupling matrix as
         ``coupling=`` (``n`` is the trajectory count here).
@@ -525,6 +536,7 @@ def ensemble(
         schedules=schedules,
         state=state,
         step0=step0,
+        t0=t0,
     )
     if keep not in ("all", "summary"):
         raise refuse("keep", keep, "'all' or 'summary'")
@@ -712,6 +724,7 @@ def simulate(
     progress: bool = False,
     state: RunState | None = None,
     step0: int | None = None,
+    t0: float | None = None,
     **overrides: Any,
 ) -> Simulation:
     """Integrate one trajectory, record its states and analyse its gait.
@@ -724,7 +737,8 @@ def simulate(
 
     ``state=sim.state`` continues a run: it goes on from the step ``sim``
     ended at to ``t_end`` and gives the bits of one longer run (see
-    :func:`ensemble`). ``step0`` starts a new run at that step.
+    :func:`ensemble`). ``step0`` starts a new run at that step (at time
+    ``t0``, by default ``step0 * dt``).
 
     Examples
     --------
@@ -768,5 +782,6 @@ def simulate(
         progress=bool(progress),
         state=state,
         step0=step0,
+        t0=t0,
     )
     return ens[0]

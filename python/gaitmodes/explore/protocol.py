@@ -110,6 +110,8 @@ class Export(_Msg):
     """Send the run (its segment list) back."""
 
     type: Literal["export"]
+    id: int | None = Field(None, ge=0, lt=2**53)
+    """Echoed in the reply, so that each reply finds the request it answers."""
 
 
 Message = Annotated[

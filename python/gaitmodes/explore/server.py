@@ -86,8 +86,19 @@ class Connection:
             raise ValueError(f"ensemble.n = {msg.n}: allowed <= {self.limits.n}")
         if kind == "advance":
             frame = s.advance(msg.span)
+            crowd_error = None
             if self.crowd is not None:
-                self.crowd.advance(s, msg.span)
+                try:
+                    self.crowd.advance(s)
+                except (ConfigError, IntegrationError, ValueError, MemoryError) as exc:
+                    # The run shown goes on; the ensemble view stops and says so.
+                    _log(f"the ensemble view stopped: {type(exc).__name__}: {exc}")
+                    crowd_error = (
+                        f"the ensemble view (N = {self.crowd.n}) stopped: it could not follow "
+                        "the run (a bug: please report it with the exported run); "
+                        "set N again to restart it"
+                    )
+                    self.crowd = None
             seg = s.current
             omega = seg.schedule()
             return _jsonable(
@@ -103,6 +114,8 @@ class Connection:
                     "liftoffs": frame.liftoffs,
                     "gait": frame.gait,
                     "ensemble": None if self.crowd is None else self.crowd.histogram,
+                    "ensemble_window": None if self.crowd is None else self.crowd.histogram_window,
+                    "error": crowd_error,
                     "segments": len(s.session.segments),
                 }
             )
@@ -138,18 +151,22 @@ class Connection:
             s.change(reset=msg.seed, init=msg.init)
             return {"type": "ok", "segments": len(s.session.segments)}
         if kind == "ensemble":
-            sess = s.session
-            self.crowd = Crowd(msg.n, seed=sess.drawn + 1, window=sess.window) if msg.n else None
-            if self.crowd is not None:
-                self.crowd.step = round(s.time / s.current.dt)
+            self.crowd = Crowd.beside(s, msg.n) if msg.n else None
             return {"type": "ok"}
         if kind == "load":
             self.session = Player(load(msg.run))
             self.crowd = None
             return {"type": "ok", "segments": len(msg.run["segments"]), "step": self.session.shown}
         if kind == "export":
-            return {"type": "run", "run": _jsonable(s.to_dict())}
+            return {"type": "run", "id": msg.id, "run": _jsonable(s.to_dict())}
         raise AssertionError(kind)  # pragma: no cover - the schema knows every type
+
+
+def _log(line: str) -> None:
+    """One line on the server's stderr (where its user started it)."""
+    import sys
+
+    print(f"gaitmodes explore: {line}", file=sys.stderr, flush=True)
 
 
 def _hex(rgb: tuple[float, float, float]) -> str:

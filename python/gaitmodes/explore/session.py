@@ -177,6 +177,7 @@ class Session:
         )
         if controls:
             raise TypeError(f"unknown controls: {', '.join(controls)}")
+        _check(new)
         last = self.segments[-1]
         if last.step == self.step and last.kick is None and last.reset is None:
             self.segments[-1] = new  # nothing ran in it and it did nothing: replaced
@@ -247,6 +248,11 @@ class Session:
             kw["init"] = "random" if self.init is None else self.init
             if start:
                 kw["step0"] = start
+                # After a change of dt the run's clock is not step * dt: a
+                # reset starts on the run's own clock.
+                t0 = self.time_of(start)
+                if abs(t0 - start * seg.dt) > 1e-9 * max(1.0, t0):
+                    kw["t0"] = t0
         else:
             kw["state"] = self.state
         sim = simulate(seg.model(), seg.schedule(), **kw)
@@ -274,6 +280,28 @@ class Session:
             "step": self.step,
             "segments": [s.to_dict() for s in self.segments],
         }
+
+
+def _check(seg: Segment) -> None:
+    """Refuse a segment the engine would refuse, before it replaces anything.
+
+    A dt past a method's stability limit, noise with RK4, or ω too fast for dt.
+    """
+    from ..schedule import as_schedule
+    from ..simulate import run_spec
+
+    run_spec(
+        method=seg.method,
+        dt=seg.dt,
+        t_end=seg.dt,
+        window=None,
+        record="none",
+        record_every=1,
+        capacity=None,
+        seed=0,
+        params=[seg.model()],
+        schedules=[as_schedule(seg.schedule())],
+    )
 
 
 def _time_of(segments: list[Segment], step: int) -> float:
@@ -321,58 +349,99 @@ def replay(run: dict[str, Any], upto: int | None = None) -> Session:
 
 @dataclass
 class Crowd:
-    """``n`` trajectories from random starts, driven by a session's controls: its gait histogram."""
+    """``n`` trajectories from random starts, driven by a session's controls: its gait histogram.
+
+    The crowd keeps the session's steps, clock and windows: it starts at
+    the step shown (``start``) on the session's clock, runs with the open
+    segment's controls up to the step shown, and its histogram is of the
+    same windows the session's label is (counted from the open segment's
+    first step; a crowd started inside one analyses the rest of it).
+    """
 
     n: int
+    start: int = 0
+    """The session's step the crowd starts at."""
+    start_time: float = 0.0
+    """The session's time at ``start``."""
     seed: int = 1
     window: float = WINDOW
     state: RunState | None = None
-    step: int = 0
+    step: int = -1
+    """The session's step the crowd has reached (``start`` until it runs)."""
     histogram: dict[str, int] = field(default_factory=dict)
     """The labels of the last window completed, counted."""
-    _segment_step: int = 0
+    histogram_window: tuple[float, float] | None = None
+    """The time span ``(t0, t1)`` that :attr:`histogram` analysed (None before the first)."""
 
-    def advance(self, session: Session | Player, span: float) -> None:
-        """Run on by ``span`` with the session's open segment's controls."""
+    def __post_init__(self) -> None:
+        if self.step < 0:
+            self.step = self.start
+
+    @classmethod
+    def beside(cls, session: Session | Player, n: int) -> Crowd:
+        """A crowd of ``n`` started at the step ``session`` shows, with a seed of its own."""
+        inner = session.session if isinstance(session, Player) else session
+        step = session.shown if isinstance(session, Player) else session.step
+        return cls(
+            n,
+            start=step,
+            start_time=inner.time_of(step),
+            seed=inner.drawn + 1,
+            window=inner.window,
+        )
+
+    def advance(self, session: Session | Player, span: float | None = None) -> None:
+        """Run on to the step ``session`` shows, with its open segment's controls.
+
+        ``span`` is ignored (kept for the callers of an earlier version): the
+        crowd always catches up with the step shown.
+        """
         from collections import Counter
 
         from ..simulate import ensemble
 
+        inner = session.session if isinstance(session, Player) else session
+        target = session.shown if isinstance(session, Player) else session.step
         seg = session.current
-        if self.state is not None and self.state.dt != seg.dt:
-            # A new dt: a new clock from the session's time, windows from here.
-            self.state, self.step = None, round(session.time / seg.dt)
-        n = max(1, round(span / seg.dt))
-        target = self.step + n
+        wn = max(1, round(self.window / seg.dt))
         while self.step < target:
-            wn = max(1, round(self.window / seg.dt))
-            block = self.step // wn * wn
+            # The session's windows: counted from the open segment's first step.
+            block = seg.step + (self.step - seg.step) // wn * wn
             stop = min(target, block + wn)
-            t_end = self._time(stop, seg.dt)
+            # A crowd started inside a window analyses the rest of it.
+            w_start = max(block, self.start)
             kw: dict[str, Any] = {
                 "n": self.n,
-                "t_end": t_end,
+                "t_end": self._time(inner, stop, seg.dt),
                 "dt": seg.dt,
                 "method": seg.method,
                 "seed": self.seed,
-                "window": (stop - block) * seg.dt,
+                "window": (stop - w_start) * seg.dt,
                 "keep": "all",
             }
             if self.state is None:
                 kw["init"] = "random"
-                if self.step:
-                    kw["step0"] = self.step
+                kw["step0"] = self.start
+                kw["t0"] = self.start_time
             else:
                 kw["state"] = self.state
             ens = ensemble(seg.model(), seg.schedule(), **kw)
             self.state, self.step = ens.state, stop
             if stop == block + wn:
                 self.histogram = dict(Counter(str(x) for x in ens.labels))
+                self.histogram_window = (
+                    self._time(inner, w_start, seg.dt),
+                    self._time(inner, stop, seg.dt),
+                )
 
-    def _time(self, step: int, dt: float) -> float:
+    def _time(self, session: Session, step: int, dt: float) -> float:
+        """The time of ``step`` on the crowd's clock (the session's, to rounding)."""
         if self.state is None:
-            return step * dt
-        return self.state.origin[1] + (step - self.state.origin[0]) * dt
+            return self.start_time + (step - self.start) * dt
+        st = self.state
+        if st.dt != dt:  # the engine starts a new clock at the state's step
+            return st.time + (step - st.step) * dt
+        return st.origin[1] + (step - st.origin[0]) * dt
 
 
 def load(run: Any) -> Session:

@@ -256,6 +256,9 @@ class _runner:
                 threads_per_worker=1,
                 processes=True,
                 silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
+                # No dashboard: without bokeh it would only hold port 8787 on
+                # every interface (two sweeps at once would fight over it).
+                dashboard_address=None,
             )
             self.client = Client(self.cluster)
         return self._dask

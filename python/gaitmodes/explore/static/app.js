@@ -21,7 +21,9 @@ const view = {
   ensemble: null,
   frames: 0,
   params: null,
-  pending: [],
+  pending: new Map(), // export id -> what to do with the run
+  nextExport: 0,
+  urlStep: null, // the step of the run the URL holds
 };
 window.gaitmodes = view; // for tests and users' scripts
 
@@ -63,10 +65,15 @@ function receive(m) {
     requestAnimationFrame(tick);
     return;
   }
-  if (m.type === "frame") { view.waiting = false; takeFrame(m); return; }
+  if (m.type === "frame") {
+    view.waiting = false; takeFrame(m);
+    if (m.error) setError(m.error);
+    return;
+  }
   if (m.type === "error") { view.waiting = false; setError(m.error); return; }
   if (m.type === "run") {
-    const cb = view.pending.shift();
+    const cb = view.pending.get(m.id);
+    view.pending.delete(m.id);
     if (cb) cb(m.run);
     return;
   }
@@ -92,6 +99,7 @@ function takeFrame(m) {
   }
   view.gait = m.gait;
   view.ensemble = m.ensemble;
+  view.ensembleWindow = m.ensemble_window;
   readout();
 }
 
@@ -179,18 +187,33 @@ function sendControls() {
   view.params = { n: s.coupling };
 }
 
-function exportRun(cb) { view.pending.push(cb); send({ type: "export" }); }
+function exportRun(cb) {
+  const id = view.nextExport++;
+  view.pending.set(id, cb);
+  send({ type: "export", id });
+}
 
-function writeUrl() {
-  // At most one export a second for the URL (each is a message).
+function writeUrl(now = false) {
+  // The URL is the run on screen: written at once on a pause (so a link
+  // shared right after pausing is the paused run), and otherwise at most once
+  // a second (each is an export message). The replies come in the order the
+  // exports were sent, so the last one written is of the last one asked for.
+  if (now) {
+    clearTimeout(view.urlTimer); view.urlTimer = null;
+    urlNow();
+    return;
+  }
   if (view.urlTimer) return;
-  view.urlTimer = setTimeout(() => {
-    view.urlTimer = null;
-    exportRun((run) => {
-      const state = { settings: settings(), run };  // the run replaces any start
-      history.replaceState(null, "", "#" + encodeURIComponent(JSON.stringify(state)));
-    });
-  }, 1000);
+  view.urlTimer = setTimeout(() => { view.urlTimer = null; urlNow(); }, 1000);
+}
+
+function urlNow() {
+  view.urlAsked = performance.now();
+  exportRun((run) => {
+    const state = { settings: settings(), run };  // the run replaces any start
+    history.replaceState(null, "", "#" + encodeURIComponent(JSON.stringify(state)));
+    view.urlStep = run.step;
+  });
 }
 
 function readUrl() {
@@ -221,6 +244,7 @@ function wire() {
   for (const id of ["sigma", "method", "dt"]) $(id).addEventListener("change", () => { sendControls(); writeUrl(); });
   $("pause").addEventListener("click", () => {
     view.paused = !view.paused; $("pause").textContent = view.paused ? "play" : "pause";
+    if (view.paused) writeUrl(true);
   });
   $("kick").addEventListener("click", () => { send({ type: "kick", size: 1.0 }); writeUrl(); });
   $("reset").addEventListener("click", () => {
@@ -321,6 +345,8 @@ function tick(now) {
     const span = Math.min(view.hello.limits.span, Math.max(dt, Number($("speed").value) * wall));
     view.waiting = true;
     send({ type: "advance", span });
+    // While it runs, the URL follows within a second or so.
+    if (!view.urlTimer && (!view.urlAsked || now - view.urlAsked > 1000)) writeUrl();
   }
   view.lastWall = now;
   draw();
@@ -468,7 +494,8 @@ function drawHysteresis() {
 function drawEnsemble() {
   const [c, g] = ctx("ensemble");
   g.font = "11px sans-serif"; g.fillStyle = "#000";
-  g.fillText("ensemble", 6, 14);
+  const w = view.ensembleWindow;
+  g.fillText(w ? `ensemble, window t = ${fmt(w[0], 0)}–${fmt(w[1], 0)}` : "ensemble", 6, 14);
   if (!view.ensemble || !view.hello) return;
   const entries = Object.entries(view.ensemble).sort((a, b) => b[1] - a[1]);
   const total = entries.reduce((s, e) => s + e[1], 0) || 1;
