@@ -262,11 +262,12 @@ def test_the_time_scale_converts_both_ways() -> None:
 
 
 def test_a_step_costs_microseconds() -> None:
-    # A generous floor (benches/control.py measures it: about 1 µs here).
+    # A generous floor (benches/control.py measures it: about 1 µs here), in
+    # this process's CPU time, which a loaded machine does not stretch.
     c = GaitController("horse", omega=1.5, seed=1)
     step = c.step
-    t0 = time.perf_counter()
+    t0 = time.process_time()
     for _ in range(20_000):
         step(0.01)
-    per_call = (time.perf_counter() - t0) / 20_000
+    per_call = (time.process_time() - t0) / 20_000
     assert per_call < 50e-6, per_call

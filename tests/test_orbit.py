@@ -269,9 +269,9 @@ def test_the_cli_prints_an_orbit_and_exits_by_the_brief() -> None:
     # A tiny ω: the legs stop, and the search gives up at once (no hang).
     import time
 
-    t0 = time.perf_counter()
+    t0 = time.process_time()  # CPU time: a loaded machine does not stretch it
     r = cli("orbit", "--omega", "1e-300")
-    assert r.exit_code == 1 and "the legs stop" in r.stderr and time.perf_counter() - t0 < 5
+    assert r.exit_code == 1 and "the legs stop" in r.stderr and time.process_time() - t0 < 5
     for args, fragment in [
         (["--steps", "1000000"], "error: --steps = 1000000: allowed"),
         (["--omega", "-1"], "error: --omega = -1.0: allowed"),

@@ -118,12 +118,13 @@ def test_workers_start_a_local_cluster_of_that_many_single_threaded_workers(tmp_
     # worker processes) so that the chunks run the code under test.
     import distributed
 
-    made = []
+    made, served = [], []
 
     class InProcess(distributed.LocalCluster):
         def __init__(self, **kw):
             made.append(kw)
             super().__init__(**{**kw, "processes": False})
+            served.append(self.scheduler.http_server.port)
 
     monkeypatch.setattr(distributed, "LocalCluster", InProcess)
     ds = sweep(TINY, tmp_path / "dask", workers=2)
@@ -133,9 +134,11 @@ def test_workers_start_a_local_cluster_of_that_many_single_threaded_workers(tmp_
             "threads_per_worker": 1,
             "processes": True,
             "silence_logs": logging.ERROR,
-            "dashboard_address": None,  # no port 8787 on every interface
+            "dashboard_address": "127.0.0.1:0",  # not 8787 on every interface
         }
     ]
+    # A port of its own: two suites (or sweeps) at once never clash on 8787.
+    assert served and served[0] not in (0, 8787)
     assert_same(ds, sweep(TINY, tmp_path / "local"))
 
 
@@ -143,7 +146,7 @@ def test_a_scheduler_address_runs_the_chunks_there(tmp_path):
     from distributed import LocalCluster
 
     with LocalCluster(
-        n_workers=1, threads_per_worker=1, processes=False, dashboard_address=None
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0"
     ) as cluster:
         ds = sweep(TINY, tmp_path / "dask", scheduler=cluster.scheduler_address)
         # Each chunk is one task named by its runs, run once (pure=False).

@@ -34,6 +34,8 @@ Record = Callable[[int, int, dict[str, np.ndarray]], None]
 """Stores one finished chunk ``(a, b, results)``."""
 
 
+DASHBOARD = "127.0.0.1:0"
+"""Where a local cluster's scheduler serves HTTP: loopback, a port of its own."""
 SCHEDULER_TIMEOUT = 5
 """Seconds to wait for a dask scheduler to answer."""
 
@@ -256,9 +258,10 @@ class _runner:
                 threads_per_worker=1,
                 processes=True,
                 silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
-                # No dashboard: without bokeh it would only hold port 8787 on
-                # every interface (two sweeps at once would fight over it).
-                dashboard_address=None,
+                # The scheduler's HTTP server (a dashboard with bokeh, /health
+                # without) on a free loopback port: by default it takes 8787
+                # on every interface, and two sweeps at once fight over it.
+                dashboard_address=DASHBOARD,
             )
             self.client = Client(self.cluster)
         return self._dask
