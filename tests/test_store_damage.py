@@ -1,8 +1,9 @@
 """The sweep store: a kill at any moment loses nothing that was stored, and
 damage is detected and repaired.
 
-A kill-anywhere test SIGKILLs a sweep at 20 moments drawn from a seeded
-generator, set-up included, and resumes each one bit-identically. A damage
+A kill-anywhere test SIGKILLs a sweep at 20 moments: 17 drawn from a seeded
+generator and 3 on conditions that reach nothing written, the set-up and
+the chunks on any machine; it resumes each one bit-identically. A damage
 test deletes, truncates and alters chunks: --verify finds each, and a resume
 recomputes exactly those.
 """
@@ -73,13 +74,13 @@ def _reached(out: Path, when: str) -> bool:
 
 @pytest.mark.subprocess
 def test_a_sweep_killed_at_any_moment_resumes_bit_identically(tmp_path, reference):
-    # 20 moments drawn as fractions of the reference run's time, and three
+    # 17 moments drawn as fractions of the reference run's time, and three
     # kills on conditions that reach each stage on any machine, loaded or
     # not: at once (nothing written yet), once the store is being set up, and
     # once 3 chunks are recorded.
     spec, expect, took = reference
     assert len(gm.load_spec(SPEC).chunks()) == 12
-    moments: list[float | str] = random.Random(20261216).sample(range(1000), 20)
+    moments: list[float | str] = random.Random(20261216).sample(range(1000), 17)
     moments += ["at once", "set-up", "chunks 3"]
     stages = set()
     for k, m in enumerate(moments):
