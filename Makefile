@@ -20,7 +20,12 @@ $(STAMP): $(BIN)/python $(SOURCES)
 	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev,explore,robot
 	touch $(STAMP)
 
-test: install browser egl lint test-rust test-python
+# The checks run side by side once the package is built (lint and the Rust
+# tests are mostly compile and single-core type checking; pytest fills the
+# cores between): each target's output is printed whole when it ends.
+test: install browser egl
+	@echo "lint, cargo test and pytest side by side: each one's output when it ends"
+	@$(MAKE) --no-print-directory -j3 --output-sync=target lint test-rust test-python
 
 # Debian's Chromium for the explorer's browser tests (Playwright drives it;
 # nothing downloads a browser of its own). Where it cannot be installed, those
@@ -42,8 +47,12 @@ egl:
 test-rust:
 	cargo test -p gaitmodes-core --quiet
 
+# On every core (pytest-xdist), a test file to a worker so that a file's
+# module fixtures are built once; `make test-python PYTEST_WORKERS=0` runs
+# in one process.
+PYTEST_WORKERS ?= auto
 test-python: install
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 lint: install
 	$(BIN)/ruff format --check python tests benches tools

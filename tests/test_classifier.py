@@ -15,7 +15,14 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import gaitmodes as gm
-from gaitmodes.gait import analyse_events, classify, gait_along, limb_phase, summarise
+from gaitmodes.gait import (
+    analyse_events,
+    classify,
+    classify_batch,
+    gait_along,
+    limb_phase,
+    summarise,
+)
 
 GAITS_WITH_LAGS = {
     "walk",
@@ -46,16 +53,23 @@ def mirrored(label):
     return gait, {"lateral": "diagonal", "diagonal": "lateral", None: None}[seq]
 
 
+MOVES = np.array(
+    [np.eye(4)[k] * d for k in range(4) for d in (-1.0, 1.0)]
+    + [signs for signs in itertools.product((-1.0, 1.0), repeat=4)]
+)
+"""Each lag alone either way, and all four together in every combination of directions."""
+
+
 def decisive(lags, tol):
-    """Whether the label stays put when the lags move by 1e-9 (off a tie): each
-    one alone, and all four together in every combination of directions."""
-    label = classify(lags, tol=tol)
-    moves = [np.eye(4)[k] * d for k in range(4) for d in (-1.0, 1.0)]
-    moves += [np.array(signs) for signs in itertools.product((-1.0, 1.0), repeat=4)]
-    return all(
-        classify([(x + 1e-9 * d) % 1.0 for x, d in zip(lags, m, strict=True)], tol=tol) == label
-        for m in moves
-    )
+    """Whether the label stays put when the lags move by 1e-9 (off a tie), by
+    every move of :data:`MOVES`.
+
+    The moved rows go to the classifier in one batch (``classify`` is one row
+    of ``classify_batch``): a filter of cases, not the property under test.
+    """
+    rows = np.mod(np.asarray(lags, dtype=float) + 1e-9 * MOVES, 1.0)
+    codes, seqs = classify_batch(np.vstack([np.asarray(lags, dtype=float), rows]), tol=tol)
+    return bool((codes == codes[0]).all() and (seqs == seqs[0]).all())
 
 
 def near(t):

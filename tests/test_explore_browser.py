@@ -115,12 +115,18 @@ def test_the_page_loads_draws_and_keeps_its_frame_rate(browser, server) -> None:
 def test_each_label_is_the_replayed_runs(browser, server, preset: str, moves) -> None:
     # After each move of #omega, the label the page shows is the one a plain
     # replay of its exported run gives in Python (the page draws nothing
-    # from thresholds on ω), and it is the paper's gait by the third window.
+    # from thresholds on ω), and it turns to the paper's gait. How soon
+    # depends on the state the move found, which the page's frame timing
+    # sets: the test waits for it (test_explore.py has the deterministic
+    # "by the third window").
     page, errors = open_page(browser, server, {"settings": {"preset": preset, "speed": 600}})
     for omega, gait in moves:
         move_omega(page, omega)
         n = windows(page)
-        page.wait_for_function(f"window.gaitmodes.windows.length >= {n + 3}")
+        page.wait_for_function(
+            f"""window.gaitmodes.windows.length >= {n + 3} &&
+                document.getElementById('gait-label').textContent === '{gait}'"""
+        )
         run = paused_run(page)
         label = page.inner_text("#gait-label")
         again = replay(run)
@@ -283,13 +289,13 @@ def test_the_ensemble_view_runs_beside_the_run(browser, server, n: int, speed: i
     t1 = page.evaluate("window.gaitmodes.time")
     page.wait_for_function(f"window.gaitmodes.time > {t1 + min(speed, 20) * 0.5}")
     if speed >= 20:  # a window is 60 time units: at speed 1, a minute a window
-        k = windows(page)
-        page.wait_for_function(f"window.gaitmodes.windows.length >= {k + 3}")
+        # The label turns to the horse's trot at ω = 1.5 (how many windows
+        # the walk lasts depends on the state the move found: waited for).
+        page.wait_for_function("document.getElementById('gait-label').textContent === 'trot'")
         page.wait_for_function(
             f"""window.gaitmodes.ensemble !== null &&
                 Object.values(window.gaitmodes.ensemble).reduce((a, b) => a + b, 0) === {n}"""
         )
-        assert page.inner_text("#gait-label") == "trot"  # the horse's at ω = 1.5
         hist = page.evaluate("window.gaitmodes.ensemble")
         assert set(hist) <= set(page.evaluate("window.gaitmodes.hello.gaits")), hist
     assert page.inner_text("#error") == ""

@@ -165,11 +165,12 @@ def test_a_plot_without_a_suffix_is_a_png_and_named_so(tmp_path):
     assert r.exit_code == 0, r.output
     assert (tmp_path / "f.png").read_bytes()[:4] == b"\x89PNG"
     assert json.loads(r.stdout)["plot"] == str(tmp_path / "f.png")
-    r = cli("simulate", "--t-end", 100, "--window", 50, "--plot", tmp_path / "g")
-    assert f"footfall diagram: {tmp_path / 'g.png'}" in r.stdout.replace("\n", " ").replace(
-        ": ", ": "
-    ).replace("diagram:  ", "diagram: ")
-    assert (tmp_path / "g.png").exists() and not (tmp_path / "g").exists()
+    # Printed on one line as given, however long, markup-like brackets kept.
+    d = tmp_path / ("a-long-folder-name-" * 6) / "[bold]x"
+    d.mkdir(parents=True)
+    r = cli("simulate", "--t-end", 100, "--window", 50, "--plot", d / "g")
+    assert f"footfall diagram: {d / 'g.png'}\n" in r.stdout
+    assert (d / "g.png").exists() and not (d / "g").exists()
 
 
 def test_a_failed_plot_keeps_the_json(tmp_path, monkeypatch):

@@ -1,4 +1,7 @@
-"""`gaitmodes reproduce` (quick and full) and `gaitmodes hysteresis`: the report's numbers, not only its files."""
+"""`gaitmodes reproduce --quick` and `gaitmodes hysteresis`: the report's numbers, not only its files.
+
+The full report (`make reproduce`) has its own file, test_reproduce_full.py.
+"""
 
 import json
 
@@ -6,9 +9,9 @@ import numpy as np
 import pytest
 from click.testing import CliRunner
 
-from conftest import PAPER_GAITS
 from gaitmodes.cli import main
 from gaitmodes.hysteresis import find_transitions, hysteresis
+from report_checks import check_fig1_gaits, check_sweeps, claim
 
 
 @pytest.fixture(scope="module")
@@ -17,24 +20,6 @@ def report(tmp_path_factory):
     r = CliRunner().invoke(main, ["reproduce", "--quick", "--out", str(out), "--no-progress"])
     assert r.exit_code == 0, r.output
     return out, json.loads((out / "report.json").read_text())
-
-
-@pytest.fixture(scope="module")
-def full_report(tmp_path_factory):
-    # The report `make reproduce` writes (about 25 s on 2 cores).
-    out = tmp_path_factory.mktemp("full")
-    r = CliRunner().invoke(main, ["reproduce", "--out", str(out), "--no-progress"])
-    assert r.exit_code == 0, r.output
-    data = json.loads((out / "report.json").read_text())
-    # What it prints is the report's claims, one line each.
-    for c in data["claims"]:
-        assert f"{c['verdict']:>14}  {c['claim']}" in r.output
-    return out, data
-
-
-def claim(data, cid):
-    [c] = [c for c in data["claims"] if c["id"] == cid]
-    return c
 
 
 def test_report_files(report):
@@ -54,19 +39,8 @@ def test_report_files(report):
     assert data["quick"] is True and data["plan"]["seeds"] == 3
 
 
-@pytest.mark.parametrize("which", ["report", "full_report"])
-def test_report_fig1_gaits(request, euler_orbits, which):
-    _, data = request.getfixturevalue(which)
-    got = {(c["preset"], c["omega"]): c for c in data["fig1_gaits"]["cases"]}
-    assert len(got) == 6
-    for (preset, omega), gait in PAPER_GAITS.items():
-        c = got[(preset, omega)]
-        # The paper's gait, every seed.
-        assert c["labels"] == [gait] * data["plan"]["seeds"]
-        # The mean duty factor over legs and seeds is the Euler orbit's
-        # (reference; a walk and its mirror image have the same mean).
-        want = float(np.mean(euler_orbits[preset, omega]["duty_factor"]))
-        assert c["duty_factor"]["mean"] == pytest.approx(want, abs=5e-6)
+def test_report_fig1_gaits(report, euler_orbits):
+    check_fig1_gaits(report[1], euler_orbits)
 
 
 def test_report_claims(report):
@@ -86,92 +60,8 @@ def test_report_claims(report):
         assert cid in ids
 
 
-def test_full_report_claims(full_report):
-    out, data = full_report
-    assert data["quick"] is False and data["plan"]["seeds"] == 8
-    assert data["plan"]["sweep_rate"] == 1e-4  # the paper's 0.0001 per time unit
-    verdicts = {c["id"]: c["verdict"] for c in data["claims"]}
-    # Measured (regression): the verdicts of the full report as of this
-    # version; each is argued in the report itself.
-    assert verdicts == {
-        **{f"gait-{p}-{w:g}": "holds" for p, w in PAPER_GAITS},
-        "duty-walk": "holds",
-        "duty-trot": "holds",
-        "duty-bound": "does not hold",
-        "stand-omega0": "partly",
-        "stop-small-omega": "holds",
-        "no-gait-large-omega": "does not hold",
-        "g0-no-walk": "holds",
-        "horse-never-paces": "holds",
-        "hysteresis": "holds",
-        "walk-diagonality": "holds",
-        "resonance": "holds",
-        "transitions-at-stability-loss": "holds",
-        # Up, the sweep keeps the middle gait where the bound's load is lower;
-        # down, it takes the lower load: inside the loop it cannot hold both ways.
-        "lowest-load": "partly",
-    }
-    assert (out / "index.html").stat().st_size > 100_000
-
-
-# Transition points along the sweeps: measured (regression). They depend on
-# the noise of each seed, and the engine's noise is bit-reproducible, so
-# they are exact; the resolution of the analysis windows in ω is rate × step
-# (0.025 in the quick report, 0.01 in the full one), a change of the model or
-# of the analysis moves them by that or more.
-SWEEP_POINTS = {
-    "report": {
-        "horse": [
-            ("up", "walk", "trot", 1.2125),
-            ("up", "trot", "bound", 2.45625),
-            ("down", "bound", "trot", 1.8),
-            ("down", "trot", "walk", 1.0125),
-        ],
-        "camel": [
-            ("up", "walk", "pace", 1.0),
-            ("up", "pace", "bound", 2.43125),
-            ("down", "bound", "pace", 1.8),
-            ("down", "pace", "walk", 0.825),
-        ],
-    },
-    "full_report": {
-        "horse": [
-            ("up", "walk", "trot", 1.1583333333333),
-            ("up", "trot", "bound", 2.4066666666667),
-            ("down", "bound", "trot", 1.8658333333333),
-            ("down", "trot", "walk", 1.09),
-        ],
-        "camel": [
-            ("up", "walk", "pace", 0.9616666666667),
-            ("up", "pace", "bound", 2.39),
-            ("down", "bound", "pace", 1.8483333333333),
-            ("down", "pace", "walk", 0.87),
-        ],
-    },
-}
-
-
-@pytest.mark.parametrize("which", ["report", "full_report"])
-def test_report_sweeps(request, which):
-    _, data = request.getfixturevalue(which)
-    seeds = data["plan"]["sweep_seeds"]
-    for preset, want in SWEEP_POINTS[which].items():
-        s = data["fig1_sweeps"]["presets"][preset]
-        got = [(t["direction"], t["from"], t["to"], t["mean"]) for t in s["transitions"]]
-        assert [g[:3] for g in got] == [w[:3] for w in want]
-        for g, w in zip(got, want, strict=True):
-            assert g[3] == pytest.approx(w[3], abs=1e-9), (preset, g)
-        assert all(t["n"] == seeds for t in s["transitions"])
-        # Each loop's width is its up minus its down transition, seed by seed.
-        up = {(t["from"], t["to"]): t for t in s["transitions"] if t["direction"] == "up"}
-        for name, loop in s["hysteresis"].items():
-            a, b = name.split("/")
-            down = next(t for t in s["transitions"] if (t["from"], t["to"]) == (b, a))
-            assert loop["mean"] == pytest.approx(up[(a, b)]["mean"] - down["mean"], abs=1e-9)
-            assert loop["mean"] > 0  # the loops of Fig. 1i-j open the same way
-    # From equal phases without noise the legs never separate.
-    s0 = data["sensitivity"]["sweeps"][0]
-    assert s0["sigma"] == 0.0 and set(s0["gaits_seen"]) <= {"pronk", "stand", "irregular"}
+def test_report_sweeps(report):
+    check_sweeps(report[1], "report")
 
 
 def test_hysteresis_cli_json():
@@ -212,7 +102,6 @@ def test_hysteresis_cli_plot_and_errors(tmp_path):
 
 
 def test_find_transitions_skips_short_and_irregular_runs():
-    import numpy as np
 
     labels = (
         ["walk"] * 4

@@ -12,6 +12,7 @@ from .options import (
     _Choice,
     _emit_json,
     _write_figure,
+    echo_written,
     parse_sets,
     plot_target,
 )
@@ -116,4 +117,4 @@ def continue_(
                 extra = f" ({x['reason']})" if "reason" in x else ""
                 console.print(f"  {x['type']} at {param} = {x[param]:.5g}{extra}")
     if plot:
-        console.print(f"bifurcation diagram: {plot}")
+        echo_written(console, "bifurcation diagram", plot)

@@ -5,7 +5,16 @@ from __future__ import annotations
 import click
 
 from .app import main
-from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _emit_json, _write_figure, plot_target
+from .options import (
+    COUNT,
+    PRESET_CHOICE,
+    REAL,
+    _Choice,
+    _emit_json,
+    _write_figure,
+    echo_written,
+    plot_target,
+)
 
 
 @main.command()
@@ -67,4 +76,4 @@ def curves(
             f"{max(k.second):.4g} ({'; '.join(k.ends)})"
         )
     if plot:
-        console.print(f"curves: {plot}")
+        echo_written(console, "curves", plot)

@@ -115,6 +115,11 @@ def echo_transitions(transitions: Sequence[Any], widths: Sequence[dict[str, Any]
         click.echo("  no transition between stable gaits")
 
 
+def echo_written(console: Any, what: str, path: Any) -> None:
+    """``what: path`` on one line, the path as given (never wrapped, never read as markup)."""
+    console.print(f"{what}: {path}", soft_wrap=True, markup=False, highlight=False)
+
+
 def parse_omega(text: str) -> float | Schedule:
     """``"1.5"`` or knots ``"0:0.35,26500:3.0,53000:0.35"``."""
     text = text.strip()

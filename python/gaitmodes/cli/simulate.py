@@ -16,6 +16,7 @@ from .options import (
     _overrides,
     _write_figure,
     common_options,
+    echo_written,
     out_target,
     parse_init,
     parse_omega,
@@ -126,4 +127,4 @@ def simulate(
         f"mode amplitude P {_fmt([amp['P']], 3)}  T {_fmt([amp['T']], 3)}  B {_fmt([amp['B']], 3)}"
     )
     if plot:
-        console.print(f"footfall diagram: {plot}")
+        echo_written(console, "footfall diagram", plot)
