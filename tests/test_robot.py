@@ -156,7 +156,7 @@ def test_the_reach_reflex_is_each_legs_own_and_bounded():
             r0.model.geom_conaffinity[r0.model.geom("floor").id] = 0
         touch = r0.data.sensordata[:4].copy()
         out, _, _ = r0.step()
-        unloaded = out.stance & (touch < r0._touch_on)
+        unloaded = out.stance & (touch < r0.touch_on)
         rate = np.where(
             out.stance, np.where(unloaded, 0.0, 1.0 / robot.REACH_HOLD), 1.0 / robot.REACH_RELEASE
         )

@@ -81,7 +81,7 @@ def answer(job: dict[str, Any]) -> dict[str, Any]:
     from gaitmodes import robot
 
     r = robot.Robot(job["preset"], job["omega"], body="model", seed=0, reach=False)
-    fit = robot._modes_of(r.params)  # heights to modes, as the runs fit them
+    fit = robot.modes_of(r.params)  # heights to modes, as the runs fit them
     j = "PTB".index(job["mode"])
     n = round(200.0 / r.dt)
     t, measured, model, theta = np.empty(n), np.empty(n), np.empty(n), np.empty(n)

@@ -56,6 +56,31 @@ DEFAULT_TIME_SCALE = 0.05
 30 rad/s, a 4.8 Hz stride); the shipped quadruped's trunk rings at the
 model's mode frequencies near this scale (docs/robot.md)."""
 
+LOAD_GAIN_MAX = 10.0
+"""The largest load gain ``s`` (:func:`load_feedback`)."""
+
+
+def load_feedback(g: float, loads: Sequence[float] | np.ndarray, gain: float = 1.0) -> np.ndarray:
+    """The four heights that make the model feel each foot's load.
+
+    ``loads`` are the vertical forces under the feet as shares of each
+    leg's static quarter of the weight (``F_i / (W/4)``). The engine feeds
+    heights back as ``N_i = −g + h_i``, so ``h_i = g · (1 − s · load_i)``
+    gives ``N_i = −g · s · F_i / (W/4)``: a leg carrying its static share
+    feels the model's standing ``−g`` (at ``s = 1``), a foot in the air
+    ``N_i = 0``, and a leg taking more than its share a lower ``N_i``.
+
+    >>> load_feedback(0.5, [1.0, 0.0, 2.0, 1.0]).tolist()
+    [0.0, 0.5, -0.5, 0.0]
+    """
+    try:
+        x = np.asarray(loads, dtype=float)
+    except (TypeError, ValueError):
+        raise refuse("loads", loads, "4 finite numbers (LF, RF, LH, RH)") from None
+    if x.shape != (4,):
+        raise ConfigError(f"loads: shape {x.shape} not allowed; give 4 numbers (LF, RF, LH, RH)")
+    return g * (1.0 - gain * x)
+
 
 class GaitController:
     """The model as a robot's gait controller, stepped once a tick.
@@ -77,6 +102,9 @@ class GaitController:
     time_scale
         Seconds per model time unit (only for :meth:`seconds` and
         :meth:`model_time`; the controller itself runs in model time).
+    load_gain
+        The gain ``s`` of load feedback (``step(loads=...)``): a leg carrying
+        its static share of the weight feels ``N_i = −g · s``.
     """
 
     def __init__(
@@ -90,6 +118,7 @@ class GaitController:
         trajectory_id: int = 0,
         joints: dict[str, Any] | None = None,
         time_scale: float = DEFAULT_TIME_SCALE,
+        load_gain: float = 1.0,
         **overrides: Any,
     ) -> None:
         if "coupling" in overrides:
@@ -103,6 +132,7 @@ class GaitController:
         self.time_scale = real(
             "time_scale", time_scale, low=0, low_open=True, why="seconds per model unit"
         )
+        self.load_gain = real("load_gain", load_gain, low=0, high=LOAD_GAIN_MAX)
         if joints is not None and not isinstance(joints, dict):
             raise refuse("joints", joints, f"a dict of {', '.join(JOINT_MAP_KEYS)}")
         self._joints = dict(joints or {})
@@ -139,15 +169,26 @@ class GaitController:
         body: Sequence[float] | np.ndarray | None = None,
         q: Sequence[float] | np.ndarray | None = None,
         qd: Sequence[float] | np.ndarray | None = None,
+        loads: Sequence[float] | np.ndarray | None = None,
     ) -> Any:
         """Advance one step of ``dt`` model time units; returns a :data:`ControllerOutput`.
 
         ``omega``: ω reached at the step's end, moved to linearly over the
         step (``None`` holds the last ω). ``body``: 3 mode deflections or 4
         heights (model units), held over the step in place of the model's
-        own μ. ``q``, ``qd``: measured joint angles and rates (8 each: hip,
-        knee per leg), for torque mode.
+        own μ. ``loads``: instead of ``body``, each foot's vertical load as a
+        share of its static quarter of the weight (1 standing, 0 in the air),
+        fed back as ``N_i = −g · load_gain · loads_i`` (:func:`load_feedback`).
+        ``q``, ``qd``: measured joint angles and rates (8 each: hip, knee per
+        leg), for torque mode.
         """
+        if loads is not None:
+            if body is not None:
+                raise ConfigError("loads: give body or loads, not both")
+            body = load_feedback(self.params.g, loads, self.load_gain)
+            if not np.isfinite(body).all():  # the engine would name the heights
+                bad = np.asarray(loads, dtype=float)
+                raise refuse("loads", float(bad[~np.isfinite(bad)][0]), "finite numbers")
         try:
             return self._s.step(dt, omega, body, q, qd)
         except TypeError:

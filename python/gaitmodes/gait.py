@@ -67,6 +67,7 @@ from .model import LEGS
 
 __all__ = [
     "GAITS",
+    "GAIT_PATTERNS",
     "SEQUENCES",
     "GaitSummary",
     "analyse_events",
@@ -97,6 +98,22 @@ GAITS: tuple[str, ...] = (
 )
 """The fixed vocabulary of gait labels, in code order. Stored datasets hold
 codes: a new label is appended, never inserted."""
+
+GAIT_PATTERNS: dict[str, tuple[float, float, float, float]] = {
+    "walk": (0.0, 0.5, 0.75, 0.25),
+    "trot": (0.0, 0.5, 0.5, 0.0),
+    "pace": (0.0, 0.5, 0.0, 0.5),
+    "bound": (0.0, 0.0, 0.5, 0.5),
+    "pronk": (0.0, 0.0, 0.0, 0.0),
+    "transverse-gallop": (0.0, 0.2, 0.5, 0.7),
+    "rotary-gallop": (0.0, 0.2, 0.7, 0.5),
+}
+"""Each named gait's phase lags behind LF (fractions of a stride; LF, RF, LH,
+RH), the offsets a robot's legs hold when a gait is imposed on them. The walk
+is a lateral-sequence walk of quarter lags (LH, LF, RH, RF; limb phase ¼), the
+gallops land the hind pair half a stride before the fore pair, the second leg
+of each pair a fifth of a stride after the first (leads on the right). Each
+pattern gets its own label from :func:`classify`."""
 
 PAIRS: tuple[str, ...] = tuple(_engine.PAIRS)
 """Leg pairs: fore (LF, RF), hind (LH, RH), left (LF, LH), right (RF, RH)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+from pathlib import Path
 from typing import Any
 
 import click
@@ -20,14 +21,27 @@ from .options import (
     parse_sets,
 )
 
-BODY_CHOICE = _Choice(["physics", "model"])
+
+def _vocab() -> tuple[list[str], list[str], list[str], list[str]]:
+    # The vocabularies' one home, read without importing MuJoCo.
+    from ..gait import GAIT_PATTERNS
+    from ..robot.body import BODIES, FEEDBACKS, TRUNKS
+
+    return list(BODIES), list(FEEDBACKS), list(TRUNKS), list(GAIT_PATTERNS)
+
+
+_BODIES, _FEEDBACKS, _TRUNKS, _PATTERNS = _vocab()
+BODY_CHOICE = _Choice(_BODIES)
+FEEDBACK_CHOICE = _Choice(_FEEDBACKS)
+TRUNK_CHOICE = _Choice(_TRUNKS)
+IMPOSE_CHOICE = _Choice(_PATTERNS)
 
 
 def _robot() -> Any:
     from .. import robot
 
     try:
-        robot._mujoco()
+        robot.mujoco_module()
     except MissingExtra:
         raise MissingExtra(f"the robot needs the 'robot' extra (MuJoCo): {robot.INSTALL}") from None
     return robot
@@ -48,6 +62,32 @@ def _common(f: Any) -> Any:
         [
             click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True),
             click.option("--body", type=BODY_CHOICE, default="physics", show_default=True),
+            click.option(
+                "--feedback",
+                type=FEEDBACK_CHOICE,
+                default=None,
+                help="what the physical body feeds back as N_i [default: load]",
+            ),
+            click.option(
+                "--load-gain",
+                type=REAL,
+                default=1.0,
+                show_default=True,
+                help="s in N_i = -g s F_i/(W/4) (0 to 10)",
+            ),
+            click.option(
+                "--trunk",
+                type=TRUNK_CHOICE,
+                default="compliant",
+                show_default=True,
+                help="rigid locks the trunk's joints",
+            ),
+            click.option(
+                "--impose",
+                type=IMPOSE_CHOICE,
+                default=None,
+                help="hold this gait's phase offsets, no feedback (a CPG robot)",
+            ),
             click.option("--seed", type=COUNT, default=0, show_default=True),
             click.option(
                 "--time-scale",
@@ -95,10 +135,12 @@ def _settings(
     damping_scale: float,
     sets: tuple[str, ...],
     reach: bool | None,
+    body_kw: dict[str, Any],
 ) -> tuple[bool, dict[str, Any]]:
     """Whether progress shows, and the keyword arguments both commands pass."""
     show = sys.stderr.isatty() if progress is None else progress
     kw: dict[str, Any] = {
+        **body_kw,
         "progress": _progress(show, total),
         "stiffness_scale": stiffness_scale,
         "damping_scale": damping_scale,
@@ -108,6 +150,21 @@ def _settings(
     if time_scale is not None:
         kw["time_scale"] = time_scale
     return show, kw
+
+
+def _describe(r: Any) -> str:
+    """The body, feedback, trunk, reflex and imposed gait of a run, in words."""
+    parts = [f"body {r.body}"]
+    if r.feedback is not None and r.impose is None:
+        gain = "" if r.load_gain == 1.0 else f" (gain {r.load_gain:g})"
+        parts.append(f"{r.feedback} feedback{gain}")
+    if r.trunk != "compliant":
+        parts.append(f"{r.trunk} trunk")
+    if r.impose is not None:
+        parts.append(f"{r.impose} imposed")
+    if r.reach:
+        parts.append("reach reflex on")
+    return ", ".join(parts)
 
 
 class _Group(click.Group):
@@ -130,6 +187,10 @@ def robot() -> None:
 def run_cmd(
     preset: str,
     body: str,
+    feedback: str | None,
+    load_gain: float,
+    trunk: str,
+    impose: str | None,
     seed: int,
     time_scale: float | None,
     stiffness_scale: float,
@@ -155,7 +216,16 @@ def run_cmd(
         raise refuse("--fps", fps, "1 <= fps <= 60")
     if not 0 < video_seconds <= 60:
         raise refuse("--video-seconds", video_seconds, "0 < seconds <= 60")
-    show, kw = _settings(progress, t_end, time_scale, stiffness_scale, damping_scale, sets, reach)
+    show, kw = _settings(
+        progress,
+        t_end,
+        time_scale,
+        stiffness_scale,
+        damping_scale,
+        sets,
+        reach,
+        {"feedback": feedback, "load_gain": load_gain, "trunk": trunk, "impose": impose},
+    )
     r = rb.run(
         preset,
         omega,
@@ -177,15 +247,14 @@ def run_cmd(
         _emit_json(d)
         return
     click.echo(
-        f"{r.params.label()} robot, body {body}, ω = {omega:g}, seed {seed}: "
+        f"{r.params.label()} robot, {_describe(r)}, ω = {omega:g}, seed {seed}: "
         f"{r.gait.gait} from the contacts ({r.phase_gait.gait} from the phases)"
-        + (", reach reflex on" if r.reach else "")
     )
     click.echo(
         "  duty factor "
         + ", ".join(f"{x:.2f}" for x in r.gait.duty_factor)
-        + f"; stride {r.gait.stride_period:.2f}; speed {r.speed:.3f} m/s; "
-        f"cost of transport {r.cost_of_transport:.2f}"
+        + f"; stride {r.gait.stride_period:.2f}; speed {r.speed:.3f} m/s "
+        f"(Froude {r.froude:.3f}); cost of transport {r.cost_of_transport:.2f}"
     )
     if r.fell:
         click.echo(f"  fell at t = {r.fell_at:.1f}")
@@ -201,6 +270,10 @@ def run_cmd(
 def sweep_cmd(
     preset: str,
     body: str,
+    feedback: str | None,
+    load_gain: float,
+    trunk: str,
+    impose: str | None,
     seed: int,
     time_scale: float | None,
     stiffness_scale: float,
@@ -218,7 +291,16 @@ def sweep_cmd(
     """Ramp ω up and back down on the robot; its transitions, as ``hysteresis`` gives them."""
     rb = _robot()
     total = 2 * abs(omega_to - omega_from) / rate if rate > 0 else 0.0
-    show, kw = _settings(progress, total, time_scale, stiffness_scale, damping_scale, sets, reach)
+    show, kw = _settings(
+        progress,
+        total,
+        time_scale,
+        stiffness_scale,
+        damping_scale,
+        sets,
+        reach,
+        {"feedback": feedback, "load_gain": load_gain, "trunk": trunk, "impose": impose},
+    )
     sw = rb.sweep(
         preset,
         omega_from=omega_from,
@@ -236,9 +318,76 @@ def sweep_cmd(
         _emit_json({**sw.to_dict(), "rate": rate, "from": omega_from, "to": omega_to})
         return
     click.echo(
-        f"{sw.run.params.label()} robot, body {body}: ω {omega_from:g} → {omega_to:g} → "
+        f"{sw.run.params.label()} robot, {_describe(sw.run)}: ω {omega_from:g} → {omega_to:g} → "
         f"{omega_from:g} at rate {rate:g}, seed {seed}"
     )
     echo_transitions(sw.transitions, sw.widths())
     if sw.run.fell:
         click.echo(f"  fell at t = {sw.run.fell_at:.1f}")
+
+
+@robot.command("grid")
+@click.argument("spec_file", metavar="SPEC.toml", type=click.Path(dir_okay=False))
+@click.option("--out", type=click.Path(file_okay=False), default="robot-grid", show_default=True)
+@click.option(
+    "--processes",
+    type=COUNT,
+    default=0,
+    show_default=True,
+    help="local worker processes (0: one per core)",
+)
+@click.option("--workers", type=COUNT, help="start a local dask.distributed cluster of N workers")
+@click.option("--scheduler", help="address of a dask.distributed scheduler (tcp://host:8786)")
+@click.option("--resume", is_flag=True, help="finish a stopped grid; recompute nothing stored")
+@click.option("--json", "as_json", is_flag=True, help="print one JSON object")
+@click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
+def grid_cmd(
+    spec_file: str,
+    out: str,
+    processes: int,
+    workers: int | None,
+    scheduler: str | None,
+    resume: bool,
+    as_json: bool,
+    progress: bool | None,
+) -> None:
+    """Run the robot at every point of SPEC.toml's grid into OUT/robot.zarr (resumable).
+
+    Every core by default, or on Dask. Ctrl-C keeps every finished run;
+    --resume finishes the grid.
+    """
+    from ..robot.grid import grid, load_grid_spec, summary
+
+    spec = load_grid_spec(spec_file)  # refused before MuJoCo is looked for
+    _robot()
+    show = sys.stderr.isatty() if progress is None else progress
+    ds = grid(
+        spec,
+        out,
+        resume=resume,
+        processes=processes,
+        workers=workers,
+        scheduler=scheduler,
+        progress=show,
+    )
+    rows = summary(ds)
+    if as_json:
+        _emit_json(
+            {
+                "out": out,
+                "store": str(Path(out) / "robot.zarr"),
+                "runs": spec.n_runs,
+                "digest": spec.digest(),
+                "points": rows,
+            }
+        )
+        return
+    click.echo(f"{spec.n_runs} robot runs in {Path(out) / 'robot.zarr'}")
+    axes = list(spec.axes())
+    for row in rows:
+        where = ", ".join(f"{a} = {row[a]}" for a in axes)
+        gaits = ", ".join(f"{g} {n}" for g, n in sorted(row["gaits"].items(), key=lambda x: -x[1]))
+        speed = "-" if row["speed"] is None else f"{row['speed']:.3f} m/s"
+        cot = "-" if row["cost_of_transport"] is None else f"{row['cost_of_transport']:.2f}"
+        fell = f", fell {row['fell']}" if row["fell"] else ""
+        click.echo(f"  {where}: {gaits}; speed {speed}, CoT {cot}{fell}")

@@ -32,9 +32,10 @@ import numpy as np
 from gymnasium import spaces
 
 from ..checks import real, refuse
-from . import GRAVITY, Robot, _mujoco
+from .body import GRAVITY, Robot, mujoco_module
+from .contacts import switch
 
-_mujoco()  # before gymnasium or a renderer imports MuJoCo
+mujoco_module()  # before gymnasium or a renderer imports MuJoCo
 
 OBSERVATION = (
     [f"sin_{leg}" for leg in ("LF", "RF", "LH", "RH")]
@@ -93,7 +94,7 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
         out = self._last
         phase = r.controller.y[:4] if out is None else out.phase
         mu = np.zeros(3) if out is None else out.mu
-        xm = r.data.xmat[r._pelvis].reshape(3, 3)
+        xm = r.data.xmat[r.pelvis].reshape(3, 3)
         roll = math.atan2(xm[2, 1], xm[2, 2])
         pitch = math.asin(max(-1.0, min(1.0, -xm[2, 0])))
         speed = float(r.data.qvel[0])
@@ -131,10 +132,10 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
         r = self.robot
         x0 = float(r.data.qpos[0])
         work = 0.0
-        on, off = r._touch_on, 0.5 * r._touch_on
+        on = r.touch_on
         for _ in range(self.substeps):
             self._last, touch, power = r.step(w)
-            self._contact = np.where(self._contact, touch > off, touch > on)
+            self._contact = switch(self._contact, touch, on)
             work += float(np.clip(power, 0.0, None).sum()) * r.timestep
         span = self.substeps * r.timestep
         speed = (float(r.data.qpos[0]) - x0) / span

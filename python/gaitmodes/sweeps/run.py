@@ -36,6 +36,8 @@ Record = Callable[[int, int, dict[str, np.ndarray]], None]
 
 DASHBOARD = "127.0.0.1:0"
 """Where a local cluster's scheduler serves HTTP: loopback, a port of its own."""
+SCHEDULER_ADDRESS = re.compile(r"(tcp|tls|inproc|ws|wss)://\S+")
+"""What a dask scheduler's address looks like."""
 SCHEDULER_TIMEOUT = 5
 """Seconds to wait for a dask scheduler to answer."""
 
@@ -169,7 +171,7 @@ def sweep(
     if workers is not None:
         workers = count("workers", workers, low=1, high=max_threads())
     if scheduler is not None and not (
-        isinstance(scheduler, str) and re.fullmatch(r"(tcp|tls|inproc|ws|wss)://\S+", scheduler)
+        isinstance(scheduler, str) and SCHEDULER_ADDRESS.fullmatch(scheduler)
     ):
         raise refuse("scheduler", scheduler, "an address such as tcp://host:8786")
     spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
@@ -283,21 +285,71 @@ class _runner:
             record(a, b, run_chunk(spec_json, a, b, self.threads))
 
     def _dask(self, spec: SweepSpec, todo: list[tuple[int, int]], record: Record) -> None:
-        from distributed import as_completed
-
         spec_json = spec.model_dump_json()
-        futures = {
-            self.client.submit(run_chunk, spec_json, a, b, 1, pure=False, key=f"chunk-{a}-{b}"): (
-                a,
-                b,
-            )
-            for a, b in todo
-        }
-        # On Ctrl-C, leaving the context closes the client and the cluster,
-        # which stops the tasks in flight; their chunks are never recorded.
-        for fut in as_completed(futures):
-            a, b = futures[fut]
-            record(a, b, fut.result())
+        jobs = [(f"chunk-{a}-{b}", (spec_json, a, b, 1)) for a, b in todo]
+        self.map(run_chunk, jobs, lambda key, res: record(*_span(key), res))
+
+    def map(
+        self,
+        fn: Callable[..., Any],
+        jobs: list[tuple[str, tuple[Any, ...]]],
+        record: Callable[[str, Any], None],
+        processes: int = 1,
+    ) -> None:
+        """``record(key, fn(*args))`` for each job ``(key, args)``, as each finishes.
+
+        On the Dask client when there is one; else in this process
+        (``processes`` 1) or a pool of that many worker processes. A job is
+        recorded only once its result is whole; on Ctrl-C the jobs in
+        flight are dropped (the pool's workers, or the cluster's, stop).
+        """
+        if self.client is not None:
+            from distributed import as_completed
+
+            futures = {
+                self.client.submit(fn, *args, pure=False, key=key): key for key, args in jobs
+            }
+            # On Ctrl-C, leaving the context closes the client and the cluster,
+            # which stops the tasks in flight; their results are never recorded.
+            for fut in as_completed(futures):
+                record(futures[fut], fut.result())
+            return
+        if processes <= 1:
+            for key, args in jobs:
+                record(key, fn(*args))
+            return
+        import multiprocessing as mp
+
+        # Fresh interpreters (spawn): no state forked from this one. The
+        # workers leave Ctrl-C to this process, which ends them at once.
+        pool = mp.get_context("spawn").Pool(processes, initializer=_ignore_sigint)
+        try:
+            for key, res in pool.imap_unordered(_call, [(fn, key, args) for key, args in jobs]):
+                record(key, res)
+        except BaseException:
+            pool.terminate()
+            raise
+        else:
+            pool.close()
+        finally:
+            pool.join()
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _call(job: tuple[Callable[..., Any], str, tuple[Any, ...]]) -> tuple[str, Any]:
+    fn, key, args = job
+    return key, fn(*args)
+
+
+def _span(key: str) -> tuple[int, int]:
+    """The chunk ``(a, b)`` of a job key ``chunk-a-b``."""
+    _, a, b = key.split("-")
+    return int(a), int(b)
 
 
 def _bar(progress: Any, total: int) -> Callable[[int | None], None]:

@@ -1,0 +1,153 @@
+"""ω ramped up and back down on the robot: its transitions and hysteresis loops."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..checks import real, refuse
+from ..gait import gait_along
+from ..hysteresis import Transition, find_transitions, loop_widths
+from ..model import Params
+from .runs import RobotRun, run
+
+
+@dataclass
+class RobotSweep:
+    """ω ramped up and back down on the robot: windowed gaits from the contacts."""
+
+    run: RobotRun
+    t_turn: float
+    t_mid: np.ndarray
+    omega_mid: np.ndarray
+    labels: list[str]
+    """Gait of each window from the feet's contacts."""
+    phase_labels: list[str]
+    """Gait of each window from the controller's phases."""
+    speed: np.ndarray
+    """Mean forward speed in each window (m/s)."""
+    transitions: list[Transition]
+    phase_transitions: list[Transition]
+
+    def widths(self) -> list[dict[str, Any]]:
+        """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
+        return loop_widths(self.transitions)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The JSON of ``gaitmodes robot sweep --json`` (keys as ``gaitmodes hysteresis``)."""
+        r = self.run
+        return {
+            "preset": r.params.label(),
+            "body": r.body,
+            "seed": r.seed,
+            "t_end": r.t_end,
+            "t_turn": self.t_turn,
+            "fell": r.fell,
+            "fell_at": r.fell_at,
+            "transitions": [x.to_dict() for x in self.transitions],
+            "hysteresis": self.widths(),
+            "phase_transitions": [x.to_dict() for x in self.phase_transitions],
+            "windows": [
+                {
+                    "t": float(t),
+                    "omega": float(w),
+                    "direction": "up" if t <= self.t_turn else "down",
+                    "gait": g,
+                    "phase_gait": pg,
+                    "speed": float(v),
+                }
+                for t, w, g, pg, v in zip(
+                    self.t_mid,
+                    self.omega_mid,
+                    self.labels,
+                    self.phase_labels,
+                    self.speed,
+                    strict=True,
+                )
+            ],
+            "trunk_gains": r.gains.to_dict(),
+            "trunk": r.trunk,
+            "feedback": r.feedback,
+            "load_gain": r.load_gain,
+            "impose": r.impose,
+            "time_scale": r.time_scale,
+            "reach": r.reach,
+        }
+
+
+def sweep(
+    model: Params | str = "horse",
+    *,
+    omega_from: float = 0.4,
+    omega_to: float = 3.0,
+    rate: float = 0.005,
+    body: str = "physics",
+    seed: int = 0,
+    width: float = 40.0,
+    step: float = 20.0,
+    progress: Callable[[float], None] | None = None,
+    **kwargs: Any,
+) -> RobotSweep:
+    """Ramp ω up and back down on the robot and find its transitions.
+
+    ω goes from ``omega_from`` to ``omega_to`` and back at ``rate`` (per model
+    time unit). Windows of ``width`` every ``step`` are labelled from the
+    feet's contacts, and the transitions found as :func:`gaitmodes.hysteresis`
+    finds them (:func:`~gaitmodes.hysteresis.find_transitions`).
+    """
+    for name, v, lo, hi in (
+        ("omega_from", omega_from, 0.0, 20.0),
+        ("omega_to", omega_to, 0.0, 20.0),
+        ("rate", rate, 1e-5, 1.0),
+        ("width", width, 1.0, 1e4),
+        ("step", step, 0.1, 1e4),
+    ):
+        real(name, v, low=lo, high=hi)
+    if omega_to == omega_from:
+        raise refuse("omega_to", omega_to, f"a value other than omega_from = {omega_from}")
+    half = abs(omega_to - omega_from) / rate
+    t_end = 2 * half
+    if t_end > 1e6:
+        raise refuse(
+            "rate",
+            rate,
+            f"at least {2 * abs(omega_to - omega_from) / 1e6:g} "
+            "(the run would be longer than 1e6 model units)",
+        )
+    slope = (omega_to - omega_from) / half
+
+    def omega(t: float) -> float:
+        return omega_from + slope * (t if t <= half else t_end - t)
+
+    r = run(
+        model,
+        omega,
+        t_end=t_end,
+        body=body,
+        seed=seed,
+        window=t_end,
+        progress=progress,
+        **kwargs,
+    )
+    t_last = r.window[1]
+    windows = gait_along(r.touchdowns, r.liftoffs, 0.0, t_last, width, step)
+    phase_windows = gait_along(r.phase_touchdowns, r.phase_liftoffs, 0.0, t_last, width, step)
+    t_mid = np.array([0.5 * (w.window[0] + w.window[1]) for w in windows])
+    omega_mid = np.array([omega(t) for t in t_mid])
+    speed = np.array([r.speed_between(*w.window) for w in windows])
+    labels = [w.gait for w in windows]
+    phase_labels = [w.gait for w in phase_windows]
+    return RobotSweep(
+        run=r,
+        t_turn=half,
+        t_mid=t_mid,
+        omega_mid=omega_mid,
+        labels=labels,
+        phase_labels=phase_labels,
+        speed=speed,
+        transitions=find_transitions(t_mid, omega_mid, labels, half),
+        phase_transitions=find_transitions(t_mid, omega_mid, phase_labels, half),
+    )
