@@ -18,6 +18,7 @@ from typing import Any
 from ..model import PRESETS, Params
 from .claims import CLAIMS, stage_claims
 from .render import _clean, render_html, render_markdown
+from .robot import RobotPlan, stage_robot
 from .stages import CONFIGS, Plan, stage_gaits, stage_sensitivity, stage_stability, stage_sweeps
 
 __all__ = ["CLAIMS", "CONFIGS", "Plan", "render_html", "render_markdown", "reproduce"]
@@ -46,7 +47,7 @@ def reproduce(
     out = Path(out)
     figdir = out / "figures"
     figdir.mkdir(parents=True, exist_ok=True)
-    stages = ["Fig. 1c–h", "Fig. 1i–j", "stability", "claims", "sensitivity", "report"]
+    stages = ["Fig. 1c–h", "Fig. 1i–j", "stability", "claims", "sensitivity", "robot", "report"]
     tick = _stage_bar(progress, stages)
     t0 = time.perf_counter()
     tick(0)
@@ -60,6 +61,8 @@ def reproduce(
     tick(4)
     sens = stage_sensitivity(plan)
     tick(5)
+    robot = stage_robot(RobotPlan.quick() if quick else RobotPlan.full(), out, figdir)
+    tick(6)
     data = {
         "title": "gaitmodes: the paper reproduced",
         "version": __version__,
@@ -71,6 +74,7 @@ def reproduce(
         "stability": stability,
         "claims": claims,
         "sensitivity": sens,
+        "robot": robot,
         "elapsed_s": None,
     }
     data["elapsed_s"] = round(time.perf_counter() - t0, 1)
@@ -78,7 +82,7 @@ def reproduce(
     (out / "report.md").write_text(md)
     (out / "index.html").write_text(render_html(md, out))
     (out / "report.json").write_text(json.dumps(_clean(data), indent=1, allow_nan=False))
-    tick(6)
+    tick(7)
     return data
 
 

@@ -405,6 +405,10 @@ def render_markdown(d: dict[str, Any]) -> str:
         "its text attributes to the initial value or noise.",
         "",
     ]
+    if "robot" in d:
+        from .robot import render_robot
+
+        parts += render_robot(d["robot"])
     # The contents after the title and the opening paragraphs.
     at = parts.index("## Settings")
     return "\n".join([*parts[:at], *_contents(parts), *parts[at:]])

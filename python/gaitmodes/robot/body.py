@@ -376,7 +376,9 @@ class Robot:
         self.mj.mj_step(self.model, d)
         self.loads = self.foot_loads()
         self.t += self.dt
-        power = d.actuator_force * d.qvel[self._vadr]
+        # Force and velocity of the same instant: both from the step's
+        # forward pass (qvel is already the next step's).
+        power = d.actuator_force * d.actuator_velocity
         return out, d.sensordata[:4].copy(), power
 
     def _reach(self, stance: np.ndarray, joints: np.ndarray) -> np.ndarray:

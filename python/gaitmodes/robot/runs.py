@@ -274,7 +274,9 @@ def run(
         w = w_of((k + 1) * robot.dt)
         out, touch, power = robot.step(w)
         contact = switch(contact, touch, on)
-        times[k], omegas[k], xs[k] = robot.t, w, d.xpos[pel][0]
+        # The free joint's x is the pelvis's position at robot.t (xpos is
+        # the step's forward pass, one step behind).
+        times[k], omegas[k], xs[k] = robot.t, w, d.qpos[0]
         work[k] = np.clip(power, 0.0, None).sum()
         flags[k], stance[k] = contact, out.stance
         ph_td[k], ph_lo[k] = out.touchdown, out.liftoff
