@@ -89,6 +89,7 @@ bench: install
 	$(BIN)/python benches/sweep.py
 	$(BIN)/python benches/analysis.py
 	$(BIN)/python benches/control.py --write benches/RESULTS.md
+	$(BIN)/python benches/robot_grid.py --write benches/RESULTS.md
 
 # Each planted bug of tests/planted/ applied to a scratch copy: the suite must
 # fail on every one (tools/planted.py; not part of `make test`, ~15 min).

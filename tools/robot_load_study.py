@@ -309,10 +309,10 @@ def main() -> None:
             sweeps[key] = d
             cache.write_text(json.dumps(sweeps))
 
-        from gaitmodes.checks import max_threads
+        from gaitmodes.checks import cores
 
         with r:
-            r.map(sweep_one, todo, keep, processes=min(len(todo), P or max_threads()))
+            r.map(sweep_one, todo, keep, processes=min(len(todo), P or cores()))
         print(f"  sweeps: {len(todo)}, {time.perf_counter() - t:.0f} s", flush=True)
     res["sweeps"] = sweeps
 

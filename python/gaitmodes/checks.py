@@ -101,6 +101,14 @@ def count(
     return v
 
 
+def cores() -> int:
+    """The cores this process may run on (its CPU affinity; the machine's count elsewhere)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
 def max_threads() -> int:
     """The most worker threads allowed: four per core, at least 64."""
     return max(64, 4 * (os.cpu_count() or 1))

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
-from ..checks import count, max_threads, refuse
+from ..checks import cores, count, max_threads, refuse
 from ..gait import GAIT_PATTERNS, GAITS, limb_phase
 from ..model import LEGS, MODES, PRESETS, ConfigError, as_params
 from ..sweeps.spec import Linspace
@@ -430,7 +430,7 @@ def grid(
 ) -> Any:
     """Run a robot grid into ``out/robot.zarr``; returns it as :func:`open_grid` does.
 
-    ``processes``: local worker processes (0: one per core). ``workers``: a
+    ``processes``: local worker processes (0: one per core, :func:`~gaitmodes.checks.cores`). ``workers``: a
     local Dask cluster of that many single-threaded workers instead;
     ``scheduler``: a running Dask scheduler's address. ``resume``: go on
     with a grid that was stopped (the store must be of the same spec).
@@ -494,7 +494,7 @@ def grid(
             finished += 1
             tick(finished)
 
-        n_proc = processes or max_threads()
+        n_proc = processes or cores()
         try:
             runner.map(run_point, jobs, record, processes=min(n_proc, max(1, len(jobs))))
         finally:
