@@ -336,10 +336,24 @@ class Robot:
         filtering: the value of the last physics step.
         """
         mj, m, d = self.mj, self.model, self.data
-        out = np.zeros(4)
-        n = d.ncon
-        if n == 0:
-            return out
+        if d.ncon == 0:
+            return np.zeros(4)
+        con = d.contact
+        geoms = con.geom  # (n, 2): geom1, geom2
+        first, second = self._foot_of[geoms[:, 0]], self._foot_of[geoms[:, 1]]
+        # The force is what geom1 exerts on geom2: on a foot that is geom1, its opposite.
+        legs = np.where(second >= 0, second, first)
+        sign = np.where(second >= 0, 1.0, -1.0)
+        at = np.flatnonzero(legs >= 0)
+        f6 = self._f6
+        fz = np.empty(at.size)
+        frames = con.frame  # (n, 9): normal, then the two tangents, as rows
+        for j, c in enumerate(at.tolist()):
+            mj.mj_contactForce(m, d, c, f6)
+            fr = frames[c]
+            fz[j] = f6[0] * fr[2] + f6[1] * fr[5] + f6[2] * fr[8]
+        out = np.bincount(legs[at], weights=sign[at] * fz, minlength=4)
+        return out
         con = d.contact
         geoms = con.geom  # (n, 2): geom1, geom2
         frames = con.frame  # (n, 9): normal, then the two tangents, as rows
