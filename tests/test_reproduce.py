@@ -25,8 +25,9 @@ def report(tmp_path_factory):
 def test_report_files(report):
     out, data = report
     html = (out / "index.html").read_text()
-    # six footfalls, two sweeps, two bifurcation diagrams, the plane, all embedded
-    assert html.count("data:image/png;base64,") == 11
+    # six footfalls, two sweeps, two bifurcation diagrams, the plane, the robot's
+    # footfall pair and its cost of transport, all embedded
+    assert html.count("data:image/png;base64,") == 13
     assert (out / "figures" / data["stability"]["plane"]["figure"][0]).stat().st_size > 5_000
     assert data["stability"]["plane"]["at_camel"]["trot"]
     assert 'src="figures/' not in html  # nothing loaded from disk or network
@@ -37,6 +38,32 @@ def test_report_files(report):
             assert (out / "figures" / name).stat().st_size > 5_000
     assert data["version"] and data["plan"]["method"] == "euler" and data["plan"]["dt"] == 0.01
     assert data["quick"] is True and data["plan"]["seeds"] == 3
+
+
+def test_report_robot_section_is_the_robots_own_runs(report):
+    pytest.importorskip("mujoco", reason="the 'robot' extra is not installed")
+    from gaitmodes import robot
+    from gaitmodes.gait import GAITS
+    from gaitmodes.reproduce.robot import RobotPlan
+
+    out, data = report
+    d = data["robot"]
+    plan = RobotPlan.quick()
+    assert d["plan"]["omegas"] == list(plan.omegas)
+    for preset in ("horse", "camel"):
+        rows = d["table"][preset]
+        assert [r["omega"] for r in rows] == list(plan.omegas)
+        for r in rows:
+            assert sum(r["gaits"].values()) == plan.seeds and set(r["gaits"]) <= set(GAITS)
+    # The table's numbers are those of the run itself, recomputed here.
+    w = plan.omegas[-1]
+    run = robot.run("camel", w, t_end=plan.t_end, settle=plan.settle, feedback="load", seed=0)
+    row = d["table"]["camel"][-1]
+    assert row["speed"] == run.speed and row["gaits"] == {run.gait.gait: 1}
+    assert row["froude"] == pytest.approx(run.froude, rel=1e-12)
+    md = (out / "report.md").read_text()
+    assert "## The robot through its body" in md and "cost of transport" in md
+    assert d["footfall"]["model_gait"] == "trot"  # the model at ω = 1.5 (Fig. 1e)
 
 
 def test_report_fig1_gaits(report, euler_orbits):

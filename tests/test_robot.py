@@ -325,9 +325,46 @@ def test_a_gif_of_the_run_is_written(tmp_path) -> None:
     except robot.MissingExtra as exc:  # no EGL: everything else still works (the tests above)
         pytest.skip(f"offscreen rendering is not available here: {exc}")
     with Image.open(path) as im:
-        assert im.format == "GIF" and im.n_frames >= 10
-        assert im.size == (320, 240)
+        assert im.format == "GIF" and im.n_frames == 10  # 0.5 s of video at 20 fps
+        assert im.size == (640, 480)
         assert im.info["duration"] == 50  # 20 fps
+        im.seek(5)
+        rgb = np.asarray(im.convert("RGB"))
+    # The footfall strip under the picture: each leg's colour appears in it.
+    strip = rgb[480 - robot.video.STRIP :]
+    from gaitmodes.plot import LEG_COLORS
+
+    for leg, c in LEG_COLORS.items():
+        want = np.array([int(255 * x) for x in c])
+        assert (np.abs(strip.astype(int) - want).sum(axis=-1) < 30).any(), leg
+    assert not list(tmp_path.glob(".*partial*"))  # written aside, then renamed
+
+
+def test_slow_motion_gives_a_stride_twelve_frames_or_more() -> None:
+    for w, tau, fps in [(3.0, 0.05, 20), (1.5, 0.05, 25), (0.3, 0.05, 25), (4.0, 0.02, 10)]:
+        s = robot.slow_motion(w, tau, fps)
+        stride = 2 * math.pi / w * tau
+        assert stride * fps * s >= 12
+        assert s == 1 or stride * fps * (s - 1) < 12
+
+
+def test_an_mp4_of_the_run_is_written(tmp_path) -> None:
+    ffmpeg = pytest.importorskip("imageio_ffmpeg")
+    path = tmp_path / "r.mp4"
+    try:
+        robot.run(
+            "horse", 3.0, t_end=30.0, body="model", video=str(path), video_seconds=0.4, fps=20
+        )
+    except robot.MissingExtra as exc:
+        pytest.skip(f"offscreen rendering is not available here: {exc}")
+    frames, seconds = ffmpeg.count_frames_and_secs(str(path))
+    assert frames == 8 and seconds == pytest.approx(0.4)  # 0.4 s at 20 fps
+    reader = ffmpeg.read_frames(str(path))
+    try:
+        meta = next(reader)
+        assert tuple(meta["size"]) == (640, 480) and meta["fps"] == 20
+    finally:
+        reader.close()
 
 
 def test_the_gymnasium_environment_passes_gymnasiums_checks() -> None:

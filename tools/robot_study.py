@@ -24,6 +24,11 @@ OMEGAS = (0.7, 1.5, 3.0)
 PRESETS = ("horse", "camel")
 
 
+def _height(body: str) -> str | None:
+    """This study's physical body feeds back the hips' heights (the load study: robot_load_study)."""
+    return "height" if body == "physics" else None
+
+
 def one(job: dict[str, Any]) -> dict[str, Any]:
     """One robot run of a job's settings, as plain numbers."""
     from gaitmodes import robot
@@ -33,6 +38,7 @@ def one(job: dict[str, Any]) -> dict[str, Any]:
         job["omega"],
         t_end=job.get("t_end", 200.0),
         body=job["body"],
+        feedback=_height(job["body"]),
         seed=job.get("seed", 0),
         stiffness_scale=job.get("s", 1.0),
         damping_scale=job.get("d", 1.0),
@@ -56,7 +62,9 @@ def sweep_job(job: dict[str, Any]) -> dict[str, Any]:
     """One robot sweep, as plain numbers."""
     from gaitmodes import robot
 
-    sw = robot.sweep(job["preset"], body=job["body"], seed=0, rate=job["rate"])
+    sw = robot.sweep(
+        job["preset"], body=job["body"], feedback=_height(job["body"]), seed=0, rate=job["rate"]
+    )
     d = sw.to_dict()
     return {
         **job,
@@ -436,7 +444,7 @@ def main() -> None:
     figs = []
     for p, w in (("horse", 1.5), ("camel", 1.5), ("horse", 3.0), ("horse", 0.7)):
         for b in ("model", "physics"):
-            r = robot.run(p, w, t_end=200.0, body=b, seed=0)
+            r = robot.run(p, w, t_end=200.0, body=b, feedback=_height(b), seed=0)
             name = f"footfall_{p}_{w}_{b}.png"
             fig = robot.footfall_figure(r)
             fig.savefig(out / name, dpi=90)
@@ -518,6 +526,7 @@ def main() -> None:
         3.0,
         t_end=300.0,
         body="physics",
+        feedback="height",
         seed=0,
         video=str(out / "robot.gif"),
         video_seconds=6.0,

@@ -127,6 +127,15 @@ def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
     plt.close(fig)
 
 
+LEG_COLORS: dict[str, tuple[float, float, float]] = {
+    "LF": (0.89, 0.10, 0.11),
+    "RF": (0.22, 0.49, 0.72),
+    "LH": (0.99, 0.55, 0.0),
+    "RH": (0.30, 0.69, 0.29),
+}
+"""One colour per leg (left red and orange, right blue and green), wherever legs are drawn
+apart: the robot's video and its footfall strip."""
+
 GAIT_COLORS: dict[str, tuple[float, float, float]] = {
     "stand": (0.5, 0.5, 0.5),
     "walk": (1.0, 0.5, 0.05),

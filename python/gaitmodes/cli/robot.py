@@ -184,6 +184,12 @@ def robot() -> None:
 @click.option("--video", type=click.Path(dir_okay=False), help="write a .gif or .mp4 of the end")
 @click.option("--video-seconds", type=REAL, default=6.0, show_default=True)
 @click.option("--fps", type=COUNT, default=25, show_default=True)
+@click.option(
+    "--slow-motion",
+    type=COUNT,
+    default=None,
+    help="times slower than robot time (1-100) [default: a stride in 12 frames or more]",
+)
 def run_cmd(
     preset: str,
     body: str,
@@ -205,6 +211,7 @@ def run_cmd(
     video: str | None,
     video_seconds: float,
     fps: int,
+    slow_motion: int | None,
 ) -> None:
     """Run the robot at one ω: gait from the feet's contacts, speed, cost of transport."""
     from ..checks import refuse
@@ -216,6 +223,8 @@ def run_cmd(
         raise refuse("--fps", fps, "1 <= fps <= 60")
     if not 0 < video_seconds <= 60:
         raise refuse("--video-seconds", video_seconds, "0 < seconds <= 60")
+    if slow_motion is not None and not 1 <= slow_motion <= 100:
+        raise refuse("--slow-motion", slow_motion, "1 <= slow-motion <= 100")
     show, kw = _settings(
         progress,
         t_end,
@@ -236,6 +245,7 @@ def run_cmd(
         video=video,
         video_seconds=video_seconds,
         fps=fps,
+        slow_motion=slow_motion,
         **kw,
     )
     if show:

@@ -25,6 +25,7 @@ labels them. Needs the ``robot`` extra (``pip install 'gaitmodes[robot]'``).
 
 from __future__ import annotations
 
+from ..checks import MissingExtra
 from .body import (
     BODIES,
     DEFAULT_FEEDBACK,
@@ -55,7 +56,7 @@ from .contacts import DEBOUNCE, OFF_SHARE, contact_events, contact_flags, deboun
 from .ramp import RobotSweep, sweep
 from .runs import MAX_STEPS, RobotRun, footfall_figure, run
 from .trunk import TRUNK_JOINTS, TRUNK_STIFFENING, TrunkGains, trunk_gains
-from .video import VideoWriter, write_video
+from .video import VideoWriter, slow_motion, write_video
 
 __all__ = [
     "BODIES",
@@ -69,6 +70,7 @@ __all__ = [
     "INSTALL",
     "JOINT_NAMES",
     "MAX_STEPS",
+    "MissingExtra",
     "OFF_SHARE",
     "REACH_HOLD",
     "REACH_MAX",
@@ -98,6 +100,7 @@ __all__ = [
     "relative_heights",
     "run",
     "sweep",
+    "slow_motion",
     "switch",
     "trunk_gains",
     "write_video",

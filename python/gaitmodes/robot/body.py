@@ -352,23 +352,7 @@ class Robot:
             mj.mj_contactForce(m, d, c, f6)
             fr = frames[c]
             fz[j] = f6[0] * fr[2] + f6[1] * fr[5] + f6[2] * fr[8]
-        out = np.bincount(legs[at], weights=sign[at] * fz, minlength=4)
-        return out
-        con = d.contact
-        geoms = con.geom  # (n, 2): geom1, geom2
-        frames = con.frame  # (n, 9): normal, then the two tangents, as rows
-        f6 = self._f6
-        feet = self._foot_of
-        for c in range(n):
-            g1, g2 = int(geoms[c, 0]), int(geoms[c, 1])
-            leg, sign = (feet[g2], 1.0) if feet[g2] >= 0 else (feet[g1], -1.0)
-            if leg < 0:
-                continue
-            mj.mj_contactForce(m, d, c, f6)
-            fr = frames[c]
-            # The force is what geom1 exerts on geom2, in the frame's rows.
-            out[leg] += sign * (f6[0] * fr[2] + f6[1] * fr[5] + f6[2] * fr[8])
-        return out
+        return np.bincount(legs[at], weights=sign[at] * fz, minlength=4)
 
     def feedback_body(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """What the controller is fed this step: ``(body, loads)`` (one of them or neither)."""

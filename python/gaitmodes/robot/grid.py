@@ -430,7 +430,8 @@ def grid(
 ) -> Any:
     """Run a robot grid into ``out/robot.zarr``; returns it as :func:`open_grid` does.
 
-    ``processes``: local worker processes (0: one per core, :func:`~gaitmodes.checks.cores`). ``workers``: a
+    ``processes``: local worker processes (0: one per core,
+    :func:`~gaitmodes.checks.cores`). ``workers``: a
     local Dask cluster of that many single-threaded workers instead;
     ``scheduler``: a running Dask scheduler's address. ``resume``: go on
     with a grid that was stopped (the store must be of the same spec).

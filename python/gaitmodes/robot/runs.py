@@ -186,6 +186,7 @@ def run(
     video: str | os.PathLike[str] | None = None,
     video_seconds: float = 6.0,
     fps: int = 25,
+    slow_motion: int | None = None,
     progress: Callable[[float], None] | None = None,
     stop_when_fallen: bool = True,
     settle: float = 200.0,
@@ -205,7 +206,9 @@ def run(
     classified from the feet's contacts in ``[t_end − window, t_end]``
     (default: the second half), with the controller's phases classified in
     the same window beside it. ``video`` writes the last ``video_seconds`` of
-    robot time (``.gif`` or ``.mp4``) from an offscreen camera. ``reach``
+    video (``.gif`` or ``.mp4``, 640×480) from an offscreen three-quarter
+    camera, ``slow_motion`` times slower than robot time (None: the least
+    whole factor that gives a stride 12 frames or more; docs/robot.md). ``reach``
     switches the legs' reach reflex (:meth:`Robot._reach`); None, the
     default, has it with the model's body and not with the physical one.
     ``feedback`` (``load`` or ``height``, with ``body="physics"``; default
@@ -256,7 +259,9 @@ def run(
             f"at most {MAX_STEPS * robot.dt:g} model units at this time scale "
             f"({MAX_STEPS} physics steps)",
         )
-    writer = VideoWriter(robot, video, fps, video_seconds) if video is not None else None
+    writer = (
+        VideoWriter(robot, video, fps, video_seconds, slow_motion) if video is not None else None
+    )
     t0 = t_end - win
     # Everything the run reports is traced a row per physics step and
     # reduced once at the end.
@@ -268,7 +273,7 @@ def run(
     fell_at: float | None = None
     contact = np.zeros(4, dtype=bool)
     on = robot.touch_on
-    d, pel = robot.data, robot.pelvis
+    d = robot.data
     nsteps = n
     for k in range(n):
         w = w_of((k + 1) * robot.dt)
@@ -283,7 +288,7 @@ def run(
         hip_z[k], trunk_q[k] = d.site_xpos[robot._hips, 2], d.qpos[robot._trunk_q]
         loads[k] = robot.loads
         if writer is not None:
-            writer.frame(robot.t, t_end)
+            writer.frame(robot.t, t_end, contact)
         if progress is not None and k % 2000 == 0:
             progress(robot.t)
         if out.failed:
@@ -296,8 +301,6 @@ def run(
             if stop_when_fallen:
                 nsteps = k + 1
                 break
-    if writer is not None:
-        writer.close()
     sl = slice(0, nsteps)
     times, flags, omegas, xs = times[sl], flags[sl], omegas[sl], xs[sl]
     contact = debounced(times, flags, omegas)
@@ -308,6 +311,8 @@ def run(
     wnd = (min(t0, t_last), t_last)
     gait = analyse_events(td, lo, wnd)
     phase_gait = analyse_events(phase_td, phase_lo, wnd)
+    if writer is not None:
+        writer.close(times, contact, xs, omegas, gait.gait)
     inside = times >= t0
     if inside.any():
         first = int(np.argmax(inside))
