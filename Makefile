@@ -74,6 +74,7 @@ reproduce: install
 # The robot study behind docs/robot.md: tables, footfalls and the README's
 # animation into report/robot/ (about 6 min).
 robot-study: install
+	$(BIN)/python tools/robot_load_study.py --out report/robot-load
 	$(BIN)/python tools/robot_study.py --out report/robot
 
 demo: install

@@ -401,7 +401,7 @@ def open_grid(out: str | Path) -> Any:
     store = Path(out) / STORE
     if not store.is_dir():
         raise refuse("out", str(out), f"a folder that holds a robot grid ({STORE})")
-    ds = xr.open_zarr(str(store), consolidated=True, mask_and_scale=False).load()
+    ds = xr.open_zarr(str(store), consolidated=True, mask_and_scale=False, chunks=None).load()
     for name in ("gait", "phase_gait"):
         codes = ds[name].values
         labels = np.where(codes >= 0, np.array(GAITS, dtype=object)[np.clip(codes, 0, None)], "")
@@ -476,7 +476,8 @@ def grid(
         if not store.exists():
             _create(out, spec)
         root = zarr.open_group(str(store), mode="r+", zarr_format=2)
-        done = np.asarray(_arr(root, "done")[...]).reshape(-1)
+        arrays = {name: _arr(root, name) for name in VARIABLES}  # opened once
+        done = np.asarray(arrays["done"][...]).reshape(-1)
         n_seeds = spec.run.seeds
         todo = [j for j in range(done.size) if not done[j]]
         tick = _bar(progress, spec.n_runs)
@@ -490,8 +491,8 @@ def grid(
             j = int(key.split("-")[1])
             at = tuple(int(i) for i in np.unravel_index(j, (*spec.shape, n_seeds)))
             for name, v in res.items():
-                _arr(root, name)[at] = v
-            _arr(root, "done")[at] = 1  # last: a run marked done is stored whole
+                arrays[name][at] = v
+            arrays["done"][at] = 1  # last: a run marked done is stored whole
             finished += 1
             tick(finished)
 
