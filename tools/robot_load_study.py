@@ -1,4 +1,4 @@
-"""The robot through its body: what load feedback gives in physics, and whether it is the cheap gait.
+"""The robot through its body: what load feedback gives in physics, and whether it is cheap.
 
 Writes report/robot-load/ (ignored: generated): results.md (the tables
 docs/robot.md quotes), results.json, figures/*.png, and grids/ (the robot
@@ -19,6 +19,7 @@ Hildebrand's plot beside the model's.
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import math
 import time
@@ -50,6 +51,7 @@ def grid_of(out: Path, name: str, spec: dict[str, Any], processes: int) -> Any:
 
 
 def run_settings(seeds: int, **kw: Any) -> dict[str, Any]:
+    """The ``[run]`` table every grid of the study shares."""
     return {"seeds": seeds, "t_end": T_END, "settle": SETTLE, **kw}
 
 
@@ -123,8 +125,14 @@ def ci95(x: np.ndarray) -> tuple[float, float, float]:
 
 
 def cot_points(ds: Any, preset: str, gait_dim: str | None) -> list[dict[str, Any]]:
-    """Each run's speed and cost of transport (not fallen, moving forward)."""
+    """Each run's speed and cost of transport (not fallen, moving forward).
+
+    Imposed runs do not depend on the seed (σ = 0, fixed offsets): only the
+    first seed counts, so that copies of one run do not narrow an interval.
+    """
     sub = ds.sel(preset=preset)
+    if gait_dim:
+        sub = sub.isel(seed=[0])
     out = []
     for w in sub["omega"].values:
         at = sub.sel(omega=w)
@@ -149,11 +157,11 @@ def cot_points(ds: Any, preset: str, gait_dim: str | None) -> list[dict[str, Any
 
 
 def cheap_claim(emergent: list[dict[str, Any]], imposed: list[dict[str, Any]]) -> dict[str, Any]:
-    """Per speed bin: is the emergent gait the cheapest (or within the cheapest's interval)?"""
+    """Per speed bin: is the emergent gait the cheapest, or within the cheapest's interval."""
     speeds = [p["speed"] for p in emergent + imposed]
     edges = np.quantile(speeds, np.linspace(0, 1, 6)) if speeds else np.array([])
     bins = []
-    for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+    for lo, hi in itertools.pairwise(edges):
 
         def inside(p: dict[str, Any], lo: float = lo, hi: float = hi) -> bool:
             return bool(lo <= p["speed"] <= hi)
@@ -222,6 +230,7 @@ def model_gaits(preset: str, omegas: list[float], seeds: int) -> list[dict[str, 
 
 
 def main() -> None:
+    """Run (or resume) the study and write its tables and figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--out", default="report/robot-load")
     ap.add_argument("--quick", action="store_true", help="2 seeds, fewer ω: a smoke run")
@@ -451,7 +460,8 @@ def markdown(res: dict[str, Any]) -> str:
         )
         loops = (
             "; ".join(
-                f"{h['gaits']} up {h['omega_up']:.2f}, down {h['omega_down']:.2f} (width {h['width']:.2f})"
+                f"{h['gaits']} up {h['omega_up']:.2f}, down {h['omega_down']:.2f} "
+                f"(width {h['width']:.2f})"
                 for h in d["hysteresis"]
             )
             or "none"
@@ -467,10 +477,10 @@ def markdown(res: dict[str, Any]) -> str:
         ]
         for b in c["claim"]["bins"]:
             e, g = b["emergent"], b["imposed"][b["cheapest_imposed"]]
-            lines.append(
-                f"| {b['speed'][0]:.3f}–{b['speed'][1]:.3f} | {e['mean']:.2f} [{e['ci'][0]:.2f}, {e['ci'][1]:.2f}] (n={e['n']}) "
-                f"| {b['cheapest_imposed']} | {g['mean']:.2f} [{g['ci'][0]:.2f}, {g['ci'][1]:.2f}] (n={g['n']}) | {b['verdict']} |"
-            )
+            em = f"{e['mean']:.2f} [{e['ci'][0]:.2f}, {e['ci'][1]:.2f}] (n={e['n']})"
+            im = f"{g['mean']:.2f} [{g['ci'][0]:.2f}, {g['ci'][1]:.2f}] (n={g['n']})"
+            span = f"{b['speed'][0]:.3f}–{b['speed'][1]:.3f}"
+            lines.append(f"| {span} | {em} | {b['cheapest_imposed']} | {im} | {b['verdict']} |")
         lines.append("")
     return "\n".join(lines) + "\n"
 

@@ -25,7 +25,7 @@ PRESETS = ("horse", "camel")
 
 
 def _height(body: str) -> str | None:
-    """This study's physical body feeds back the hips' heights (the load study: robot_load_study)."""
+    """The hips' heights for the physical body (loads: tools/robot_load_study.py)."""
     return "height" if body == "physics" else None
 
 

@@ -26,6 +26,7 @@ gives the same bits.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import itertools
 import json
@@ -323,12 +324,19 @@ def load_grid_spec(spec: str | Path | dict[str, Any] | RobotGridSpec) -> RobotGr
         raise ConfigError(f"spec {where}: {msg}" if where else f"spec: {msg}") from None
 
 
+@functools.lru_cache(maxsize=4)
+def _parsed(spec_json: str) -> tuple[RobotGridSpec, list[dict[str, Any]]]:
+    """A worker's spec and its points, parsed once (not once a run)."""
+    spec = RobotGridSpec.model_validate_json(spec_json)
+    return spec, spec.points()
+
+
 def run_point(spec_json: str, index: int, seed_index: int) -> dict[str, Any]:
     """One run of a grid: point ``index`` (C order) with its ``seed_index``-th seed."""
     from .runs import run
 
-    spec = RobotGridSpec.model_validate_json(spec_json)
-    kw = spec.kwargs(spec.points()[index])
+    spec, points = _parsed(spec_json)
+    kw = spec.kwargs(points[index])
     model = kw.pop("model")
     omega = kw.pop("omega")
     r = run(model, omega, seed=spec.run.seed + seed_index, **kw)

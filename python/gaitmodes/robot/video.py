@@ -153,7 +153,7 @@ class VideoWriter:
         omega: np.ndarray,
         gait: str,
     ) -> np.ndarray:
-        from PIL import Image, ImageDraw, ImageFont
+        from PIL import Image, ImageDraw
 
         r = self.robot
         k = min(int(np.searchsorted(trace_t, t)), len(trace_t) - 1)
