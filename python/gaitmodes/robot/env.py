@@ -3,8 +3,10 @@
 The agent sets ω (one number per step in [−1, 1], mapped linearly onto
 :data:`OMEGA_RANGE` in model units; :meth:`GaitEnv.action_for` gives the
 action of an ω); the controller's legs
-do the rest, their feedback from the simulated trunk (``body="physics"``) or
-from the model's own modes (``body="model"``). Importing this module
+do the rest, their feedback from the simulated body (``body="physics"``: each
+foot's load by default, ``feedback="height"`` for the hips' heights, with
+``load_gain=``, ``trunk=`` and ``impose=`` passed to :class:`Robot`) or from
+the model's own modes (``body="model"``). Importing this module
 registers it as ``gaitmodes/Quadruped-v0``::
 
     import gymnasium as gym

@@ -29,10 +29,8 @@ from __future__ import annotations
 import functools
 import hashlib
 import itertools
-import json
 import math
 import os
-import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -367,21 +365,9 @@ def _create(out: Path, spec: RobotGridSpec) -> None:
     """The empty store, built aside and renamed into place (a kill leaves none or a whole one)."""
     import zarr
 
-    from .. import __version__
+    from ..sweeps.store import new_store_aside
 
-    tmp = out / f".{STORE}.partial"
-    if tmp.exists():
-        shutil.rmtree(tmp)
-    root = zarr.open_group(str(tmp), mode="w", zarr_format=2)
-    root.attrs.update(
-        {
-            "title": "gaitmodes robot grid",
-            "spec": spec.model_dump_json(),
-            "spec_digest": spec.digest(),
-            "gaitmodes_version": __version__,
-            "gait_vocabulary": json.dumps(list(GAITS)),
-        }
-    )
+    tmp, root = new_store_aside(out, STORE, spec, {"title": "gaitmodes robot grid"})
     axes = spec.axes()
     dims = (*axes, "seed")
     shape = (*spec.shape, spec.run.seeds)

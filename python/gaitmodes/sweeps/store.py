@@ -26,11 +26,12 @@ STORE = "sweep.zarr"
 PROGRESS = "progress.json"
 
 
-def _create_store(out: Path, spec: SweepSpec) -> None:
-    """Create the empty store: metadata only, built aside and renamed into place.
+def new_store_aside(out: Path, name: str, spec: Any, attrs: dict[str, Any]) -> tuple[Path, Any]:
+    """An empty Zarr group at ``out/.name.partial`` with the spec and the vocabulary in its attrs.
 
-    Nothing is allocated per run (unwritten chunks read as the fill values),
-    and a kill at any moment leaves either no store or a whole one.
+    The caller fills it, consolidates its metadata and renames it to
+    ``out/name`` (``os.replace``), so that a kill at any moment leaves either
+    no store or a whole one.
     """
     import shutil
 
@@ -38,19 +39,32 @@ def _create_store(out: Path, spec: SweepSpec) -> None:
 
     from .. import __version__
 
-    tmp = out / f".{STORE}.partial"
+    tmp = out / f".{name}.partial"
     if tmp.exists():
         shutil.rmtree(tmp)
     root = zarr.open_group(str(tmp), mode="w", zarr_format=2)
     root.attrs.update(
         {
-            "title": "gaitmodes sweep",
-            "Conventions": "CF-1.10",
+            **attrs,
             "spec": spec.model_dump_json(),
             "spec_digest": spec.digest(),
             "gaitmodes_version": __version__,
             "gait_vocabulary": json.dumps(list(GAITS)),
         }
+    )
+    return tmp, root
+
+
+def _create_store(out: Path, spec: SweepSpec) -> None:
+    """Create the empty store: metadata only, built aside and renamed into place.
+
+    Nothing is allocated per run (unwritten chunks read as the fill values),
+    and a kill at any moment leaves either no store or a whole one.
+    """
+    import zarr
+
+    tmp, root = new_store_aside(
+        out, STORE, spec, {"title": "gaitmodes sweep", "Conventions": "CF-1.10"}
     )
     axes = spec.axes()
     dims = (*axes, "seed")
