@@ -314,3 +314,33 @@ def test_a_grid_spec_is_refused_before_any_store_is_made(tmp_path) -> None:
         assert not out.exists()
     r = CliRunner().invoke(main, ["robot", "grid", str(tmp_path / "none.toml")])
     assert r.exit_code == 2 and "spec" in r.output
+
+
+def test_the_gymnasium_environment_takes_the_feedback() -> None:
+    pytest.importorskip("gymnasium")
+    from gaitmodes.robot.env import GaitEnv
+
+    a = GaitEnv("horse", feedback="load", load_gain=0.5)
+    b = GaitEnv("horse", feedback="height")
+    assert (a.robot.feedback, a.robot.load_gain, b.robot.feedback) == ("load", 0.5, "height")
+    for env in (a, b):
+        env.reset(seed=1)
+        for _ in range(5):
+            obs, *_ = env.step(env.action_for(1.5))
+        assert np.all(np.isfinite(obs))
+    # With the loads, the controller is fed N_i = −g s F_i/(W/4) of the robot's own feet.
+    body, loads = a.robot.feedback_body()
+    assert body is None and np.array_equal(loads, a.robot.loads / a.robot.share)
+    with pytest.raises(ConfigError, match="feedback"):
+        GaitEnv("horse", body="model", feedback="load")
+
+
+def test_the_grid_on_dask_workers_gives_the_bits_of_one_process(tmp_path) -> None:
+    pytest.importorskip("distributed")
+    from gaitmodes.robot.grid import grid
+
+    spec = "[grid]\nomega = [1.5, 3.0]\n[run]\nseeds = 1\nt_end = 10\nsettle = 5\n"
+    here = grid(spec, tmp_path / "here", processes=1)
+    there = grid(spec, tmp_path / "dask", workers=2)
+    for name in ("speed", "cost_of_transport", "gait", "load", "duty_factor"):
+        assert np.array_equal(here[name].values, there[name].values, equal_nan=True), name

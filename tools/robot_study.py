@@ -131,7 +131,7 @@ def support_margin(preset: str, omega: float = 0.7) -> dict[str, Any]:
     from gaitmodes import robot
 
     r = robot.Robot(preset, omega, body="model", seed=0, settle=200.0)
-    hips = np.array([r.model.site_pos[h][:2] for h in r._hips])
+    hips = np.array([r.model.site_pos[h][:2] for h in r.hips])
     hips[:2, 0] += r.model.body("chest").pos[0]
     centre = hips.mean(axis=0)
     c = r.controller

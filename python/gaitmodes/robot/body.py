@@ -213,10 +213,13 @@ class Robot:
         self.stance_height = float(jm["stance_height"])
         m = self.model
         self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in JOINT_NAMES])
-        self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in JOINT_NAMES])
-        self._trunk_q = np.array([m.jnt_qposadr[m.joint(n).id] for n in TRUNK_JOINTS])
+        self.leg_dofs = np.array([m.jnt_dofadr[m.joint(n).id] for n in JOINT_NAMES])
+        """The leg joints' velocity addresses (``qvel``), in :data:`JOINT_NAMES`' order."""
+        self.trunk_qpos = np.array([m.jnt_qposadr[m.joint(n).id] for n in TRUNK_JOINTS])
+        """The trunk joints' position addresses (``qpos``), in :data:`TRUNK_JOINTS`' order."""
         self._trunk_v = np.array([m.jnt_dofadr[m.joint(n).id] for n in TRUNK_JOINTS])
-        self._hips = np.array([m.site(f"hip_{leg}").id for leg in LEGS])
+        self.hips = np.array([m.site(f"hip_{leg}").id for leg in LEGS])
+        """The hips' site ids, legs LF, RF, LH, RH."""
         self._ankles = np.array([m.jnt_qposadr[m.joint(f"ankle_{leg}").id] for leg in LEGS])
         # Each passive ankle's spring rests where its foot is flat at
         # mid-stance: the shin's angle there, negated.
@@ -270,7 +273,7 @@ class Robot:
         the pitch axis (lengthways).
         """
         m = self.model
-        hips = np.array([m.site_pos[h] for h in self._hips])
+        hips = np.array([m.site_pos[h] for h in self.hips])
         pitch_x = float(m.body("chest").pos[0])
         side = float(np.mean(np.abs(hips[:, 1])))
         along = float(np.mean(np.abs(hips[:, 0] - pitch_x)))
@@ -323,7 +326,7 @@ class Robot:
 
     def heights(self) -> np.ndarray:
         """The hips' heights from their mean, in model units (the foot's lift = 1)."""
-        return relative_heights(self.data.site_xpos[self._hips, 2], self.clearance)
+        return relative_heights(self.data.site_xpos[self.hips, 2], self.clearance)
 
     def foot_loads(self) -> np.ndarray:
         """The vertical contact force under each foot (N; LF, RF, LH, RH), upward positive.

@@ -285,7 +285,7 @@ def run(
         work[k] = np.clip(power, 0.0, None).sum()
         flags[k], stance[k] = contact, out.stance
         ph_td[k], ph_lo[k] = out.touchdown, out.liftoff
-        hip_z[k], trunk_q[k] = d.site_xpos[robot._hips, 2], d.qpos[robot._trunk_q]
+        hip_z[k], trunk_q[k] = d.site_xpos[robot.hips, 2], d.qpos[robot.trunk_qpos]
         loads[k] = robot.loads
         if writer is not None:
             writer.frame(robot.t, t_end, contact)
