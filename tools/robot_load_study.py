@@ -109,6 +109,22 @@ def _counts(labels: Any) -> dict[str, int]:
     return dict(sorted(out.items(), key=lambda kv: -kv[1]))
 
 
+def map_table(ds: Any) -> dict[str, Any]:
+    """A gait map's labels per cell (the seeds' labels joined by '/')."""
+    ax = next(d for d in ds["gait"].dims if d not in ("seed", "omega"))
+    return {
+        "axis": ax,
+        "omega": [float(w) for w in ds["omega"].values],
+        "rows": {
+            f"{float(v):g}": [
+                "/".join(ds["gait_label"].sel({ax: v, "omega": w}).values.tolist())
+                for w in ds["omega"].values
+            ]
+            for v in ds[ax].values
+        },
+    }
+
+
 def ci95(x: np.ndarray) -> tuple[float, float, float]:
     """Mean and its 95 % interval (Student's t; the mean alone for one value)."""
     from scipy import stats
@@ -229,6 +245,51 @@ def model_gaits(preset: str, omegas: list[float], seeds: int) -> list[dict[str, 
     return rows
 
 
+FOOTFALLS = [
+    ("horse", 0.4, "compliant"),
+    ("horse", 0.4, "rigid"),
+    ("horse", 0.9, "compliant"),
+    ("horse", 3.0, "compliant"),
+    ("camel", 0.9, "compliant"),
+    ("camel", 1.5, "compliant"),
+]
+
+
+def footfall_pair(job: dict[str, Any]) -> dict[str, Any]:
+    """The robot's contacts (load feedback, seed 0) above the model's footfalls at the same ω."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    import gaitmodes
+    from gaitmodes import robot
+    from gaitmodes.plot import footfall_axes
+
+    p, w, trunk = job["preset"], job["omega"], job["trunk"]
+    r = robot.run(p, w, t_end=T_END, settle=SETTLE, feedback="load", trunk=trunk, seed=0)
+    sim = gaitmodes.simulate(p, omega=w, t_end=2000.0, window=60.0, seed=1)
+    fig, axes = plt.subplots(2, 1, figsize=(9, 3.8))
+    t = r.trace_t
+    span = max(30.0, 3 * 2 * math.pi / w)
+    sel = t >= t[-1] - span
+    step = max(1, int(sel.sum() // 2000))
+    footfall_axes(axes[0], t[sel][::step], r.trace_contact[sel][::step])
+    axes[0].set_title(
+        f"{p} robot, load feedback, {trunk} trunk, ω = {w:g}: contacts → {r.gait.gait}",
+        fontsize=9,
+    )
+    ms = sim.t >= sim.t[-1] - span
+    footfall_axes(axes[1], sim.t[ms], sim.stance[ms])
+    axes[1].set_title(f"the model, ω = {w:g} → {sim.gait.gait}", fontsize=9)
+    axes[1].set_xlabel("time (model units)")
+    fig.tight_layout()
+    name = f"footfall-{p}-{w:g}-{trunk}.png"
+    fig.savefig(Path(job["out"]) / "figures" / name, dpi=110)
+    plt.close(fig)
+    return {**job, "robot": r.gait.gait, "model": sim.gait.gait, "figure": name}
+
+
 def main() -> None:
     """Run (or resume) the study and write its tables and figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -287,6 +348,23 @@ def main() -> None:
         ),
     }
 
+    for name, kw in (
+        ("height", {"feedback": "height"}),
+        ("rigid", {"feedback": "load", "trunk": "rigid"}),
+    ):
+        maps[f"gamma-{name}"] = grid_of(
+            out,
+            f"map-gamma-{name}",
+            {
+                "preset": "horse",
+                "params": {"gamma_T": 1.9},
+                "grid": {"gamma_P": [round(1.9 + d, 3) for d in dgam], "omega": wmap},
+                "run": run_settings(2, **kw),
+            },
+            P,
+        )
+    res["maps"] = {name: map_table(ds) for name, ds in maps.items()}
+
     # (D) imposed gaits: cost of transport against speed.
     imposed = grid_of(
         out,
@@ -299,6 +377,7 @@ def main() -> None:
     )
 
     # (B) sweeps up and down, two rates, two seeds each.
+    from gaitmodes.checks import cores
     from gaitmodes.sweeps.run import _runner
 
     jobs = [
@@ -306,6 +385,15 @@ def main() -> None:
         for p in PRESETS
         for rate in RATES
         for s in range(1 if a.quick else 2)
+    ] + [
+        # Beside them, seed 0: the hips' heights, and the loads with the trunk locked.
+        (f"{p}-{rate}-0-{name}", ({"preset": p, "rate": rate, "seed": 0, **kw},))
+        for name, kw in (
+            ("height", {"feedback": "height"}),
+            ("rigid", {"feedback": "load", "trunk": "rigid"}),
+        )
+        for p in PRESETS
+        for rate in RATES
     ]
     cache = out / "sweeps.json"
     sweeps: dict[str, Any] = json.loads(cache.read_text()) if cache.exists() else {}
@@ -317,8 +405,6 @@ def main() -> None:
         def keep(key: str, d: dict[str, Any]) -> None:
             sweeps[key] = d
             cache.write_text(json.dumps(sweeps))
-
-        from gaitmodes.checks import cores
 
         with r:
             r.map(sweep_one, todo, keep, processes=min(len(todo), P or cores()))
@@ -333,6 +419,19 @@ def main() -> None:
         res["cot"][p] = {"emergent": em, "imposed": im, "claim": cheap_claim(em, im)}
 
     res["model_hildebrand"] = {p: model_gaits(p, omegas, seeds) for p in PRESETS}
+    pairs: dict[str, Any] = {}
+    r = _runner(None, None, 1)
+    with r:
+        r.map(
+            footfall_pair,
+            [
+                (f"{p}-{w}-{tr}", ({"preset": p, "omega": w, "trunk": tr, "out": str(out)},))
+                for p, w, tr in FOOTFALLS
+            ],
+            lambda key, d: pairs.__setitem__(key, d),
+            processes=P or cores(),
+        )
+    res["footfalls"] = [pairs[k] for k in sorted(pairs)]
     figures(out, fixed, maps, imposed, res)
     res["elapsed_s"] = round(time.perf_counter() - t0, 1)
     (out / "results.json").write_text(json.dumps(res, indent=1, default=float))
@@ -362,6 +461,14 @@ def figures(
     fig = gait_map_2d(ds, "omega", "gamma_P_minus_gamma_T")
     fig.savefig(out / "figures" / "map-gamma.png", dpi=120)
     plt.close(fig)
+    for name in ("height", "rigid"):
+        g = maps[f"gamma-{name}"]
+        ds = g.assign_coords(gamma_P=g["gamma_P"] - 1.9).rename(
+            {"gamma_P": "gamma_P_minus_gamma_T"}
+        )
+        fig = gait_map_2d(ds, "omega", "gamma_P_minus_gamma_T")
+        fig.savefig(out / "figures" / f"map-gamma-{name}.png", dpi=120)
+        plt.close(fig)
     for name, ds in fixed.items():
         fig = gait_map_2d(ds, "omega", "preset")
         fig.savefig(out / "figures" / f"fixed-{name}.png", dpi=120)
@@ -450,10 +557,10 @@ def markdown(res: dict[str, Any]) -> str:
         "",
         "## Sweeps up and down",
         "",
-        "| preset | rate | seed | transitions (ω, Froude) | loops |",
-        "| --- | --- | --- | --- | --- |",
+        "| preset | feedback, trunk | rate | seed | transitions (ω, Froude) | loops |",
+        "| --- | --- | --- | --- | --- | --- |",
     ]
-    for d in res["sweeps"].values():
+    for d in sorted(res["sweeps"].values(), key=lambda d: (d["feedback"], d["trunk"], d["preset"])):
         tr = "; ".join(
             f"{t['direction']} {t['from']}→{t['to']} at {t['omega']:.2f} (Fr {t['froude']:.3f})"
             for t in d["transitions"]
@@ -466,7 +573,29 @@ def markdown(res: dict[str, Any]) -> str:
             )
             or "none"
         )
-        lines.append(f"| {d['preset']} | {d['rate']} | {d['seed']} | {tr or 'none'} | {loops} |")
+        lines.append(
+            f"| {d['preset']} | {d['feedback']}, {d['trunk']} | {d['rate']} | {d['seed']} | "
+            f"{tr or 'none'} | {loops} |"
+        )
+    for name, m in res.get("maps", {}).items():
+        lines += [
+            "",
+            f"## Gait map {name} ({m['axis']} against ω)",
+            "",
+            "| " + m["axis"] + " | " + " | ".join(f"{w:g}" for w in m["omega"]) + " |",
+            "|---" * (len(m["omega"]) + 1) + "|",
+        ]
+        for v, cells in m["rows"].items():
+            lines.append(f"| {v} | " + " | ".join(cells) + " |")
+    lines += ["", "## Footfalls: the robot above, the model below", ""]
+    for f in res.get("footfalls", []):
+        lines += [
+            f"{f['preset']}, ω = {f['omega']:g}, {f['trunk']} trunk: robot {f['robot']}, "
+            f"model {f['model']}",
+            "",
+            f"![{f['figure']}](figures/{f['figure']})",
+            "",
+        ]
     lines += ["", "## Is the emergent gait the cheapest?", ""]
     for p, c in res["cot"].items():
         lines += [
