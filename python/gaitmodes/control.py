@@ -27,6 +27,7 @@ since the model's leg height is ``sin θ``. See docs/control.md.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from typing import Any
 
@@ -73,13 +74,28 @@ def load_feedback(g: float, loads: Sequence[float] | np.ndarray, gain: float = 1
     >>> load_feedback(0.5, [1.0, 0.0, 2.0, 1.0]).tolist()
     [0.0, 0.5, -0.5, 0.0]
     """
-    try:
-        x = np.asarray(loads, dtype=float)
-    except (TypeError, ValueError):
-        raise refuse("loads", loads, "4 finite numbers (LF, RF, LH, RH)") from None
-    if x.shape != (4,):
-        raise ConfigError(f"loads: shape {x.shape} not allowed; give 4 numbers (LF, RF, LH, RH)")
-    return g * (1.0 - gain * x)
+    return np.array(_load_heights(g, loads, gain))
+
+
+def _load_heights(g: float, loads: Sequence[float] | np.ndarray, gain: float) -> list[float]:
+    """:func:`load_feedback` as plain floats (a control tick's path: no small-array NumPy)."""
+    if isinstance(loads, np.ndarray):
+        if loads.shape != (4,):
+            raise ConfigError(
+                f"loads: shape {loads.shape} not allowed; give 4 numbers (LF, RF, LH, RH)"
+            )
+        xs = loads.tolist()
+    else:
+        try:
+            xs = [float(v) for v in loads]
+        except (TypeError, ValueError):
+            raise refuse("loads", loads, "4 finite numbers (LF, RF, LH, RH)") from None
+        if len(xs) != 4:
+            raise ConfigError(f"loads: {len(xs)} numbers not allowed; give 4 (LF, RF, LH, RH)")
+    for v in xs:
+        if not math.isfinite(v):
+            raise refuse("loads", v, "finite numbers")
+    return [g * (1.0 - gain * v) for v in xs]
 
 
 class GaitController:
@@ -133,6 +149,7 @@ class GaitController:
             "time_scale", time_scale, low=0, low_open=True, why="seconds per model unit"
         )
         self.load_gain = real("load_gain", load_gain, low=0, high=LOAD_GAIN_MAX)
+        self._g = float(self.params.g)
         if joints is not None and not isinstance(joints, dict):
             raise refuse("joints", joints, f"a dict of {', '.join(JOINT_MAP_KEYS)}")
         self._joints = dict(joints or {})
@@ -185,10 +202,7 @@ class GaitController:
         if loads is not None:
             if body is not None:
                 raise ConfigError("loads: give body or loads, not both")
-            body = load_feedback(self.params.g, loads, self.load_gain)
-            if not np.isfinite(body).all():  # the engine would name the heights
-                bad = np.asarray(loads, dtype=float)
-                raise refuse("loads", float(bad[~np.isfinite(bad)][0]), "finite numbers")
+            body = _load_heights(self._g, loads, self.load_gain)
         try:
             return self._s.step(dt, omega, body, q, qd)
         except TypeError:

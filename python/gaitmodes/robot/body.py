@@ -231,6 +231,7 @@ class Robot:
         """Each geom's leg (−1: not a foot)."""
         for i, leg in enumerate(LEGS):
             self._foot_of[m.geom(f"foot_{leg}").id] = i
+        self._foot_list: list[int] = self._foot_of.tolist()
         self.mass = float(mj.mj_getTotalmass(m))
         self._pose()
         inertia = self._joint_inertia()
@@ -339,23 +340,25 @@ class Robot:
         filtering: the value of the last physics step.
         """
         mj, m, d = self.mj, self.model, self.data
-        if d.ncon == 0:
-            return np.zeros(4)
-        con = d.contact
-        geoms = con.geom  # (n, 2): geom1, geom2
-        first, second = self._foot_of[geoms[:, 0]], self._foot_of[geoms[:, 1]]
-        # The force is what geom1 exerts on geom2: on a foot that is geom1, its opposite.
-        legs = np.where(second >= 0, second, first)
-        sign = np.where(second >= 0, 1.0, -1.0)
-        at = np.flatnonzero(legs >= 0)
-        f6 = self._f6
-        fz = np.empty(at.size)
-        frames = con.frame  # (n, 9): normal, then the two tangents, as rows
-        for j, c in enumerate(at.tolist()):
-            mj.mj_contactForce(m, d, c, f6)
-            fr = frames[c]
-            fz[j] = f6[0] * fr[2] + f6[1] * fr[5] + f6[2] * fr[8]
-        return np.bincount(legs[at], weights=sign[at] * fz, minlength=4)
+        out = [0.0, 0.0, 0.0, 0.0]
+        if d.ncon:
+            con = d.contact
+            # Each contact's geoms, and the vertical components of its frame's
+            # rows (normal, then the two tangents): plain floats, a few a step.
+            vertical = con.frame[:, 2::3].tolist()
+            foot, f6 = self._foot_list, self._f6
+            for c, (g1, g2) in enumerate(con.geom.tolist()):
+                # The force is what geom1 exerts on geom2: on a foot that is geom1, its opposite.
+                leg, sign = foot[g2], 1.0
+                if leg < 0:
+                    leg, sign = foot[g1], -1.0
+                    if leg < 0:
+                        continue
+                mj.mj_contactForce(m, d, c, f6)
+                fn, t1, t2 = f6[:3].tolist()
+                nz, t1z, t2z = vertical[c]
+                out[leg] += sign * (fn * nz + t1 * t1z + t2 * t2z)
+        return np.array(out)
 
     def feedback_body(self) -> tuple[np.ndarray | None, np.ndarray | None]:
         """What the controller is fed this step: ``(body, loads)`` (one of them or neither)."""

@@ -265,7 +265,8 @@ def run(
     t0 = t_end - win
     # Everything the run reports is traced a row per physics step and
     # reduced once at the end.
-    times, omegas, xs, work = np.empty(n), np.empty(n), np.empty(n), np.empty(n)
+    times, omegas, xs = np.empty(n), np.empty(n), np.empty(n)
+    powers = np.empty((n, 8))
     flags = np.zeros((n, 4), dtype=bool)
     stance = np.zeros((n, 4), dtype=bool)
     ph_td, ph_lo = np.full((n, 4), np.nan), np.full((n, 4), np.nan)
@@ -282,7 +283,7 @@ def run(
         # The free joint's x is the pelvis's position at robot.t (xpos is
         # the step's forward pass, one step behind).
         times[k], omegas[k], xs[k] = robot.t, w, d.qpos[0]
-        work[k] = np.clip(power, 0.0, None).sum()
+        powers[k] = power
         flags[k], stance[k] = contact, out.stance
         ph_td[k], ph_lo[k] = out.touchdown, out.liftoff
         hip_z[k], trunk_q[k] = d.site_xpos[robot.hips, 2], d.qpos[robot.trunk_qpos]
@@ -302,6 +303,7 @@ def run(
                 nsteps = k + 1
                 break
     sl = slice(0, nsteps)
+    work = np.clip(powers, 0.0, None).sum(axis=1)  # the actuators' positive power (W)
     times, flags, omegas, xs = times[sl], flags[sl], omegas[sl], xs[sl]
     contact = debounced(times, flags, omegas)
     td, lo = edges(times, contact)
