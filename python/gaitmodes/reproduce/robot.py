@@ -32,6 +32,9 @@ class RobotPlan:
     t_end: float
     settle: float
     footfall_omega: float = 1.5
+    processes: int = 0
+    """Worker processes for the grids (0: one per core); the quick plan's few
+    short runs stay in this process (a worker's start costs more than they do)."""
 
     @classmethod
     def full(cls) -> RobotPlan:
@@ -64,6 +67,7 @@ def stage_robot(plan: RobotPlan, out: Path, figdir: Path) -> dict[str, Any]:
     fixed = grid(
         {"grid": {"preset": ["horse", "camel"], "omega": list(plan.omegas)}, "run": run},
         _fresh(out / "robot" / "fixed"),
+        processes=plan.processes,
     )
     imposed = grid(
         {
@@ -71,6 +75,7 @@ def stage_robot(plan: RobotPlan, out: Path, figdir: Path) -> dict[str, Any]:
             "run": {k: v for k, v in run.items() if k != "feedback"},
         },
         _fresh(out / "robot" / "imposed"),
+        processes=plan.processes,
     )
     rows = summary(fixed)
     table: dict[str, list[dict[str, Any]]] = {"horse": [], "camel": []}
