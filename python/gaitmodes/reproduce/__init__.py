@@ -37,7 +37,7 @@ def reproduce(
     out : path
         Output folder (created).
     quick : bool
-        A reduced report (fewer seeds, shorter runs) in well under a minute.
+        A reduced report (fewer seeds, shorter runs): about 2 min on 2 cores.
     progress : bool or callable
         A progress bar, or ``progress(stage, done, total)`` after each stage.
     """

@@ -81,7 +81,7 @@ class Plan:
 
     @classmethod
     def quick_plan(cls) -> Plan:
-        """A reduced report in well under a minute (fewer seeds, shorter runs)."""
+        """A reduced report (fewer seeds, shorter runs): about 2 min on 2 cores."""
         return cls(
             quick=True,
             seeds=3,
