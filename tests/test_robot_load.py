@@ -344,3 +344,13 @@ def test_the_grid_on_dask_workers_gives_the_bits_of_one_process(tmp_path) -> Non
     there = grid(spec, tmp_path / "dask", workers=2)
     for name in ("speed", "cost_of_transport", "gait", "load", "duty_factor"):
         assert np.array_equal(here[name].values, there[name].values, equal_nan=True), name
+
+
+def test_a_video_into_a_missing_folder_is_refused_before_any_work(tmp_path) -> None:
+    target = tmp_path / "missing" / "v.gif"
+    r = CliRunner().invoke(main, ["robot", "run", "--t-end", "5", "--video", str(target)])
+    assert r.exit_code == 2 and "--video" in r.output and "existing folder" in r.output
+    assert len(r.output.strip().splitlines()) == 1
+    with pytest.raises(ConfigError, match="video"):
+        robot.run("horse", 1.5, t_end=5.0, video=str(target))
+    assert not target.parent.exists()

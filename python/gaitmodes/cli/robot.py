@@ -18,6 +18,7 @@ from .options import (
     _Command,
     _emit_json,
     echo_transitions,
+    out_target,
     parse_sets,
 )
 
@@ -217,8 +218,7 @@ def run_cmd(
     from ..checks import refuse
 
     rb = _robot()
-    if video is not None and not video.endswith((".gif", ".mp4")):
-        raise refuse("--video", video, "a path ending in .gif or .mp4")
+    video = out_target("--video", video, (".gif", ".mp4"))  # before any work
     if not 1 <= fps <= 60:
         raise refuse("--fps", fps, "1 <= fps <= 60")
     if not 0 < video_seconds <= 60:

@@ -50,6 +50,12 @@ class VideoWriter:
         self.robot, self.path, self.fps, self.seconds = robot, str(path), fps, seconds
         if not self.path.endswith((".gif", ".mp4")):
             raise refuse("video", self.path, "a path ending in .gif or .mp4")
+        import os
+        from pathlib import Path
+
+        folder = Path(self.path).parent
+        if not folder.is_dir() or not os.access(folder, os.W_OK):
+            raise refuse("video", self.path, "a file in an existing folder you can write")
         if slow is not None and not (isinstance(slow, int) and 1 <= slow <= 100):
             raise refuse("slow_motion", slow, "a whole number from 1 to 100 (None: automatic)")
         self.slow = slow or slow_motion(robot.controller.omega, robot.time_scale, fps)
