@@ -41,7 +41,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..checks import cores, count, max_threads, refuse
 from ..gait import GAIT_PATTERNS, GAITS, limb_phase
 from ..model import LEGS, MODES, PRESETS, ConfigError, as_params
-from ..sweeps.spec import Linspace
+from ..sweeps.spec import GridSpecBase, Linspace
 from .body import BODIES, FEEDBACKS, TIME_SCALES, TRUNKS
 from .trunk import TRUNK_JOINTS
 
@@ -159,29 +159,10 @@ def _one_of(v: str, allowed: tuple[str, ...]) -> str:
     return v
 
 
-class RobotGridSpec(_Strict):
+class RobotGridSpec(GridSpecBase):
     """A validated robot grid spec."""
 
-    preset: str = "horse"
-    params: dict[str, float] = {}
-    grid: dict[str, list[float] | list[str] | Linspace]
     run: RobotRunSettings = RobotRunSettings()
-
-    @field_validator("preset")
-    @classmethod
-    def _preset(cls, v: str) -> str:
-        return _one_of(v, tuple(PRESETS))
-
-    @field_validator("params", "grid", mode="before")
-    @classmethod
-    def _no_booleans(cls, v: Any) -> Any:
-        if isinstance(v, dict):
-            for k, x in v.items():
-                if isinstance(x, bool) or (
-                    isinstance(x, list) and any(isinstance(e, bool) for e in x)
-                ):
-                    raise ValueError(f"{k}: true/false is not a value here")
-        return v
 
     @field_validator("params")
     @classmethod

@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..model import PRESETS, ConfigError, Params
 
-__all__ = ["GRID_KEYS", "Linspace", "RunSpec", "SweepSpec", "load_spec"]
+__all__ = ["GRID_KEYS", "GridSpecBase", "Linspace", "RunSpec", "SweepSpec", "load_spec"]
 
 GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
 
@@ -58,13 +58,12 @@ class RunSpec(_Strict):
         return v
 
 
-class SweepSpec(_Strict):
-    """A validated sweep spec."""
+class GridSpecBase(_Strict):
+    """What a sweep spec and a robot grid spec share: the preset, fixed parameters, the grid."""
 
     preset: str = "horse"
     params: dict[str, float] = {}
     grid: dict[str, list[float] | list[str] | Linspace]
-    run: RunSpec
 
     @field_validator("preset")
     @classmethod
@@ -83,6 +82,12 @@ class SweepSpec(_Strict):
                 if any(isinstance(y, bool) for y in xs):
                     raise ValueError(f"{k}: allowed numbers (not true or false)")
         return v
+
+
+class SweepSpec(GridSpecBase):
+    """A validated sweep spec."""
+
+    run: RunSpec
 
     @field_validator("params")
     @classmethod
