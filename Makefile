@@ -45,7 +45,7 @@ egl:
 	  echo "note: EGL could not be installed (apt-get install libegl1 libegl-mesa0): the video test is skipped"
 
 test-rust:
-	cargo test -p gaitmodes-core --quiet
+	cargo test -p gaitmodes-core --quiet --profile fast
 
 # On every core (pytest-xdist), a test file to a worker so that a file's
 # module fixtures are built once; `make test-python PYTEST_WORKERS=0` runs

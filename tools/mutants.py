@@ -172,7 +172,7 @@ def summarise_python(work: Path) -> dict[str, Counter]:
 
 def run_rust(jobs: int, shard: str | None, in_diff: str | None, iterate: bool) -> int:
     """cargo-mutants over RUST_FILES; returns its exit code."""
-    cmd = ["cargo", "mutants", "-p", "gaitmodes-core", "--profile", "mutants", "-j", str(jobs)]
+    cmd = ["cargo", "mutants", "-p", "gaitmodes-core", "--profile", "fast", "-j", str(jobs)]
     for f in RUST_FILES:
         cmd += ["-f", f"{CORE}/{f}"]
     cmd += ["--output", str(OUT / "rust")]

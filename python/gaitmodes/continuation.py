@@ -240,7 +240,7 @@ class _Family:
         if not variations:
             return r, None
         eps = 1e-7 * max(1.0, abs(x[10]))
-        g = self.model(x[10] + eps).flow(y, period)["end"] - y - lift
+        g = self.model(x[10] + eps).flow(y, period, variations=False)["end"] - y - lift
         jac = np.column_stack([(f["monodromy"] - np.eye(10))[:, 1:], f["d_period"], (g - r) / eps])
         return r, jac
 

@@ -595,10 +595,20 @@ def gait_along(
     step = width if step is None else step
     if not (width > 0 and step > 0):
         raise ValueError(f"width = {width}, step = {step}: both must be > 0")
+    # Sorted once; each window then gets only its own events (a long sweep
+    # has thousands of windows, and sorting every leg's whole run in each
+    # one made the analysis quadratic).
+    td = [np.sort(np.asarray(x, dtype=float)) for x in touchdowns]
+    lo = [np.sort(np.asarray(x, dtype=float)) for x in liftoffs]
+
+    def within(xs: list[np.ndarray], a: float, b: float) -> list[np.ndarray]:
+        return [x[np.searchsorted(x, a, "left") : np.searchsorted(x, b, "right")] for x in xs]
+
     out = []
     a = float(t_start)
     while a + width <= t_end + 1e-9:
-        out.append(analyse_events(touchdowns, liftoffs, (a, a + width), **classifier))
+        b = a + width
+        out.append(analyse_events(within(td, a, b), within(lo, a, b), (a, b), **classifier))
         a += step
     return out
 

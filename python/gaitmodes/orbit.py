@@ -270,8 +270,14 @@ class _Model:
         self.coupling = np.asarray(p.coupling, dtype=float).reshape(1, 4, 3)
 
     def flow(
-        self, y: np.ndarray, period: float, steps: int | None = None, sample: bool = False
+        self,
+        y: np.ndarray,
+        period: float,
+        steps: int | None = None,
+        sample: bool = False,
+        variations: bool = True,
     ) -> dict[str, np.ndarray]:
+        """The flow over ``period``; without ``variations`` only ``end`` (and ``samples``)."""
         return _no_orbit_if_nonfinite(
             _engine.orbit_flow,
             self.table,
@@ -281,6 +287,7 @@ class _Model:
             float(period),
             self.steps if steps is None else steps,
             method=self.method,
+            variations=variations,
             sample=sample,
         )
 

@@ -24,6 +24,7 @@ pub type Matrix = [[f64; DIM]; DIM];
 /// With `N_i = −g + Σ_X n_iX μ_X`: `∂θ̇_i/∂θ_i = −N_i sin θ_i`,
 /// `∂θ̇_i/∂μ_X = n_iX cos θ_i`, `∂μ̇_X/∂v_X = 1`,
 /// `∂v̇_X/∂θ_i = n_iX cos θ_i`, `∂v̇_X/∂μ_X = −k_X`, `∂v̇_X/∂v_X = −γ_X`.
+#[inline(always)]
 pub fn jacobian(p: &Params, y: &[f64; DIM]) -> Matrix {
     let mut j = [[0.0; DIM]; DIM];
     for i in 0..LEGS {
@@ -68,6 +69,7 @@ struct Aug {
 }
 
 impl Aug {
+    #[inline(always)]
     fn axpy(&self, h: f64, k: &Aug) -> Aug {
         let mut out = *self;
         for a in 0..DIM {
@@ -81,7 +83,26 @@ impl Aug {
     }
 }
 
+/// The columns where row `a` of [`jacobian`] can be non-zero, in ascending
+/// order: a leg's phase, the three modes; a mode, its velocity; a velocity,
+/// the four legs, its mode and itself. The product `J·Φ` visits only these,
+/// in the order a full row would, so its bits are those of the full product
+/// (which skips the zeros too).
+const NONZERO: [&[usize]; DIM] = [
+    &[0, 4, 5, 6],
+    &[1, 4, 5, 6],
+    &[2, 4, 5, 6],
+    &[3, 4, 5, 6],
+    &[7],
+    &[8],
+    &[9],
+    &[0, 1, 2, 3, 4, 7],
+    &[0, 1, 2, 3, 5, 8],
+    &[0, 1, 2, 3, 6, 9],
+];
+
 /// The scaled right-hand side of the augmented system (`variations`: with Φ and z).
+#[inline(always)]
 fn rhs(p: &Params, omega: f64, period: f64, s: &Aug, variations: bool) -> Aug {
     let f = drift_one(p, omega, &s.y);
     let mut d = Aug {
@@ -91,9 +112,9 @@ fn rhs(p: &Params, omega: f64, period: f64, s: &Aug, variations: bool) -> Aug {
     };
     if variations {
         let j = jacobian(p, &s.y);
-        for a in 0..DIM {
+        for (a, cols) in NONZERO.iter().enumerate() {
             let mut zz = 0.0;
-            for c in 0..DIM {
+            for &c in cols.iter() {
                 let jac = j[a][c];
                 if jac == 0.0 {
                     continue;
@@ -113,6 +134,7 @@ fn rhs(p: &Params, omega: f64, period: f64, s: &Aug, variations: bool) -> Aug {
 }
 
 /// One step `h` (in τ) of `method` on the augmented system.
+#[inline(always)]
 fn step(p: &Params, omega: f64, period: f64, s: &Aug, h: f64, m: Method, var: bool) -> Aug {
     let k1 = rhs(p, omega, period, s, var);
     match m {
@@ -157,6 +179,47 @@ fn check(p: &Params, omega: f64, y0: &[f64; DIM], period: f64) -> Result<(), Mod
 /// `variations`, and the states at every step when `sample`.
 #[allow(clippy::too_many_arguments)]
 pub fn flow(
+    p: &Params,
+    omega: f64,
+    y0: &[f64; DIM],
+    period: f64,
+    steps: usize,
+    method: Method,
+    variations: bool,
+    sample: bool,
+) -> Result<Flow, ModelError> {
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("fma") {
+        // SAFETY: the feature was just detected.
+        return unsafe { flow_fma(p, omega, y0, period, steps, method, variations, sample) };
+    }
+    flow_in(p, omega, y0, period, steps, method, variations, sample)
+}
+
+/// [`flow`] compiled with hardware fused multiply-add. The model's `mul_add`
+/// is exact either way (one rounding), so the bits are the same; without the
+/// target feature each one is a call to a software `fma`, which made an
+/// orbit's flow about 3× slower. (A function, not a closure: a closure would
+/// be compiled on its own, without the feature.)
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+#[allow(clippy::too_many_arguments)]
+fn flow_fma(
+    p: &Params,
+    omega: f64,
+    y0: &[f64; DIM],
+    period: f64,
+    steps: usize,
+    method: Method,
+    variations: bool,
+    sample: bool,
+) -> Result<Flow, ModelError> {
+    flow_in(p, omega, y0, period, steps, method, variations, sample)
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn flow_in(
     p: &Params,
     omega: f64,
     y0: &[f64; DIM],
@@ -212,6 +275,37 @@ pub fn flow(
 /// the crossing, then the partial step that lands on it, by bisection to
 /// rounding. `None` if no crossing within `max_time`.
 pub fn to_section(
+    p: &Params,
+    omega: f64,
+    y0: &[f64; DIM],
+    dt: f64,
+    method: Method,
+    max_time: f64,
+) -> Result<Option<([f64; DIM], f64)>, ModelError> {
+    #[cfg(target_arch = "x86_64")]
+    if is_x86_feature_detected!("fma") {
+        // SAFETY: the feature was just detected.
+        return unsafe { section_fma(p, omega, y0, dt, method, max_time) };
+    }
+    section_in(p, omega, y0, dt, method, max_time)
+}
+
+/// [`to_section`] with hardware fused multiply-add (as [`flow_fma`]).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "fma")]
+fn section_fma(
+    p: &Params,
+    omega: f64,
+    y0: &[f64; DIM],
+    dt: f64,
+    method: Method,
+    max_time: f64,
+) -> Result<Option<([f64; DIM], f64)>, ModelError> {
+    section_in(p, omega, y0, dt, method, max_time)
+}
+
+#[inline(always)]
+fn section_in(
     p: &Params,
     omega: f64,
     y0: &[f64; DIM],
@@ -302,6 +396,25 @@ mod tests {
                         j[r][c]
                     );
                 }
+            }
+        }
+    }
+
+    /// Every entry of the Jacobian outside [`NONZERO`] is zero, at any state.
+    #[test]
+    fn the_jacobian_is_zero_outside_its_structure() {
+        for seed in 1..20 {
+            let p = if seed % 2 == 0 {
+                Params::horse()
+            } else {
+                Params::camel()
+            };
+            let j = jacobian(&p, &state(seed));
+            for (a, row) in j.iter().enumerate() {
+                for (c, v) in row.iter().enumerate() {
+                    assert!(NONZERO[a].contains(&c) || *v == 0.0, "J[{a}][{c}] = {v}");
+                }
+                assert!(NONZERO[a].windows(2).all(|w| w[0] < w[1]));
             }
         }
     }

@@ -356,15 +356,22 @@ def _create(out: Path, spec: RobotGridSpec) -> None:
         full = shape + tuple(len(EXTRA[d]) for d in more)
         # One chunk per run: a run's write touches its own chunks only.
         chunks = (1,) * len(shape) + tuple(len(EXTRA[d]) for d in more)
-        arr = root.create_array(name, shape=full, chunks=chunks, dtype=dtype, fill_value=fill)
-        arr.attrs.update({"_ARRAY_DIMENSIONS": [*dims, *more], "units": UNITS.get(name, "1")})
+        root.create_array(
+            name,
+            shape=full,
+            chunks=chunks,
+            dtype=dtype,
+            fill_value=fill,
+            attributes={"_ARRAY_DIMENSIONS": [*dims, *more], "units": UNITS.get(name, "1")},
+        )
     coords: dict[str, np.ndarray] = {k: np.array(v) for k, v in axes.items()}
     coords["seed"] = spec.run.seed + np.arange(spec.run.seeds)
     coords.update({k: np.array(v) for k, v in EXTRA.items()})
     for k, v in coords.items():
-        arr = root.create_array(k, shape=v.shape, dtype=v.dtype, fill_value=None)
+        arr = root.create_array(
+            k, shape=v.shape, dtype=v.dtype, fill_value=None, attributes={"_ARRAY_DIMENSIONS": [k]}
+        )
         arr[:] = v
-        arr.attrs.update({"_ARRAY_DIMENSIONS": [k]})
     zarr.consolidate_metadata(str(tmp))
     os.replace(tmp, out / STORE)
 

@@ -77,8 +77,14 @@ def _create_store(out: Path, spec: SweepSpec) -> None:
         full_dims = (*dims, *more)
         full = shape + tuple(extra[d] for d in more)
         chunks = tuple(blk.get(d, extra.get(d, 1)) for d in full_dims)
-        arr = root.create_array(name, shape=full, chunks=chunks, dtype=dtype, fill_value=fill)
-        arr.attrs.update({"_ARRAY_DIMENSIONS": list(full_dims), **attrs(name)})
+        root.create_array(
+            name,
+            shape=full,
+            chunks=chunks,
+            dtype=dtype,
+            fill_value=fill,
+            attributes={"_ARRAY_DIMENSIONS": list(full_dims), **attrs(name)},
+        )
     coords = {
         **{k: np.array(v) for k, v in axes.items()},
         "seed": np.arange(spec.run.seeds),
@@ -88,9 +94,14 @@ def _create_store(out: Path, spec: SweepSpec) -> None:
     }
     names = {"seed": "random start", "leg": "leg", "mode": "body mode", "pair": "leg pair"}
     for k, v in coords.items():
-        arr = root.create_array(k, shape=v.shape, dtype=v.dtype, fill_value=None)
+        arr = root.create_array(
+            k,
+            shape=v.shape,
+            dtype=v.dtype,
+            fill_value=None,
+            attributes={"_ARRAY_DIMENSIONS": [k], "long_name": names.get(k, k), "units": "1"},
+        )
         arr[:] = v
-        arr.attrs.update({"_ARRAY_DIMENSIONS": [k], "long_name": names.get(k, k), "units": "1"})
     zarr.consolidate_metadata(str(tmp))
     os.replace(tmp, out / STORE)
 
