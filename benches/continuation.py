@@ -52,7 +52,7 @@ def main() -> None:
             c = gm.continuation(preset)
             times.append(time.perf_counter() - t)
         points = sum(len(b.points) for b in c.branches)
-        bifs = sum(1 for x in c.bifurcations if x["type"] != "end")
+        bifs = sum(1 for x in c.bifurcations if x.type != "end")
         lines.append(
             f"| {preset} | {statistics.median(times):.1f} | {points} | {bifs} | {len(c.branches)} |"
         )

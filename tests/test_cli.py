@@ -14,8 +14,9 @@ from click.testing import CliRunner
 
 import gaitmodes as gm
 import reference as ref
-from gaitmodes.cli import _clean, main
+from gaitmodes.cli import main
 from gaitmodes.hysteresis import hysteresis
+from gaitmodes.jsonable import json_ready
 
 EXE = Path(sys.executable).parent / "gaitmodes"
 
@@ -32,7 +33,7 @@ def cli_json(*args):
 
 def api_json(d):
     """What the CLI's JSON of an API result is (NaN as null, tuples as lists)."""
-    return json.loads(json.dumps(_clean(d), allow_nan=False))
+    return json.loads(json.dumps(json_ready(d), allow_nan=False))
 
 
 def test_version():

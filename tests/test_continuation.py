@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import sys
 
 import numpy as np
 import pytest
@@ -10,7 +11,7 @@ from click.testing import CliRunner
 
 import gaitmodes as gm
 from gaitmodes.cli import main
-from gaitmodes.continuation import BIFURCATIONS, continuation
+from gaitmodes.continuation import BIFURCATIONS, LOCATE_TOL, Bifurcation, continuation
 
 
 @pytest.fixture(scope="module")
@@ -31,11 +32,11 @@ def test_the_horses_branches_and_where_they_are_stable(horse) -> None:
     assert not any(p.stable for p in by["pace"].points)  # the horse never paces
     lo, hi = stable_span(by["bound"])
     assert 1.8 < lo < 2.1  # bistable with the trot: the hysteresis loop
-    types = {b["type"] for b in horse.bifurcations}
+    types = {b.type for b in horse.bifurcations}
     assert types <= set(BIFURCATIONS) and "end" in types
     # The trot loses its stability at a symmetry-breaking branch point.
-    trot = [b for b in horse.bifurcations if b["branch"] == 0 and b["type"] == "branch-point"]
-    assert any(2.2 < b["omega"] < 2.5 for b in trot), trot
+    trot = [b for b in horse.bifurcations if b.branch == 0 and b.type == "branch-point"]
+    assert any(2.2 < b.value < 2.5 for b in trot), trot
 
 
 def test_the_branch_is_the_orbits_found_one_by_one(horse) -> None:
@@ -114,7 +115,7 @@ def test_a_model_parameter_is_continued_within_its_allowed_range() -> None:
     at = min(trot.points, key=lambda p: abs(p.value - 2.0))
     assert abs(at.value - 2.0) < 0.2 and at.stable  # the horse's own trot
     assert all(p.value >= 0 for b in c.branches for p in b.points)
-    ends = [b for b in c.bifurcations if b["type"] == "end" and b["branch"] == 0]
+    ends = [b for b in c.bifurcations if b.type == "end" and b.branch == 0]
     assert len(ends) == 2 and all("reason" in b for b in ends)
 
 
@@ -155,21 +156,21 @@ def test_the_branch_off_the_trots_end_joins_the_bounds_start(horse) -> None:
     trot_end = next(
         x
         for x in horse.bifurcations
-        if x["branch"] == by["trot"] and x["type"] == "branch-point" and 2.2 < x["omega"] < 2.5
+        if x.branch == by["trot"] and x.type == "branch-point" and 2.2 < x.value < 2.5
     )
-    k = trot_end["switches_to"]
+    k = trot_end.switches_to
     off = horse.branches[k]
-    assert off.parent == by["trot"] and off.switched_at == trot_end["omega"]
+    assert off.parent == by["trot"] and off.switched_at == trot_end.value
     assert not any(p.stable for p in off.points[1:-1])
-    end = next(x for x in horse.bifurcations if x["branch"] == k and x["type"] == "end")
-    assert end["joins"] == by["bound"], end
+    end = next(x for x in horse.bifurcations if x.branch == k and x.type == "end")
+    assert end.joins == by["bound"], end
     bound_start = next(
         x
         for x in horse.bifurcations
-        if x["branch"] == by["bound"] and x["type"] == "branch-point" and 1.8 < x["omega"] < 2.0
+        if x.branch == by["bound"] and x.type == "branch-point" and 1.8 < x.value < 2.0
     )
-    assert bound_start["switches_to"] == k  # found once, from both ends
-    assert min(p.value for p in off.points) == pytest.approx(bound_start["omega"], abs=2e-3)
+    assert bound_start.switches_to == k  # found once, from both ends
+    assert min(p.value for p in off.points) == pytest.approx(bound_start.value, abs=2e-3)
     # Its orbits are orbits (found again one by one) and have lost the
     # trot's left-right symmetry (the one its crossing eigenvector broke).
     mid = off.points[len(off.points) // 2]
@@ -183,7 +184,7 @@ def test_the_branch_off_the_trots_end_joins_the_bounds_start(horse) -> None:
 def test_switching_can_be_turned_off() -> None:
     c = continuation("horse", lo=2.0, hi=2.6, gaits=("trot",), switch=False)
     assert [b.parent for b in c.branches] == [None]
-    assert all("switches_to" not in x for x in c.bifurcations)
+    assert all(x.switches_to is None for x in c.bifurcations)
     with pytest.raises(gm.ConfigError, match="switch"):
         continuation("horse", switch="yes")
 
@@ -194,7 +195,7 @@ def test_the_bifurcations_have_converged_in_the_steps() -> None:
     def located(steps: int) -> list[tuple[str, float]]:
         c = continuation("horse", lo=2.0, hi=2.7, gaits=("trot",), steps=steps, switch=False)
         assert c.steps == steps
-        return [(x["type"], x["omega"]) for x in c.bifurcations if x["type"] != "end"]
+        return [(x.type, x.value) for x in c.bifurcations if x.type != "end"]
 
     coarse, fine = located(200), located(400)
     assert [k for k, _ in coarse] == [k for k, _ in fine] and len(coarse) >= 2
@@ -214,15 +215,15 @@ def test_a_switch_that_falls_back_onto_its_branch_is_refused(horse) -> None:
     end = next(
         x
         for x in horse.bifurcations
-        if x["branch"] == 0 and x["type"] == "branch-point" and 2.2 < x["omega"] < 2.5
+        if x.branch == 0 and x.type == "branch-point" and 2.2 < x.value < 2.5
     )
-    p = min(trot.points, key=lambda q: abs(q.value - end["omega"]))
+    p = min(trot.points, key=lambda q: abs(q.value - end.value))
     fam = cm._Family(gm.Params.preset("horse"), 1.5, "omega", "rk4", horse.steps)
     lift = np.r_[2 * np.pi * np.ones(4), np.zeros(6)]
     x = np.r_[p.state[1:], p.period, p.value]
     # The branch's tangent a little before (a regular point), as the
     # continuation hands it over.
-    q = min(trot.points, key=lambda q: abs(q.value - (end["omega"] - 0.03)))
+    q = min(trot.points, key=lambda q: abs(q.value - (end.value - 0.03)))
     _, jq = fam.residual(np.r_[q.state[1:], q.period, q.value], lift)
     t = cm._tangent(jq, None)
     good = cm._Crossing("branch-point", x, t, p.value, p.period)
@@ -238,3 +239,54 @@ def test_a_switch_that_falls_back_onto_its_branch_is_refused(horse) -> None:
     bad = cm._Crossing("branch-point", x, phi / np.linalg.norm(phi), p.value, p.period)
     bad.symmetries = good.symmetries
     assert cm._switch(fam, bad, lift, 0.1) is None
+
+
+def _crossing_modulus(w: float, steps: int) -> float:
+    """|λ| − 1 of the bound's multiplier nearest the unit circle at ω = w, by gm.orbit alone."""
+    o = gm.orbit("horse", w, gait="bound", steps=steps)
+    # The bound itself, not the asymmetric branch beside it (subcritical: it
+    # exists just below the edge, and Newton may land on it).
+    assert {"fore-hind, half period", "diagonal, half period"} <= {s.name for s in o.symmetries}
+    m = np.delete(o.multipliers, np.argmin(np.abs(o.multipliers - 1.0)))
+    return float(np.abs(m[np.argmin(np.abs(np.abs(m) - 1.0))]) - 1.0)
+
+
+def test_the_bounds_upper_edge_is_located_where_its_multiplier_reaches_one() -> None:
+    # Independent of the bisection: the crossing multiplier's modulus is
+    # linear in ω near the edge, and two symmetric bound orbits on each side
+    # (found by gm.orbit on their own) put its zero at 4.1541241 from both.
+    c = continuation("horse", lo=3.5, hi=4.6, gaits=("bound",), switch=False)
+    edge = next(b for b in c.bifurcations if b.type == "branch-point" and 4.0 < b.value < 4.3)
+    assert isinstance(edge, Bifurcation) and edge.located and edge.width <= LOCATE_TOL
+    assert min(edge.bracket) <= edge.value <= max(edge.bracket)
+    for a, b in ((4.154, 4.1541), (4.15415, 4.1542)):
+        fa, fb = _crossing_modulus(a, c.steps), _crossing_modulus(b, c.steps)
+        assert fa * fb > 0  # both on one side
+        assert edge.value == pytest.approx(a - fa * (b - a) / (fb - fa), abs=1e-6)
+    d = edge.to_dict()
+    assert d["omega"] == edge.value and d["located"] is True and len(d["bracket"]) == 2
+    with pytest.deprecated_call():
+        assert edge["omega"] == edge.value  # the old dict access, for one release
+
+
+def test_a_bracket_left_wide_is_reported_as_not_located(monkeypatch) -> None:
+    # A Newton correction that fails within 1e-4 of the trot's loss of
+    # stability (as one may beside a singular point) stops the bisection
+    # there: the edge carries its bracket and says it is not located.
+    mod = sys.modules["gaitmodes.continuation"]
+    first = continuation("horse", lo=2.2, hi=2.5, gaits=("trot",), switch=False)
+    w_c = next(b.value for b in first.bifurcations if b.type == "branch-point")
+    real = mod._correct
+
+    def failing(fam, guess, t, anchor, lift, hasty=False):
+        if not hasty and abs(guess[10] - w_c) < 1e-4:
+            return None
+        return real(fam, guess, t, anchor, lift, hasty)
+
+    monkeypatch.setattr(mod, "_correct", failing)
+    c = continuation("horse", lo=2.2, hi=2.5, gaits=("trot",), switch=False)
+    edge = next(b for b in c.bifurcations if b.type == "branch-point")
+    assert not edge.located and edge.width > LOCATE_TOL
+    lo, hi = sorted(edge.bracket)
+    assert lo <= w_c <= hi and hi - lo < 1e-3
+    assert edge.to_dict()["located"] is False

@@ -47,9 +47,9 @@ def test_curves_from_the_horse_arrive_at_the_camels_own_bifurcations(horse) -> N
     own = {b.gait: k for k, b in enumerate(camel.branches)}
     for gait in ("trot", "pace", "bound"):
         bps = [
-            x["omega"]
+            x.value
             for x in camel.bifurcations
-            if x["branch"] == own[gait] and x["type"] == "branch-point"
+            if x.branch == own[gait] and x.type == "branch-point"
         ]
         hits = [w for w in bps if any(abs(w - v) < 3e-3 for v in at_camel[gait])]
         assert hits, (gait, bps, at_camel[gait])

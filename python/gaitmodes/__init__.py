@@ -12,15 +12,17 @@ pace, and bound as the leg frequency ω rises.
 
 from importlib.metadata import PackageNotFoundError, version
 
+from . import errors
 from .continuation import Continuation, continuation
 from .control import ControllerOutput, GaitController
 from .curves import Curves, bifurcation_curves
+from .errors import ConfigError, ConvergenceError, IntegrationError, Interrupted, MissingExtra
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
-from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, ConfigError, Params, preset
-from .orbit import ConvergenceError, Orbit, orbit
-from .result import Ensemble, IntegrationError, Simulation
+from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, Params, preset
+from .orbit import Orbit, orbit
+from .result import Ensemble, Simulation
 from .schedule import Schedule
-from .simulate import Interrupted, ensemble, simulate
+from .simulate import ensemble, simulate
 from .state import RunState
 from .sweeps import SweepSpec, gait_fractions, load_spec, open_sweep, sweep
 
@@ -45,6 +47,7 @@ __all__ = [
     "GaitSummary",
     "IntegrationError",
     "Interrupted",
+    "MissingExtra",
     "Orbit",
     "Params",
     "RunState",
@@ -57,6 +60,7 @@ __all__ = [
     "classify",
     "continuation",
     "ensemble",
+    "errors",
     "events_from_phases",
     "gait_along",
     "gait_fractions",

@@ -15,16 +15,12 @@ from typing import Any
 
 import numpy as np
 
-from .model import ConfigError
+from .errors import ConfigError, MissingExtra
 
 __all__ = ["ECHO_LIMIT", "MissingExtra", "count", "max_threads", "real", "refuse", "show", "trim"]
 
 ECHO_LIMIT = 60
 """The most characters of a value a message echoes."""
-
-
-class MissingExtra(RuntimeError):
-    """Something the environment lacks (an extra, a browser); the message says how to add it."""
 
 
 def show(value: Any) -> str:

@@ -48,11 +48,9 @@ from .orbit import (
     orbit,
 )
 
-__all__ = ["BIFURCATIONS", "Branch", "Continuation", "continuation"]
+__all__ = ["BIFURCATIONS", "LOCATE_TOL", "Bifurcation", "Branch", "Continuation", "continuation"]
 
-_Followed = tuple[
-    "_Family", np.ndarray, tuple[list["Point"], list[dict[str, Any]], list["_Crossing"]]
-]
+_Followed = tuple["_Family", np.ndarray, "_Path"]
 STOP = threading.Event()
 """Set on Ctrl-C: the branches being followed on other threads stop at their next point."""
 
@@ -77,6 +75,9 @@ def stoppable_pool(threads: int) -> Iterator[Any]:
 
 BIFURCATIONS = ("fold", "period-doubling", "torus", "branch-point", "end")
 """The bifurcation types a continuation reports."""
+LOCATE_TOL = 1e-7
+"""A bifurcation is *located* when the two orbits that bracket it, one on each
+side, are within this arclength of each other."""
 DEFAULT_STEPS = 200
 """Steps per period of the continuation (rk4): its bifurcations agree with 400 steps to 1e-5
 in ω wherever the period is below about 60 (docs/stability.md)."""
@@ -154,12 +155,79 @@ class Branch:
 
 
 @dataclass
+class Bifurcation:
+    """A bifurcation on a branch of a :class:`Continuation`, or the branch's end.
+
+    Bisection brackets it between two corrected orbits, one on each side;
+    ``located`` says whether they are within :data:`LOCATE_TOL` of arclength
+    of each other. Where a Newton correction fails first (beside a singular
+    point of the equations), the bracket stays wider, ``located`` is False,
+    and ``value`` is the best estimate inside it.
+    """
+
+    type: str
+    """One of :data:`BIFURCATIONS`."""
+    param: str
+    """The continuation's parameter."""
+    value: float
+    """The parameter's value there."""
+    period: float | None = None
+    """The orbit's period there (None for an end)."""
+    branch: int = -1
+    """The index of its branch in :attr:`Continuation.branches`."""
+    bracket: tuple[float, float] | None = None
+    """The parameter values of the two orbits that bracket it (None for an end)."""
+    width: float | None = None
+    """The arclength between those two orbits."""
+    located: bool = True
+    """Whether ``width`` is within :data:`LOCATE_TOL`."""
+    reason: str | None = None
+    """Why the branch ends (``end`` only)."""
+    joins: int | None = None
+    """The branch this one runs into at its end (``end`` only), if any."""
+    switches_to: int | None = None
+    """The branch switched to at this branch point, if one was found."""
+    switch: str | None = None
+    """Why no branch was switched to at this branch point."""
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: ``type``, the parameter's name with its value, and the rest that is set."""
+        out: dict[str, Any] = {"type": self.type, self.param: self.value, "branch": self.branch}
+        if self.type != "end":
+            out.update(
+                period=self.period,
+                bracket=None if self.bracket is None else list(self.bracket),
+                width=self.width,
+                located=self.located,
+            )
+        for key in ("reason", "joins", "switches_to", "switch"):
+            if getattr(self, key) is not None:
+                out[key] = getattr(self, key)
+        return out
+
+    def __getitem__(self, key: str) -> Any:
+        """The dict a bifurcation used to be (deprecated: use the attributes)."""
+        import warnings
+
+        warnings.warn(
+            "a bifurcation is a Bifurcation now: use its attributes "
+            f"(b.{'value' if key == self.param else key}) or b.to_dict()[{key!r}]",
+            DeprecationWarning,
+            stacklevel=2,
+        )
+        return self.to_dict()[key]
+
+    def __contains__(self, key: str) -> bool:
+        return key in self.to_dict()
+
+
+@dataclass
 class Continuation:
     """Branches of orbits against a parameter, with their bifurcations."""
 
     param: str
     branches: list[Branch]
-    bifurcations: list[dict[str, Any]]
+    bifurcations: list[Bifurcation]
     method: str = "rk4"
     steps: int = DEFAULT_STEPS
     """The method and steps per period of every orbit on the branches."""
@@ -171,7 +239,7 @@ class Continuation:
             "method": self.method,
             "steps": self.steps,
             "branches": [b.to_dict() for b in self.branches],
-            "bifurcations": self.bifurcations,
+            "bifurcations": [b.to_dict() for b in self.bifurcations],
         }
 
     def to_xarray(self) -> Any:
@@ -380,8 +448,37 @@ class _Crossing:
     load: float = math.nan
     symmetries: frozenset[str] = frozenset()
     """The names of the branch's symmetries there."""
-    record: dict[str, Any] = field(default_factory=dict)
+    bracket: tuple[float, float] | None = None
+    """The parameter values of the bracketing orbits (see :class:`Bifurcation`)."""
+    width: float = math.nan
+    """The arclength between them."""
+    record: Bifurcation | None = None
     """Its entry in the bifurcations."""
+
+    def bifurcation(self, param: str) -> Bifurcation:
+        """Its entry in the bifurcations (made once)."""
+        if self.record is None:
+            self.record = Bifurcation(
+                self.kind,
+                param,
+                self.value,
+                self.period,
+                bracket=self.bracket,
+                width=self.width,
+                located=bool(self.width <= LOCATE_TOL),
+            )
+        return self.record
+
+
+@dataclass
+class _Path:
+    """What following a branch one way gives."""
+
+    points: list[Point]
+    bifurcations: list[Bifurcation]
+    crossings: list[_Crossing]
+    meets: int | None = None
+    """The key of the known branch point it ended at, if any."""
 
 
 def _follow(
@@ -394,18 +491,18 @@ def _follow(
     step: float,
     max_points: int,
     known: _Known | None = None,
-) -> tuple[list[Point], list[dict[str, Any]], list[_Crossing]]:
+) -> _Path:
     """Follow a branch from ``x`` along the tangent ``t``.
 
     Returns its points, its bifurcations (``branch`` not yet set) and the
     located stability changes. A branch stops where it meets a ``known``
     branch point or joins a known branch (its ``end`` records which as
-    ``joins``, and the branch point's key as ``_meets``).
+    ``joins``, and the path the branch point's key as ``meets``).
     """
     known = known or _Known()
     armed = False
     points = [_point(fam, x, lift)]
-    bifurcations: list[dict[str, Any]] = []
+    bifurcations: list[Bifurcation] = []
     crossings: list[_Crossing] = []
     h, h_min, h_max = step, step / 64, step * 8
     period0 = float(x[9])
@@ -435,20 +532,19 @@ def _follow(
         if t[10] * t_new[10] < 0:
             # The parameter turns back: a fold, where the tangent's parameter
             # component changes sign.
-            f, near = _bisect(fam, x, t, h, lift, _heading(t))
+            f, near = _bisect(fam, x, x_new, t, h, lift, _heading(t), multiplier=False)
             at = f if f is not None else _Crossing("", x_new, t, p.value, p.period, p.load)
-            bifurcations.append({"type": "fold", fam.param: at.value, "period": at.period})
+            at.kind = "fold"
+            bifurcations.append(at.bifurcation(fam.param))
             # A branch that arrives at a branch point of another turns back
             # there as its own mirror image: it meets that branch.
             met = _meeting(known, [*points[-2:], *near, p])
         if a.unstable_count != p.unstable_count:
-            c, bracket = _bisect(fam, x, t, h, lift, _unstable(a.unstable_count))
+            c, bracket = _bisect(fam, x, x_new, t, h, lift, _unstable(a.unstable_count))
             if c is not None:
                 c.kind, c.symmetries = _crossing_type(fam, c.x, x_new, lift)
                 crossings.append(c)
-                bifurcations.append(c.record)
-                c.record.update(type=c.kind, period=c.period)
-                c.record[fam.param] = c.value
+                bifurcations.append(c.bifurcation(fam.param))
                 met = met or _meeting(known, [a, *bracket, p])
             points += bracket
         points.append(p)
@@ -478,15 +574,15 @@ def _follow(
     else:
         if met is None:
             reason = f"the point budget ({max_points}) is spent"
-    end: dict[str, Any] = {"type": "end", fam.param: points[-1].value}
+    end = Bifurcation("end", fam.param, points[-1].value)
+    key = None
     if met is not None:
-        value, gait, key, joins = met
+        value, gait, key, end.joins = met
         where = "at its branch point " if key is not None else ""
         reason = f"meets the {gait} branch {where}({fam.param} = {value:.5g})"
-        end.update(joins=joins, _meets=key)
-    end["reason"] = reason
+    end.reason = reason
     bifurcations.append(end)
-    return points, bifurcations, crossings
+    return _Path(points, bifurcations, crossings, key)
 
 
 def _path_distance(path: np.ndarray, here: np.ndarray) -> float:
@@ -566,42 +662,68 @@ def _unstable(n: int) -> Callable[[Point, np.ndarray], bool]:
 def _bisect(
     fam: _Family,
     x: np.ndarray,
+    x_end: np.ndarray,
     t: np.ndarray,
     h: float,
     lift: np.ndarray,
     same: Callable[[Point, np.ndarray], bool],
+    multiplier: bool = True,
 ) -> tuple[_Crossing | None, list[Point]]:
-    """Where ``same`` (of a point and the Jacobian there) turns false between ``x`` and ``x + h·t``.
+    """Where ``same`` (of a point and the Jacobian there) turns false between ``x`` and ``x_end``.
 
-    Bisection along the arclength, to 1e-7 of it. Returns the crossing
-    (None where a correction failed first) and the two points that bracket
-    it closest (one on each side).
+    ``x_end`` is the corrected point of the step ``x + h·t``. Bisection along
+    the arclength, to :data:`LOCATE_TOL` of it: each midpoint is corrected on
+    its plane ``t·(y − (x + s·t)) = 0`` from the chord between the two
+    bracketing corrected points (off the chord by the branch's curvature over
+    the bracket only). Where that correction fails (beside a singular point
+    of the equations), a point a third of the way in from either end is
+    tried before giving up with the bracket it has. Returns the crossing
+    (None where no correction succeeded) and the two points that bracket it
+    closest (one on each side). ``multiplier``: ``same`` counts the
+    multipliers outside the unit circle (else it is a fold's heading).
     """
     a, b = 0.0, h
-    near: dict[bool, Point] = {}
+    xa, xb = x, x_end
+    near: dict[bool, tuple[Point, np.ndarray]] = {}
     best: np.ndarray | None = None
-    for _ in range(30):
-        mid = (a + b) / 2
-        got = _correct(fam, x + mid * t, t, x + mid * t, lift)
+    while b - a > LOCATE_TOL:
+        got = None
+        for frac in (0.5, 1 / 3, 2 / 3):
+            mid = a + frac * (b - a)
+            if not a < mid < b:
+                continue
+            guess = xa + frac * (xb - xa)
+            got = _correct(fam, guess, t, x + mid * t, lift)
+            if got is not None:
+                break
         if got is None:
             break
         p = _point(fam, got[0], lift)
         side = same(p, got[2])
-        near[side] = p
+        near[side] = (p, got[0])
         best = got[0]
         if side:
-            a = mid
+            a, xa = mid, got[0]
         else:
-            b = mid
-        if b - a < 1e-7:
-            break
-    bracket = [near[k] for k in (True, False) if k in near]
+            b, xb = mid, got[0]
+    bracket = [near[k][0] for k in (True, False) if k in near]
     if best is None:
         return None, bracket
     # The tangent there is the step's: at a branch point the null space is
     # two-dimensional, and the SVD picks any mix of the two directions.
     crossing = _Crossing("", best, t, float(best[10]), float(best[9]))
-    crossing.load = near[True].load if True in near else math.nan
+    crossing.load = near[True][0].load if True in near else math.nan
+    crossing.width = b - a
+    crossing.bracket = (float(xa[10]), float(xb[10]))
+    if multiplier and True in near and False in near:
+        # Between the two sides: where the critical multiplier's modulus
+        # reaches 1, linearly in the parameter (exact to the bracket's
+        # square).
+        ma = abs(near[True][0].critical) - 1.0
+        mb = abs(near[False][0].critical) - 1.0
+        va, vb = crossing.bracket
+        if ma * mb < 0:
+            crossing.value = va + (vb - va) * (ma / (ma - mb))
     return crossing, bracket
 
 
@@ -727,12 +849,14 @@ def continuation(
         todo = [(g, o) for g, o in zip(gaits, starts, strict=True) if o is not None]
         # Each branch's two directions are tasks of their own.
         done = list(pool.map(follow, [(o, d) for _, o in todo for d in (+1.0, -1.0)]))
-        primaries = [done[2 * k + 1][2][0][::-1] + done[2 * k][2][0][1:] for k in range(len(todo))]
+        primaries = [
+            done[2 * k + 1][2].points[::-1] + done[2 * k][2].points[1:] for k in range(len(todo))
+        ]
         # Then the branches that cross them at their branch points.
         points_of: list[tuple[int, _Family, np.ndarray, _Crossing]] = [
             (k // 2, fam, lift, c)
-            for k, (fam, lift, (_, _, crossings)) in enumerate(done)
-            for c in crossings
+            for k, (fam, lift, path) in enumerate(done)
+            for c in path.crossings
             if c.kind == "branch-point"
         ]
         bps = tuple(
@@ -749,29 +873,30 @@ def continuation(
         ]
         switched = list(pool.map(branch_off, tasks)) if switch else [None] * len(tasks)
     branches: list[Branch] = []
-    bifurcations: list[dict[str, Any]] = []
+    bifurcations: list[Bifurcation] = []
 
-    def add(b: Branch, bifs: list[dict[str, Any]]) -> None:
+    def add(b: Branch, bifs: list[Bifurcation]) -> None:
         for x in bifs:
-            x["branch"] = len(branches)
+            x.branch = len(branches)
         branches.append(b)
         bifurcations.extend(bifs)
 
     for k, (g, _) in enumerate(todo):
-        add(Branch(g, param, primaries[k]), done[2 * k][2][1] + done[2 * k + 1][2][1])
+        both = done[2 * k][2].bifurcations + done[2 * k + 1][2].bifurcations
+        add(Branch(g, param, primaries[k]), both)
     # A branch that runs between two branch points is found from both: kept once.
-    ends = [got[1][-1].pop("_meets", None) if got else None for got in switched]
+    ends = [got.meets if got else None for got in switched]
     into: dict[int, int] = {}  # branch point key -> the switched branch off it
     for j, (got, (k, _, _, c)) in enumerate(zip(switched, points_of, strict=True)):
         if got is None:
-            c.record["switch"] = "no branch found off it"
+            c.bifurcation(param).switch = "no branch found off it"
             continue
         meets = ends[j]
         if meets is not None and meets < j and ends[meets] == j and meets in into:
-            c.record["switches_to"] = into[j] = into[meets]
+            c.bifurcation(param).switches_to = into[j] = into[meets]
             continue
-        pts, bifs, _ = got
-        c.record["switches_to"] = into[j] = len(branches)
+        pts, bifs = got.points, got.bifurcations
+        c.bifurcation(param).switches_to = into[j] = len(branches)
         label = Counter(p.gait for p in pts).most_common(1)[0][0]
         add(Branch(label, param, pts, parent=k, switched_at=c.value), bifs)
     return Continuation(param, branches, bifurcations, method, int(steps))

@@ -264,16 +264,16 @@ def bifurcation_curves(
     starts: list[tuple[str, str, np.ndarray, np.ndarray, complex, np.ndarray]] = []
     for k, b in enumerate(cont.branches):
         for bif in cont.bifurcations:
-            if bif["branch"] != k or bif["type"] not in TRACKED:
+            if bif.branch != k or bif.type not in TRACKED:
                 continue
-            near = min(b.points, key=lambda p: abs(p.value - bif["omega"]))
+            near = min(b.points, key=lambda p: abs(p.value - bif.value))
             if not lo <= near.value <= hi:
                 continue
             winding = np.ones(4)
             starts.append(
                 (
                     b.gait,
-                    bif["type"],
+                    bif.type,
                     np.array([near.value, v0]),
                     np.r_[near.state[1:], near.period],
                     near.critical,

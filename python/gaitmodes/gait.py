@@ -187,17 +187,10 @@ class GaitSummary:
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready dict (NaN becomes None)."""
+        from .jsonable import json_ready
 
-        def clean(v: Any) -> Any:
-            if isinstance(v, float):
-                return None if not np.isfinite(v) else v
-            if isinstance(v, (list, tuple)):
-                return [clean(x) for x in v]
-            if isinstance(v, dict):
-                return {k: clean(x) for k, x in v.items()}
-            return v
-
-        return clean({**asdict(self), "pairs": self.pairs})
+        out: dict[str, Any] = json_ready({**asdict(self), "pairs": self.pairs})
+        return out
 
 
 def events_from_phases(

@@ -21,6 +21,7 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
 from . import _engine
+from .errors import ConfigError
 
 __all__ = [
     "LEGS",
@@ -55,10 +56,6 @@ PRESETS: dict[str, dict[str, float]] = {
     "camel": {**_COMMON, "gamma_P": 1.8, "gamma_T": 2.0},
 }
 """The paper's parameter sets (Fig. 1c–e horse, 1f–h camel)."""
-
-
-class ConfigError(ValueError):
-    """Invalid user input; the message names the parameter and the allowed range."""
 
 
 def _allowed(err: Any, name: str) -> str:

@@ -48,9 +48,9 @@ import numpy as np
 
 from . import _engine
 from .checks import count, real, refuse
+from .errors import ConvergenceError
 from .gait import PHASE_TOL, classify
 from .model import LEGS, MODES, Params, as_params
-from .result import IntegrationError
 
 __all__ = [
     "GUESSES",
@@ -94,10 +94,6 @@ SWAPS: dict[str, tuple[int, int, int, int]] = {
     "diagonal": (3, 2, 1, 0),
 }
 """The leg swaps of the body (leg ``i`` goes to ``SWAPS[name][i]``), in leg order LF, RF, LH, RH."""
-
-
-class ConvergenceError(IntegrationError):
-    """Newton's iteration found no periodic orbit (a numerical failure: exit 1)."""
 
 
 @dataclass(frozen=True)

@@ -417,10 +417,10 @@ def bifurcation_diagram(
             lw = (1.8 if st[a] else 1.0) * (0.6 if getattr(b, "parent", None) is not None else 1)
             ax.plot(x[seg], y[seg], color=color, ls="-" if st[a] else "--", lw=lw)
         for bif in cont.bifurcations:
-            if bif["branch"] == k and bif["type"] in markers:
-                v = bif[cont.param]
+            if bif.branch == k and bif.type in markers:
+                v = bif.value
                 j = int(np.argmin(np.abs(x - v)))
-                ax.plot(v, y[j], markers[bif["type"]], color=color, mec="black", ms=6)
+                ax.plot(v, y[j], markers[bif.type], color=color, mec="black", ms=6)
     top = ax.get_ylim()[1]
     for direction, w, a, b in transitions:
         if w is None:

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import _engine
+from .errors import IntegrationError
 from .fields import FIELDS
 from .fields import attrs as field_attrs
 from .gait import (
@@ -35,10 +36,6 @@ __all__ = ["LABELS", "STATUS", "Ensemble", "IntegrationError", "Simulation", "Ta
 
 STATUS: dict[int, str] = dict(_engine.STATUS)
 """Engine status codes."""
-
-
-class IntegrationError(RuntimeError):
-    """A trajectory's state became non-finite."""
 
 
 def _version() -> str:

@@ -16,7 +16,8 @@ import numpy as np
 
 from . import _engine
 from .checks import count, max_threads, real, refuse
-from .model import ConfigError, Params, as_params
+from .errors import ConfigError, Interrupted
+from .model import Params, as_params
 from .result import Ensemble, Simulation, Tally, concat_tallies, tally
 from .schedule import Schedule, as_schedule
 from .state import RunState
@@ -34,14 +35,6 @@ MAX_TRAJECTORIES = 2**32
 MAX_CAPACITY = 1_000_000
 DEFAULT_WINDOW = 300.0
 """Analysis window used when none is given (clipped to the run length)."""
-
-
-class Interrupted(KeyboardInterrupt):
-    """Raised when an ensemble is interrupted; ``.partial`` holds what finished."""
-
-    def __init__(self, partial: Ensemble | Tally | None) -> None:
-        super().__init__("interrupted")
-        self.partial = partial
 
 
 @dataclass(frozen=True)

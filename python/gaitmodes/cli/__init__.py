@@ -21,6 +21,6 @@ from . import (  # noqa: F401
     sweep,
 )
 from .app import main
-from .options import _clean, parse_init, parse_omega, parse_sets, plot_target
+from .options import parse_init, parse_omega, parse_sets, plot_target
 
-__all__ = ["_clean", "main", "parse_init", "parse_omega", "parse_sets", "plot_target"]
+__all__ = ["main", "parse_init", "parse_omega", "parse_sets", "plot_target"]

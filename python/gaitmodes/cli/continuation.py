@@ -113,8 +113,10 @@ def continue_(
         )
         console.print(f"[bold]{b.gait}[/bold]{origin}: {len(b.points)} points, {span}")
         for x in c.bifurcations:
-            if x["branch"] == k:
-                extra = f" ({x['reason']})" if "reason" in x else ""
-                console.print(f"  {x['type']} at {param} = {x[param]:.5g}{extra}")
+            if x.branch == k:
+                extra = f" ({x.reason})" if x.reason is not None else ""
+                if x.type != "end" and not x.located:
+                    extra += f" (not located: bracket {x.width:.1e} wide)"
+                console.print(f"  {x.type} at {param} = {x.value:.5g}{extra}")
     if plot:
         echo_written(console, "bifurcation diagram", plot)

@@ -7,8 +7,9 @@ from pathlib import Path
 
 import click
 
+from ..jsonable import json_ready
 from .app import main
-from .options import REAL, _clean, _fmt
+from .options import REAL, _fmt
 
 
 @main.command()
@@ -33,5 +34,5 @@ def demo(out: str, t_end: float) -> None:
             f"horse ω = {omega}: {d['gait']}  duty factor {_fmt(sim.gait.duty_factor)}  "
             f"lag {_fmt(sim.gait.phase_lag)}  -> {stem}.png"
         )
-    (path / "summary.json").write_text(json.dumps(_clean(summary), indent=2))
+    (path / "summary.json").write_text(json.dumps(json_ready(summary), indent=2))
     click.echo(f"wrote {path / 'summary.json'}")

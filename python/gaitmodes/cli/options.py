@@ -12,9 +12,10 @@ from typing import Any
 
 import click
 
-from ..checks import MissingExtra, refuse, show
-from ..model import PRESETS, ConfigError, Params
-from ..result import IntegrationError
+from ..checks import refuse, show
+from ..errors import ConfigError, IntegrationError, MissingExtra
+from ..jsonable import json_ready
+from ..model import PRESETS, Params
 from ..schedule import Schedule
 from ..simulate import INITS, METHODS
 
@@ -223,18 +224,8 @@ def _duration(s: float) -> str:
     return f"{s / 3600:.1f} h"
 
 
-def _clean(v: Any) -> Any:
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {k: _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    return v
-
-
 def _emit_json(obj: dict[str, Any]) -> None:
-    click.echo(json.dumps(_clean(obj), allow_nan=False))
+    click.echo(json.dumps(json_ready(obj), allow_nan=False))
 
 
 def _fmt(xs: Any, nd: int = 2) -> str:

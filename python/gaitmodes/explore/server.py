@@ -16,7 +16,6 @@ error back (and is dropped), and every message is validated
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 from typing import Any
@@ -28,8 +27,8 @@ from starlette.routing import Mount, Route, WebSocketRoute
 from starlette.staticfiles import StaticFiles
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
-from ..model import ConfigError
-from ..result import IntegrationError
+from ..errors import ConfigError, IntegrationError
+from ..jsonable import json_ready
 from .protocol import LIMITS, Limits, parse
 from .session import Crowd, Player, Session, load
 
@@ -55,17 +54,6 @@ class _Bucket:
             return False
         self.tokens -= 1
         return True
-
-
-def _jsonable(x: Any) -> Any:
-    """NaN and infinities as null (JSON has none)."""
-    if isinstance(x, float) and not math.isfinite(x):
-        return None
-    if isinstance(x, dict):
-        return {k: _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    return x
 
 
 class Connection:
@@ -101,7 +89,7 @@ class Connection:
                     self.crowd = None
             seg = s.current
             omega = seg.schedule()
-            return _jsonable(
+            return json_ready(
                 {
                     "type": "frame",
                     "time": s.time,
@@ -158,7 +146,7 @@ class Connection:
             self.crowd = None
             return {"type": "ok", "segments": len(msg.run["segments"]), "step": self.session.shown}
         if kind == "export":
-            return {"type": "run", "id": msg.id, "run": _jsonable(s.to_dict())}
+            return {"type": "run", "id": msg.id, "run": json_ready(s.to_dict())}
         raise AssertionError(kind)  # pragma: no cover - the schema knows every type
 
 

@@ -15,9 +15,10 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from ..jsonable import json_ready
 from ..model import PRESETS, Params
 from .claims import CLAIMS, stage_claims
-from .render import _clean, render_html, render_markdown
+from .render import render_html, render_markdown
 from .robot import RobotPlan, stage_robot
 from .stages import CONFIGS, Plan, stage_gaits, stage_sensitivity, stage_stability, stage_sweeps
 
@@ -81,7 +82,7 @@ def reproduce(
     md = render_markdown(data)
     (out / "report.md").write_text(md)
     (out / "index.html").write_text(render_html(md, out))
-    (out / "report.json").write_text(json.dumps(_clean(data), indent=1, allow_nan=False))
+    (out / "report.json").write_text(json.dumps(json_ready(data), indent=1, allow_nan=False))
     tick(7)
     return data
 

@@ -9,8 +9,6 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from .stages import _fractions
 
 __all__ = ["render_html", "render_markdown"]
@@ -46,18 +44,6 @@ def _fmt_frac(f: dict[str, float]) -> str:
 def _fmt_count(c: Counter[str]) -> str:
     total = sum(c.values())
     return ", ".join(f"{k} {v / total:.0%}" for k, v in c.most_common())
-
-
-def _clean(v: Any) -> Any:
-    if isinstance(v, float):
-        return v if math.isfinite(v) else None
-    if isinstance(v, dict):
-        return {str(k): _clean(x) for k, x in v.items()}
-    if isinstance(v, (list, tuple)):
-        return [_clean(x) for x in v]
-    if isinstance(v, (np.floating, np.integer)):
-        return _clean(v.item())
-    return v
 
 
 def _num(x: Any, nd: int = 3) -> str:

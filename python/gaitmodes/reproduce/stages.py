@@ -440,8 +440,8 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
             "load": load_comparison(c, sw["labels_shown"]),
             "basins": basins(plan, preset),
             "bifurcations": [
-                {k: v for k, v in x.items() if k != "period"}
-                | {"gait": c.branches[x["branch"]].gait}
+                {k: v for k, v in x.to_dict().items() if k != "period"}
+                | {"gait": c.branches[x.branch].gait}
                 for x in c.bifurcations
             ],
             "transitions": rows,
@@ -506,7 +506,7 @@ def _connections(c: Any) -> list[dict[str, Any]]:
     for k, b in enumerate(c.branches):
         if b.parent is None:
             continue
-        end = next(x for x in c.bifurcations if x["branch"] == k and x["type"] == "end")
+        end = next(x for x in c.bifurcations if x.branch == k and x.type == "end")
         stable = [p.value for p in b.points[1:-1] if p.stable]
         rows.append(
             {
@@ -514,8 +514,8 @@ def _connections(c: Any) -> list[dict[str, Any]]:
                 c.param: b.switched_at,
                 "gait": b.gait,
                 "stable": [min(stable), max(stable)] if stable else None,
-                "joins": c.branches[end["joins"]].gait if "joins" in end else None,
-                "end": end["reason"],
+                "joins": c.branches[end.joins].gait if end.joins is not None else None,
+                "end": end.reason,
             }
         )
     return rows

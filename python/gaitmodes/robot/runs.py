@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -13,6 +13,7 @@ import numpy as np
 from ..checks import real, refuse
 from ..control import DEFAULT_TIME_SCALE
 from ..gait import GaitSummary, analyse_events, limb_phase
+from ..jsonable import json_ready
 from ..model import MODES, Params
 from ..result import IntegrationError
 from .body import GRAVITY, Robot, modes_of, relative_heights
@@ -98,51 +99,46 @@ class RobotRun:
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``gaitmodes robot run --json``."""
         g = self.gait
-        return {
-            "preset": self.params.label(),
-            "omega": self.omega,
-            "body": self.body,
-            "seed": self.seed,
-            "t_end": self.t_end,
-            "window": list(self.window),
-            "gait": g.gait,
-            "sequence": g.sequence,
-            "duty_factor": _clean(g.duty_factor),
-            "phase_lag": _clean(g.phase_lag),
-            "stride_period": _clean1(g.stride_period),
-            "phase_gait": self.phase_gait.gait,
-            "fell": self.fell,
-            "fell_at": self.fell_at,
-            "speed": self.speed,
-            "distance": self.distance,
-            "cost_of_transport": _clean1(self.cost_of_transport),
-            "mode_amplitude": self.mode_amplitude,
-            "joint_amplitude": self.joint_amplitude,
-            "trunk_gains": self.gains.to_dict(),
-            "time_scale": self.time_scale,
-            "reach": self.reach,
-            "feedback": self.feedback,
-            "load_gain": self.load_gain,
-            "trunk": self.trunk,
-            "impose": self.impose,
-            "duty": _clean(self.gait.duty_factor),
-            "limb_phase": _clean1(limb_phase(self.gait.phase_lag)),
-            "froude": _clean1(self.froude),
-            "hip_height": self.hip_height,
-            "units": {
-                "time": "model units (seconds = time_scale x model time)",
-                "speed": "m/s",
-                "stride_period": "model units",
-            },
-        }
-
-
-def _clean1(x: float) -> float | None:
-    return float(x) if math.isfinite(x) else None
-
-
-def _clean(xs: Sequence[float]) -> list[float | None]:
-    return [_clean1(float(x)) for x in xs]
+        out: dict[str, Any] = json_ready(
+            {
+                "preset": self.params.label(),
+                "omega": self.omega,
+                "body": self.body,
+                "seed": self.seed,
+                "t_end": self.t_end,
+                "window": list(self.window),
+                "gait": g.gait,
+                "sequence": g.sequence,
+                "duty_factor": g.duty_factor,
+                "phase_lag": g.phase_lag,
+                "stride_period": g.stride_period,
+                "phase_gait": self.phase_gait.gait,
+                "fell": self.fell,
+                "fell_at": self.fell_at,
+                "speed": self.speed,
+                "distance": self.distance,
+                "cost_of_transport": self.cost_of_transport,
+                "mode_amplitude": self.mode_amplitude,
+                "joint_amplitude": self.joint_amplitude,
+                "trunk_gains": self.gains.to_dict(),
+                "time_scale": self.time_scale,
+                "reach": self.reach,
+                "feedback": self.feedback,
+                "load_gain": self.load_gain,
+                "trunk": self.trunk,
+                "impose": self.impose,
+                "duty": self.gait.duty_factor,
+                "limb_phase": limb_phase(self.gait.phase_lag),
+                "froude": self.froude,
+                "hip_height": self.hip_height,
+                "units": {
+                    "time": "model units (seconds = time_scale x model time)",
+                    "speed": "m/s",
+                    "stride_period": "model units",
+                },
+            }
+        )
+        return out
 
 
 def footfall_figure(r: RobotRun, span: float = 30.0) -> Any:
