@@ -22,9 +22,11 @@ $(STAMP): $(BIN)/python $(SOURCES)
 
 # The checks run side by side once the package is built (lint and the Rust
 # tests are mostly compile and single-core type checking; pytest fills the
-# cores between): each target's output is printed whole when it ends.
-test: install browser egl
-	@echo "lint, cargo test and pytest side by side: each one's output when it ends"
+# cores between): each target's output is printed whole when it ends. The Rust
+# tests need no install, so they compile beside the extension's release build
+# (whose fat LTO link runs on one core).
+test: browser egl
+	@echo "install, then lint and pytest; cargo test beside them: each one's output when it ends"
 	@$(MAKE) --no-print-directory -j3 --output-sync=target lint test-rust test-python
 
 # Debian's Chromium for the explorer's browser tests (Playwright drives it;

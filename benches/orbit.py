@@ -122,7 +122,7 @@ def main() -> None:
         got = scipy_orbit(o.params, omega, start, o.period)
         theirs = median_time(partial(scipy_orbit, o.params, omega, start, o.period), a.rounds)
         d_period = abs(got[0] - o.period)
-        d_lead = abs(abs(got[1]) - abs(o.leading_multiplier))
+        d_lead = abs(abs(got[1]) - abs(o.floquet.leading))
         lines.append(
             f"| {preset} ω = {omega:g} ({gait}) | {ours * 1e3:.1f} | {theirs * 1e3:.0f} | "
             f"{theirs / ours:.0f}× | {got[2]} | {d_period:.1e} | {d_lead:.1e} |"

@@ -63,7 +63,7 @@ def test_each_curve_point_is_an_orbit_on_the_unit_circle(horse) -> None:
         o = gm.orbit(p, curve.omega[j], gait=curve.gait, steps=200)
         if o.period != pytest.approx(curve.period[j], rel=1e-6):
             continue  # the symmetric guess found another orbit of this gait
-        assert np.min(np.abs(np.abs(o.nontrivial) - 1.0)) < 1e-6
+        assert np.min(np.abs(np.abs(o.floquet.nontrivial) - 1.0)) < 1e-6
 
 
 def test_the_cli_prints_the_curves_and_refuses_bad_planes(tmp_path) -> None:

@@ -86,7 +86,7 @@ def orbits() -> dict[tuple[str, float, str], gm.Orbit]:
 def test_the_paper_gaits_are_stable_orbits(case, orbits) -> None:
     o = orbits[case]
     assert o.gait == case[2] and o.winding == (1, 1, 1, 1)
-    assert o.stable and abs(o.leading_multiplier) < 0.95
+    assert o.stable and abs(o.floquet.leading) < 0.95
     # The trivial multiplier, as computed, at rk4's documented steps.
     assert o.trivial_multiplier_error < 1e-8
     assert o.residual < 1e-10 and o.state[0] == 0.0
@@ -126,7 +126,7 @@ def _rates_in_simulation(o, eps: float, periods: int) -> np.ndarray:
     """Per-period growth of a perturbation along the leading eigenvector, simulated."""
     w, v = np.linalg.eig(_engine_monodromy(o))
     k = int(np.argmax(np.where(np.abs(w - 1) < 1e-6, 0, np.abs(w))))
-    assert abs(abs(w[k]) - abs(o.leading_multiplier)) < 1e-12
+    assert abs(abs(w[k]) - abs(o.floquet.leading)) < 1e-12
     direction = np.real(v[:, k]) / np.linalg.norm(np.real(v[:, k]))
     dt = o.period / o.steps
     sim = gm.simulate(
@@ -150,13 +150,13 @@ def test_a_perturbed_orbit_returns_at_the_leading_multipliers_rate_in_simulation
     o = orbits[("horse", 1.5, "trot")]
     rates = _rates_in_simulation(o, 1e-5, 6)
     # Real leading multiplier: each period shrinks the distance by it.
-    assert np.allclose(rates[1:], abs(o.leading_multiplier), rtol=0.02), rates
+    assert np.allclose(rates[1:], abs(o.floquet.leading), rtol=0.02), rates
 
 
 def test_an_unstable_orbit_is_left_at_its_multipliers_rate() -> None:
     o = orbit("horse", 1.5, gait="pronk")
     rates = _rates_in_simulation(o, 1e-10, 5)
-    assert np.allclose(rates[1:], abs(o.leading_multiplier), rtol=0.02), rates
+    assert np.allclose(rates[1:], abs(o.floquet.leading), rtol=0.02), rates
 
 
 def _engine_monodromy(o) -> np.ndarray:
@@ -176,14 +176,14 @@ def _engine_monodromy(o) -> np.ndarray:
 @pytest.mark.parametrize(("method", "order"), [("euler", 1), ("heun", 2), ("rk4", 4)])
 def test_the_multipliers_converge_at_the_methods_order(method: str, order: int) -> None:
     exact = orbit("horse", 1.5, gait="trot", steps=8000, tol=1e-12)
-    lead = abs(exact.leading_multiplier)
+    lead = abs(exact.floquet.leading)
     base = {"euler": 2000, "heun": 400, "rk4": 400}[method]
     errs, trivial = [], []
     for steps in (base, 2 * base, 4 * base):
         o = orbit(
             "horse", 1.5, gait="trot", method=method, steps=steps, init=exact.state, tol=1e-12
         )
-        errs.append(abs(abs(o.leading_multiplier) - lead))
+        errs.append(abs(abs(o.floquet.leading) - lead))
         trivial.append(o.trivial_multiplier_error)
     ratios = np.array(errs[:-1]) / np.array(errs[1:])
     # rk4's observed order approaches 4 from below (3.7, 3.8 here: an h^5
@@ -334,7 +334,7 @@ def test_multiple_shooting_finds_the_same_orbit(omega: float, gait: str) -> None
     assert [s.name for s in ten.symmetries] == [s.name for s in one.symmetries]
     assert ten.trivial_multiplier_error < 1e-12
     if gait == "bound":
-        assert abs(one.leading_multiplier) > 1e5  # strongly unstable
+        assert abs(one.floquet.leading) > 1e5  # strongly unstable
         # The segments keep the trivial multiplier's check 10x closer to 1.
         assert ten.trivial_multiplier_error < one.trivial_multiplier_error / 10
 
@@ -390,3 +390,36 @@ def test_segments_are_refused_when_they_do_not_divide_the_steps() -> None:
         main, ["orbit", "--gait", "trot", "--segments", "8", "--json"], catch_exceptions=False
     )
     assert r.exit_code == 0 and json.loads(r.output)["segments"] == 8
+
+
+def test_multipliers_sort_once_and_name_the_crossing_on_synthetic_values() -> None:
+    from gaitmodes.orbit import Multipliers
+
+    # Sorted by decreasing modulus, ties in their order; the trivial one nearest 1.
+    m = Multipliers.of([0.2, 1.0 + 1e-9, -0.5, 0.5j])
+    assert list(m.values) == [1.0 + 1e-9, -0.5, 0.5j, 0.2]
+    assert m.trivial_index == 0 and m.trivial_error == pytest.approx(1e-9)
+    assert m.leading == -0.5 and m.stable and m.unstable_count == 0
+    # Through +1: a real multiplier beside the trivial one.
+    plus = Multipliers.of([1.0, 1.001, 0.3])
+    assert plus.crossing == "+1" and plus.unstable_count == 1 and not plus.stable
+    # Through −1.
+    assert Multipliers.of([1.0, -1.0002, 0.1]).crossing == "period-doubling"
+    # A complex pair with a negative real part is a torus, not a period doubling.
+    pair = Multipliers.of([1.0, -0.6 + 0.8j, -0.6 - 0.8j, 0.1])
+    assert pair.crossing == "torus" and abs(pair.critical) == pytest.approx(1.0)
+    assert pair.critical.real < 0
+
+
+def test_an_orbit_and_a_branch_point_share_one_multipliers_value() -> None:
+    o = gm.orbit("horse", 1.5, gait="trot", steps=200)
+    c = gm.continuation("horse", lo=1.45, hi=1.55, gaits=("trot",), switch=False, steps=200)
+    p = min(c.branches[0].points, key=lambda q: abs(q.value - 1.5))
+    assert type(o.floquet) is type(p.floquet)
+    q = gm.orbit("horse", p.value, init=p.state, steps=200)
+    np.testing.assert_allclose(np.abs(q.floquet.values), np.abs(p.floquet.values), atol=1e-7)
+    assert q.floquet.leading == pytest.approx(p.floquet.leading, abs=1e-7)
+    with pytest.deprecated_call():
+        assert o.leading_multiplier == o.floquet.leading
+    with pytest.deprecated_call():
+        assert p.leading == p.floquet.leading

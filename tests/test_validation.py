@@ -246,3 +246,22 @@ def test_errors_after_the_coupling_and_every_unknown_name_are_kept():
     assert parts[0].endswith(": allowed shape (4, 3) (legs x modes), not (3, 3)")
     assert parts[1].startswith("gamma_Q: unknown parameter")
     assert parts[2].startswith("k_Z: unknown parameter")
+
+
+def test_params_takes_the_coupling_matrix_by_either_name_once() -> None:
+    m = np.array(gm.PAPER_COUPLING) * -1.0
+    a = gm.Params(coupling=m)
+    assert a == gm.Params(n=m.tolist()) and np.array_equal(a.coupling, m)
+    assert gm.Params.preset("camel", coupling=m).coupling.tolist() == m.tolist()
+    assert gm.Params().replace(coupling=m) == a
+    with pytest.raises(ConfigError, match="coupling and n"):
+        gm.Params(coupling=m, n=m)
+    with pytest.raises(ConfigError, match="coupling and n"):
+        gm.Params().replace(coupling=m, n=m)
+    # Every function's **overrides take it (their n may be a trajectory count).
+    o = gm.orbit("horse", 1.5, gait="trot", steps=200, coupling=gm.PAPER_COUPLING)
+    assert o.params.coupling.tolist() == [list(r) for r in gm.PAPER_COUPLING]
+    ctl = gm.GaitController("horse", coupling=m)
+    assert np.array_equal(ctl.params.coupling, m)
+    with pytest.raises(ConfigError, match="n \\(coupling matrix\\)"):
+        gm.Params(coupling=[[1.0, 2.0]])

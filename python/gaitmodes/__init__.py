@@ -19,7 +19,7 @@ from .curves import Curves, bifurcation_curves
 from .errors import ConfigError, ConvergenceError, IntegrationError, Interrupted, MissingExtra
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
 from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, Params, preset
-from .orbit import Orbit, orbit
+from .orbit import Multipliers, Orbit, orbit
 from .result import Ensemble, Simulation
 from .schedule import Schedule
 from .simulate import ensemble, simulate
@@ -48,6 +48,7 @@ __all__ = [
     "IntegrationError",
     "Interrupted",
     "MissingExtra",
+    "Multipliers",
     "Orbit",
     "Params",
     "RunState",

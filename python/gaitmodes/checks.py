@@ -1,6 +1,6 @@
 """Checks of user input, in one voice.
 
-Every refusal is a :class:`~gaitmodes.model.ConfigError` whose message reads
+Every refusal is a :class:`~gaitmodes.errors.ConfigError` whose message reads
 ``NAME = VALUE: allowed …``, with NAME a setting the user can change and
 VALUE echoed in at most :data:`ECHO_LIMIT` characters. The public entry
 points are strict: counts are ints, reals are ints or floats (NumPy scalars

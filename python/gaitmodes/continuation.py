@@ -35,12 +35,14 @@ from typing import Any
 import numpy as np
 
 from .checks import count, real, refuse
+from .errors import warn_deprecated
 from .gait import classify
 from .model import MODES, ConfigError, Params, as_params
 from .orbit import (
     GUESSES,
     MAX_STEPS,
     ConvergenceError,
+    Multipliers,
     Orbit,
     _measures,
     _Model,
@@ -99,26 +101,32 @@ class Point:
     state: np.ndarray
 
     @property
-    def leading(self) -> complex:
-        """The non-trivial multiplier of largest modulus."""
-        rest = np.delete(self.multipliers, self.trivial_index)
-        return complex(rest[np.argmax(np.abs(rest))])
+    def floquet(self) -> Multipliers:
+        """The multipliers as the one value orbits and branch points share."""
+        return Multipliers(self.multipliers, self.trivial_index)
 
     @property
     def stable(self) -> bool:
         """Every non-trivial multiplier inside the unit circle."""
-        return abs(self.leading) < 1.0
+        return self.floquet.stable
+
+    @property
+    def leading(self) -> complex:
+        """Deprecated: ``floquet.leading`` (the name an Orbit uses too)."""
+        warn_deprecated("Point.leading", "Point.floquet.leading")
+        return self.floquet.leading
 
     @property
     def unstable_count(self) -> int:
-        """How many non-trivial multipliers lie outside the unit circle."""
-        return int(np.sum(np.abs(np.delete(self.multipliers, self.trivial_index)) > 1.0))
+        """Deprecated: ``floquet.unstable_count``."""
+        warn_deprecated("Point.unstable_count", "Point.floquet.unstable_count")
+        return self.floquet.unstable_count
 
     @property
     def critical(self) -> complex:
-        """The non-trivial multiplier nearest the unit circle."""
-        rest = np.delete(self.multipliers, self.trivial_index)
-        return complex(rest[np.argmin(np.abs(np.abs(rest) - 1.0))])
+        """Deprecated: ``floquet.critical``."""
+        warn_deprecated("Point.critical", "Point.floquet.critical")
+        return self.floquet.critical
 
 
 @dataclass
@@ -143,7 +151,7 @@ class Branch:
                 {
                     self.param: p.value,
                     "period": p.period,
-                    "leading_multiplier": [p.leading.real, p.leading.imag],
+                    "leading_multiplier": [p.floquet.leading.real, p.floquet.leading.imag],
                     "stable": p.stable,
                     "amplitude": dict(zip(MODES, p.amplitude, strict=True)),
                     "load": p.load,
@@ -207,14 +215,8 @@ class Bifurcation:
 
     def __getitem__(self, key: str) -> Any:
         """The dict a bifurcation used to be (deprecated: use the attributes)."""
-        import warnings
-
-        warnings.warn(
-            "a bifurcation is a Bifurcation now: use its attributes "
-            f"(b.{'value' if key == self.param else key}) or b.to_dict()[{key!r}]",
-            DeprecationWarning,
-            stacklevel=2,
-        )
+        attr = "value" if key == self.param else key
+        warn_deprecated(f"a bifurcation's [{key!r}]", f"Bifurcation.{attr} (or .to_dict())")
         return self.to_dict()[key]
 
     def __contains__(self, key: str) -> bool:
@@ -252,7 +254,10 @@ class Continuation:
                 "branch": (("point",), np.array([k for k, _ in rows], dtype=np.int32)),
                 self.param: (("point",), np.array([p.value for _, p in rows])),
                 "period": (("point",), np.array([p.period for _, p in rows])),
-                "leading_modulus": (("point",), np.array([abs(p.leading) for _, p in rows])),
+                "leading_modulus": (
+                    ("point",),
+                    np.array([abs(p.floquet.leading) for _, p in rows]),
+                ),
                 "stable": (("point",), np.array([p.stable for _, p in rows])),
                 "amplitude": (("point", "mode"), np.array([p.amplitude for _, p in rows])),
                 "load": (("point",), np.array([p.load for _, p in rows])),
@@ -292,7 +297,7 @@ class _Family:
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"omega = {value}: allowed > 0")
             return _Model(self.p, value, self.method, self.steps)
-        q = Params(**{**self.p.model_dump(), self.param: value})
+        q = self.p.replace(**{self.param: value})
         return _Model(q, self.omega, self.method, self.steps)
 
     def residual(
@@ -386,13 +391,11 @@ def _point(fam: _Family, x: np.ndarray, lift: np.ndarray) -> Point:
         f = fam.last[1]
     else:
         f = m.flow(y, x[9], sample=True)
-    mult = np.linalg.eigvals(f["monodromy"])
-    mult = mult[np.argsort(-np.abs(mult), kind="stable")]
-    trivial = int(np.argmin(np.abs(mult - 1.0)))
+    floquet = Multipliers.of(np.linalg.eigvals(f["monodromy"]))
     period = float(x[9])
     lags, _, amp, load = _measures(m.p, f["samples"], period, np.rint(lift[:4] / (2 * np.pi)))
     gait, _ = classify(lags)
-    return Point(float(x[10]), period, mult, trivial, amp, load, gait, y)
+    return Point(float(x[10]), period, floquet.values, floquet.trivial_index, amp, load, gait, y)
 
 
 def _symmetries_at(fam: _Family, x: np.ndarray, lift: np.ndarray) -> tuple[Point, list[Any]]:
@@ -420,13 +423,11 @@ def _crossing_type(
     """
     p, syms = _symmetries_at(fam, x, lift)
     names = frozenset(s.name for s in syms)
-    z = _point(fam, xc, lift).critical
-    if abs(z.imag) > 1e-6:
-        return "torus", names
-    if z.real < 0:
-        return "period-doubling", names
-    trivial = p.multipliers[p.trivial_index]
-    rest = np.delete(p.multipliers, p.trivial_index)
+    kind = _point(fam, xc, lift).floquet.crossing
+    if kind != "+1":
+        return kind, names
+    trivial = p.floquet.trivial
+    rest = p.floquet.nontrivial
     w = complex(rest[np.argmin(np.abs(rest - 1.0))])
     for s in syms:
         keeps = list(s.keeps)
@@ -539,8 +540,8 @@ def _follow(
             # A branch that arrives at a branch point of another turns back
             # there as its own mirror image: it meets that branch.
             met = _meeting(known, [*points[-2:], *near, p])
-        if a.unstable_count != p.unstable_count:
-            c, bracket = _bisect(fam, x, x_new, t, h, lift, _unstable(a.unstable_count))
+        if a.floquet.unstable_count != p.floquet.unstable_count:
+            c, bracket = _bisect(fam, x, x_new, t, h, lift, _unstable(a.floquet.unstable_count))
             if c is not None:
                 c.kind, c.symmetries = _crossing_type(fam, c.x, x_new, lift)
                 crossings.append(c)
@@ -656,7 +657,7 @@ def _heading(t: np.ndarray) -> Callable[[Point, np.ndarray], bool]:
 
 def _unstable(n: int) -> Callable[[Point, np.ndarray], bool]:
     """Whether a point has ``n`` unstable multipliers."""
-    return lambda p, jac: p.unstable_count == n
+    return lambda p, jac: p.floquet.unstable_count == n
 
 
 def _bisect(
@@ -719,8 +720,8 @@ def _bisect(
         # Between the two sides: where the critical multiplier's modulus
         # reaches 1, linearly in the parameter (exact to the bracket's
         # square).
-        ma = abs(near[True][0].critical) - 1.0
-        mb = abs(near[False][0].critical) - 1.0
+        ma = abs(near[True][0].floquet.critical) - 1.0
+        mb = abs(near[False][0].floquet.critical) - 1.0
         va, vb = crossing.bracket
         if ma * mb < 0:
             crossing.value = va + (vb - va) * (ma / (ma - mb))
@@ -817,7 +818,7 @@ def continuation(
 
     def found(g: str) -> Orbit | None:
         v = start_of(g)
-        p = base if param == "omega" else Params(**{**base.model_dump(), param: v})
+        p = base if param == "omega" else base.replace(**{param: v})
         try:
             o = orbit(p, v if param == "omega" else omega, gait=g, method=method, steps=int(steps))
         except ConvergenceError:

@@ -137,8 +137,6 @@ class GaitController:
         load_gain: float = 1.0,
         **overrides: Any,
     ) -> None:
-        if "coupling" in overrides:
-            overrides["n"] = overrides.pop("coupling")
         self.params = as_params(model, overrides)
         if method not in _engine.METHODS:
             raise refuse("method", method, ", ".join(_engine.METHODS))

@@ -276,7 +276,7 @@ def bifurcation_curves(
                     bif.type,
                     np.array([near.value, v0]),
                     np.r_[near.state[1:], near.period],
-                    near.critical,
+                    near.floquet.critical,
                     winding,
                 )
             )
@@ -295,7 +295,7 @@ def bifurcation_curves(
         values = []
         # Outward from the model's own value, each solve from the last.
         for side in (grid[grid >= v0], grid[grid < v0][::-1]):
-            xs, crit = x, complex(o.leading_multiplier)
+            xs, crit = x, o.floquet.leading
             for v in side:
                 try:
                     xs, mult = plane.solve(w, float(v), xs)

@@ -17,6 +17,13 @@ if TYPE_CHECKING:
 __all__ = ["ConfigError", "ConvergenceError", "IntegrationError", "Interrupted", "MissingExtra"]
 
 
+def warn_deprecated(old: str, new: str) -> None:
+    """One DeprecationWarning for a name kept for one release, pointing at its caller."""
+    import warnings
+
+    warnings.warn(f"{old} is deprecated: use {new}", DeprecationWarning, stacklevel=3)
+
+
 class ConfigError(ValueError):
     """Invalid user input; the message names the parameter and the allowed range."""
 

@@ -110,7 +110,9 @@ class Params(BaseModel):
         Noise intensity :math:`\sigma \ge 0`; each step adds
         :math:`\sigma\sqrt{dt}\,\mathcal N(0,1)` to each phase.
     n : tuple of 4 rows of 3 floats
-        Coupling matrix :math:`n_{iX}`, rows LF, RF, LH, RH, columns P, T, B.
+        Coupling matrix :math:`n_{iX}`, rows LF, RF, LH, RH, columns P, T, B;
+        ``coupling=`` is the same (the name every function's ``**overrides``
+        use, where ``n`` may be a trajectory count).
 
     Examples
     --------
@@ -120,7 +122,7 @@ class Params(BaseModel):
     >>> Params(k_B=-1.0)
     Traceback (most recent call last):
     ...
-    gaitmodes.model.ConfigError: k_B = -1.0: allowed a finite number > 0
+    gaitmodes.errors.ConfigError: k_B = -1.0: allowed a finite number > 0
     """
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
@@ -141,6 +143,7 @@ class Params(BaseModel):
     ] = PAPER_COUPLING
 
     def __init__(self, **data: Any) -> None:
+        data = _coupling_as_n(data)
         try:
             super().__init__(**data)
         except ValidationError as exc:
@@ -180,7 +183,7 @@ class Params(BaseModel):
 
     def replace(self, **overrides: Any) -> Params:
         """A copy with some fields changed (validated)."""
-        return Params(**{**self.model_dump(), **overrides})
+        return Params(**{**self.model_dump(), **_coupling_as_n(overrides)})
 
     @property
     def gamma(self) -> np.ndarray:
@@ -240,6 +243,17 @@ class Params(BaseModel):
 def preset(name: str, **overrides: Any) -> Params:
     """Shorthand for :meth:`Params.preset`."""
     return Params.preset(name, **overrides)
+
+
+def _coupling_as_n(fields: dict[str, Any]) -> dict[str, Any]:
+    """``fields`` with ``coupling`` (the API's name for the matrix) as ``n`` (the field's)."""
+    if "coupling" not in fields:
+        return fields
+    if "n" in fields:
+        raise ConfigError("coupling and n: give the coupling matrix once (coupling= or n=)")
+    out = dict(fields)
+    out["n"] = out.pop("coupling")
+    return out
 
 
 def as_params(model: Params | str, overrides: dict[str, Any] | None = None) -> Params:

@@ -48,7 +48,7 @@ import numpy as np
 
 from . import _engine
 from .checks import count, real, refuse
-from .errors import ConvergenceError
+from .errors import ConvergenceError, warn_deprecated
 from .gait import PHASE_TOL, classify
 from .model import LEGS, MODES, Params, as_params
 
@@ -57,6 +57,7 @@ __all__ = [
     "MAX_SEGMENTS",
     "SWAPS",
     "ConvergenceError",
+    "Multipliers",
     "Orbit",
     "orbit",
     "product_eigvals",
@@ -116,6 +117,76 @@ class Symmetry:
 
 
 @dataclass(frozen=True)
+class Multipliers:
+    """An orbit's Floquet multipliers: sorted once, the trivial one named.
+
+    The one value an :class:`Orbit` and every point of a continuation's
+    branch carry (``.floquet``).
+    """
+
+    values: np.ndarray
+    """Every multiplier, the trivial one included, by decreasing modulus."""
+    trivial_index: int
+    """Index into ``values`` of the trivial one (nearest 1: a shift along the orbit)."""
+
+    @classmethod
+    def of(cls, raw: Any) -> Multipliers:
+        """The multipliers ``raw`` (any order) sorted by decreasing modulus, ties kept in order."""
+        mult = np.asarray(raw, dtype=complex)
+        mult = mult[np.argsort(-np.abs(mult), kind="stable")]
+        return cls(mult, int(np.argmin(np.abs(mult - 1.0))))
+
+    @property
+    def trivial(self) -> complex:
+        """The trivial multiplier (nearest 1)."""
+        return complex(self.values[self.trivial_index])
+
+    @property
+    def trivial_error(self) -> float:
+        """``|λ_trivial − 1|``, as computed: a check of the integration."""
+        return abs(self.trivial - 1.0)
+
+    @property
+    def nontrivial(self) -> np.ndarray:
+        """The multipliers without the trivial one (by decreasing modulus)."""
+        return np.delete(self.values, self.trivial_index)
+
+    @property
+    def leading(self) -> complex:
+        """The non-trivial multiplier of largest modulus."""
+        rest = self.nontrivial
+        return complex(rest[np.argmax(np.abs(rest))])
+
+    @property
+    def critical(self) -> complex:
+        """The non-trivial multiplier nearest the unit circle."""
+        rest = self.nontrivial
+        return complex(rest[np.argmin(np.abs(np.abs(rest) - 1.0))])
+
+    @property
+    def stable(self) -> bool:
+        """Every non-trivial multiplier inside the unit circle."""
+        return bool(abs(self.leading) < 1.0)
+
+    @property
+    def unstable_count(self) -> int:
+        """How many non-trivial multipliers lie outside the unit circle."""
+        return int(np.sum(np.abs(self.nontrivial) > 1.0))
+
+    @property
+    def crossing(self) -> str:
+        """Where the critical multiplier meets the circle.
+
+        ``torus`` (a complex pair), ``period-doubling`` (−1) or ``+1`` (a
+        fold or a branch point, told apart by the orbit's symmetries).
+        """
+        z = self.critical
+        if abs(z.imag) > 1e-6:
+            return "torus"
+        return "period-doubling" if z.real < 0 else "+1"
+
+
+@dataclass(frozen=True)
 class Orbit:
     """A periodic orbit with its stability, symmetry, gait and load."""
 
@@ -149,35 +220,42 @@ class Orbit:
     """The states at ``steps + 1`` equally spaced times over one period (lifted)."""
 
     @property
+    def floquet(self) -> Multipliers:
+        """The multipliers as the one value orbits and branch points share."""
+        return Multipliers(self.multipliers, self.trivial_index)
+
+    @property
     def trivial_multiplier(self) -> complex:
-        """The multiplier nearest 1 (a shift along the orbit)."""
-        return complex(self.multipliers[self.trivial_index])
+        """Deprecated: ``floquet.trivial``."""
+        warn_deprecated("Orbit.trivial_multiplier", "Orbit.floquet.trivial")
+        return self.floquet.trivial
 
     @property
     def trivial_multiplier_error(self) -> float:
         """``|λ_trivial − 1|``, as computed: a check of the integration."""
-        return abs(self.trivial_multiplier - 1.0)
+        return self.floquet.trivial_error
 
     @property
     def nontrivial(self) -> np.ndarray:
-        """The multipliers without the trivial one."""
-        return np.delete(self.multipliers, self.trivial_index)
+        """Deprecated: ``floquet.nontrivial``."""
+        warn_deprecated("Orbit.nontrivial", "Orbit.floquet.nontrivial")
+        return self.floquet.nontrivial
 
     @property
     def leading_multiplier(self) -> complex:
-        """The non-trivial multiplier of largest modulus."""
-        rest = self.nontrivial
-        return complex(rest[np.argmax(np.abs(rest))])
+        """Deprecated: ``floquet.leading`` (the name a continuation's points use too)."""
+        warn_deprecated("Orbit.leading_multiplier", "Orbit.floquet.leading")
+        return self.floquet.leading
 
     @property
     def stable(self) -> bool:
         """Every non-trivial multiplier inside the unit circle."""
-        return bool(abs(self.leading_multiplier) < 1.0)
+        return self.floquet.stable
 
     @property
     def decay_rate(self) -> float:
         """The slowest decay rate ``−ln|λ_leading| / T`` (negative: growth)."""
-        return -math.log(abs(self.leading_multiplier)) / self.period
+        return -math.log(abs(self.floquet.leading)) / self.period
 
     @property
     def times(self) -> np.ndarray:
@@ -196,8 +274,8 @@ class Orbit:
             "period": self.period,
             "winding": list(self.winding),
             "multipliers": [pair(z) for z in self.multipliers],
-            "leading_multiplier": pair(self.leading_multiplier),
-            "leading_modulus": abs(self.leading_multiplier),
+            "leading_multiplier": pair(self.floquet.leading),
+            "leading_modulus": abs(self.floquet.leading),
             "trivial_multiplier_error": self.trivial_multiplier_error,
             "stable": self.stable,
             "decay_rate": self.decay_rate,
@@ -631,11 +709,9 @@ def orbit(
     segments = count("segments", segments, low=1, high=MAX_SEGMENTS)
     if steps % segments:
         raise refuse("steps", steps, f"a multiple of segments = {segments}")
-    if "coupling" in overrides:
-        overrides["n"] = overrides.pop("coupling")
     overrides.pop("sigma", None)
     p = as_params(model, overrides)
-    p = Params(**{**p.model_dump(), "sigma": 0.0})
+    p = p.replace(sigma=0.0)
     m = _Model(p, omega, method, int(steps))
     if init is not None:
         y = np.asarray(init, dtype=float)
@@ -683,8 +759,7 @@ def _orbit_result(
 ) -> Orbit:
     """The orbit found, with its multipliers sorted, the trivial one named, and its measures."""
     p = m.p
-    mult = mult[np.argsort(-np.abs(mult), kind="stable")]
-    trivial = int(np.argmin(np.abs(mult - 1.0)))
+    floquet = Multipliers.of(mult)
     lags, duty, amp, load = _measures(p, samples, period, winding)
     label, seq = classify(lags, tol=PHASE_TOL)
     if not all(k == 1 for k in winding):
@@ -699,8 +774,8 @@ def _orbit_result(
         state=y0,
         period=float(period),
         winding=tuple(int(k) for k in winding),
-        multipliers=mult,
-        trivial_index=trivial,
+        multipliers=floquet.values,
+        trivial_index=floquet.trivial_index,
         newton_iterations=iterations,
         residual=res,
         gait=label,

@@ -254,20 +254,7 @@ class Ensemble:
 
     def run_info(self) -> dict[str, Any]:
         """The settings of the call, JSON-ready."""
-        s = self.spec
-        info: dict[str, Any] = {
-            "method": s.method,
-            "dt": s.dt,
-            "t_end": s.t_end,
-            "window_length": s.window,
-            "seed": s.seed,
-            "version": _version(),
-        }
-        if len(self.params) == 1:
-            info["params"] = self.params[0].as_dict()
-        if len(self.schedules) == 1:
-            info["omega"] = self.schedules[0].to_json()
-        return info
+        return _run_info(self)
 
     def to_xarray(self) -> xr.Dataset:
         """Per-trajectory results (and recorded states, if any) as an xarray Dataset.
@@ -386,7 +373,9 @@ class Tally:
             }
         return {"n": total, "n_failed": int(counts[-1]), "gaits": per_gait}
 
-    run_info = Ensemble.run_info
+    def run_info(self) -> dict[str, Any]:
+        """The settings of the call, JSON-ready (as :meth:`Ensemble.run_info`)."""
+        return _run_info(self)
 
 
 def tally(ens: Ensemble) -> Tally:
@@ -557,3 +546,21 @@ class Simulation:
         if "time" in ds.coords:
             ds["omega_t"] = (("time",), self.omega)
         return ds
+
+
+def _run_info(r: Ensemble | Tally) -> dict[str, Any]:
+    """The settings of an ensemble's call, JSON-ready."""
+    s = r.spec
+    info: dict[str, Any] = {
+        "method": s.method,
+        "dt": s.dt,
+        "t_end": s.t_end,
+        "window_length": s.window,
+        "seed": s.seed,
+        "version": _version(),
+    }
+    if len(r.params) == 1:
+        info["params"] = r.params[0].as_dict()
+    if len(r.schedules) == 1:
+        info["omega"] = r.schedules[0].to_json()
+    return info

@@ -10,7 +10,7 @@ import math
 import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal, overload
 
 import numpy as np
 
@@ -397,6 +397,32 @@ def _is_knot_list(value: Sequence[Any], name: str) -> bool:
     )
 
 
+@overload
+def ensemble(
+    model: Params | str | Sequence[Params] = ...,
+    omega: Any = ...,
+    *,
+    keep: Literal["all"] = ...,
+    **kwargs: Any,
+) -> Ensemble: ...
+@overload
+def ensemble(
+    model: Params | str | Sequence[Params] = ...,
+    omega: Any = ...,
+    *,
+    keep: Literal["summary"],
+    **kwargs: Any,
+) -> Tally: ...
+@overload
+def ensemble(
+    model: Params | str | Sequence[Params] = ...,
+    omega: Any = ...,
+    *,
+    keep: str,
+    **kwargs: Any,
+) -> Ensemble | Tally: ...
+
+
 def ensemble(
     model: Params | str | Sequence[Params] = "horse",
     omega: Any = 1.5,
@@ -421,7 +447,7 @@ def ensemble(
     step0: int | None = None,
     t0: float | None = None,
     **overrides: Any,
-) -> Any:
+) -> Ensemble | Tally:
     """Integrate ``n`` trajectories in parallel and analyse each one's gait.
 
     Parameters
@@ -505,9 +531,6 @@ def ensemble(
         "first_id", 0 if first_id is None else first_id, low=0, high=MAX_TRAJECTORIES - n
     )
     threads = count("threads", threads, low=0, high=max_threads())
-    if "coupling" in overrides:
-        # `n` names the trajectory count here; the coupling matrix goes by `coupling`.
-        overrides["n"] = overrides.pop("coupling")
     n = int(n)
     if isinstance(model, (list, tuple)):
         params = _broadcast(list(model), n, "model", lambda m: as_params(m, overrides))
@@ -724,7 +747,7 @@ def simulate(
 
     Same arguments as :func:`ensemble` for one run (``trajectory_id`` keys the
     noise as ``first_id`` does there); by default the analysis window is also
-    recorded at every step. Raises :class:`~gaitmodes.result.IntegrationError`
+    recorded at every step. Raises :class:`~gaitmodes.errors.IntegrationError`
     if the state goes non-finite, unless ``throw=False``. ``progress=True``
     draws a bar of the run's steps on stderr.
 
@@ -743,8 +766,6 @@ def simulate(
     >>> rest.state.step, rest.state.time  # on from t = 2000, to 3000
     (300000, 3000.0)
     """
-    if "coupling" in overrides:
-        overrides["n"] = overrides.pop("coupling")
     if state is not None:
         if not isinstance(state, RunState) or len(state) != 1:
             raise refuse("state", state, "the RunState of one trajectory (a Simulation's .state)")

@@ -50,7 +50,8 @@ def ensemble(
     Ctrl-C stops within one chunk of trajectories and exits 130, printing
     nothing unless --partial asks for what finished.
     """
-    from ..simulate import Interrupted
+    from ..errors import Interrupted
+    from ..result import Tally
     from ..simulate import ensemble as run
 
     show = sys.stderr.isatty() if progress is None else progress
@@ -76,7 +77,7 @@ def ensemble(
     except Interrupted as exc:
         done = len(exc.partial) if exc.partial is not None else 0
         click.echo(f"interrupted after {done} of {n} trajectories", err=True)
-        if exc.partial is None or not partial:
+        if not isinstance(exc.partial, Tally) or not partial:
             sys.exit(130)
         ens = exc.partial
     interrupted = len(ens) < n

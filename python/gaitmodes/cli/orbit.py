@@ -75,7 +75,7 @@ def orbit(
         f"[bold]{o.gait}{seq}[/bold]   {o.params.label()}, ω = {o.omega:g}, period "
         f"{o.period:.6g}, {'stable' if o.stable else 'unstable'}"
     )
-    lead = o.leading_multiplier
+    lead = o.floquet.leading
     console.print(
         f"leading multiplier {lead.real:.6g}{lead.imag:+.6g}i (|λ| = {abs(lead):.6g}), "
         f"trivial multiplier error {o.trivial_multiplier_error:.2e}, "

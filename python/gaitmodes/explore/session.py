@@ -162,12 +162,9 @@ class Session:
         if "preset" in controls:
             sigma = params.get("sigma", 0.0)
             params = as_params(controls.pop("preset"), {"sigma": sigma}).model_dump()
-        params.update(controls.pop("params", {}))
-        if "coupling" in params:
-            params["n"] = params.pop("coupling")
         new = Segment(
             step=self.step,
-            params=Params(**params).model_dump(),
+            params=Params(**params).replace(**controls.pop("params", {})).model_dump(),
             method=controls.pop("method", seg.method),
             dt=float(controls.pop("dt", seg.dt)),
             omega=controls.pop("omega", seg.omega),
@@ -447,7 +444,7 @@ class Crowd:
 def load(run: Any) -> Session:
     """A run from its JSON (:meth:`Session.to_dict`), checked, then replayed to its end.
 
-    Raises :class:`~gaitmodes.model.ConfigError` naming what is wrong.
+    Raises :class:`~gaitmodes.errors.ConfigError` naming what is wrong.
     """
     from ..model import ConfigError
 

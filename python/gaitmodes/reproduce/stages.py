@@ -373,7 +373,7 @@ def _growth_slope(branch: Any, omega_c: float, direction: float) -> float | None
     How fast the perturbation's growth rate rises once the branch is unstable.
     """
     pts = [
-        (p.value - omega_c, math.log(abs(p.leading)) / p.period)
+        (p.value - omega_c, math.log(abs(p.floquet.leading)) / p.period)
         for p in branch.points
         if 0 < (p.value - omega_c) * direction < 0.3
     ]
