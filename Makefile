@@ -46,8 +46,10 @@ egl:
 	    DEBIAN_FRONTEND=noninteractive timeout 180 apt-get install -y -qq libegl1 libegl-mesa0; } >/dev/null 2>&1 || \
 	  echo "note: EGL could not be installed (apt-get install libegl1 libegl-mesa0): the video test is skipped"
 
+# Without make's jobserver (cargo would warn that it cannot open it inside
+# `make -j`): cargo schedules its own jobs.
 test-rust:
-	cargo test -p gaitmodes-core --quiet --profile fast
+	env -u MAKEFLAGS cargo test -p gaitmodes-core --quiet --profile fast
 
 # On every core (pytest-xdist), a test file to a worker so that a file's
 # module fixtures are built once; `make test-python PYTEST_WORKERS=0` runs
@@ -62,7 +64,7 @@ lint: install
 	$(BIN)/mypy
 	$(BIN)/python -m mypy.stubtest gaitmodes._engine
 	cargo fmt --all -- --check
-	cargo clippy --workspace --all-targets --quiet -- -D warnings
+	env -u MAKEFLAGS cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 fmt: install
 	$(BIN)/ruff format python tests benches tools

@@ -52,6 +52,7 @@ def one(job: dict[str, Any]) -> dict[str, Any]:
         "speed": r.speed,
         "cot": r.cost_of_transport if math.isfinite(r.cost_of_transport) else None,
         "duty": [round(x, 3) if math.isfinite(x) else None for x in r.gait.duty_factor],
+        "phase_duty": [round(x, 3) if math.isfinite(x) else None for x in r.phase_gait.duty_factor],
         "lag": [round(x, 3) if math.isfinite(x) else None for x in r.gait.phase_lag],
         "modes": r.mode_amplitude,
         "joints": r.joint_amplitude,
@@ -182,9 +183,19 @@ def agreement(
                     f"{same}/{len(these)}",
                     ", ".join(r["gait"] for r in these),
                     sum(r["fell"] for r in these),
+                    duty_pair(these, "phase_duty"),
+                    duty_pair(these, "duty"),
                 ]
             )
     return runs, rows
+
+
+def duty_pair(runs: list[dict[str, Any]], key: str) -> str:
+    """The mean duty factor of the fore and the hind legs over runs, as "fore / hind"."""
+    fore = [x for r in runs for x in r[key][:2] if x is not None]
+    hind = [x for r in runs for x in r[key][2:] if x is not None]
+    mean = lambda xs: sum(xs) / len(xs) if xs else None  # noqa: E731
+    return f"{fmt(mean(fore))} / {fmt(mean(hind))}"
 
 
 def table(rows: list[list[Any]], head: list[str]) -> str:
@@ -237,6 +248,8 @@ def main() -> None:
                     "contacts agree",
                     "contact label by seed",
                     "falls",
+                    "duty, phases (fore / hind)",
+                    "duty, contacts (fore / hind)",
                     "without the reach reflex",
                     "its labels by seed",
                 ],

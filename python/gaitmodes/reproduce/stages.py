@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import asdict, dataclass
+from itertools import pairwise
 from pathlib import Path
 from typing import Any
 
@@ -554,9 +555,21 @@ def basins(plan: Plan, preset: str) -> dict[str, Any]:
     return {"n": n, "t_end": plan.scan_t_end, "rows": rows}
 
 
-def _nearest(branch: Any, omega: float, tol: float = 0.05) -> Any:
-    best = min(branch.points, key=lambda p: abs(p.value - omega))
-    return best if abs(best.value - omega) <= tol else None
+def _nearest(branch: Any, omega: float) -> Any:
+    """The branch's orbit at ``omega``: the nearer end of a step of the branch that spans it.
+
+    None where no step spans ``omega`` (the branch does not exist there): a
+    point beyond a branch's end is never reused for an ω it does not reach.
+    Where the branch passes ``omega`` more than once (past a fold), the
+    nearest of those points.
+    """
+    pts = branch.points
+    cand = [
+        min(a, b, key=lambda p: abs(p.value - omega))
+        for a, b in pairwise(pts)
+        if min(a.value, b.value) <= omega <= max(a.value, b.value)
+    ]
+    return min(cand, key=lambda p: abs(p.value - omega)) if cand else None
 
 
 def load_comparison(cont: Any, windows: list[dict[str, Any]]) -> dict[str, Any]:
