@@ -49,7 +49,7 @@ egl:
 # Without make's jobserver (cargo would warn that it cannot open it inside
 # `make -j`): cargo schedules its own jobs.
 test-rust:
-	env -u MAKEFLAGS cargo test -p gaitmodes-core --quiet --profile fast
+	env -u MAKEFLAGS -u MFLAGS cargo test -p gaitmodes-core --quiet --profile fast
 
 # On every core (pytest-xdist), a test file to a worker so that a file's
 # module fixtures are built once; `make test-python PYTEST_WORKERS=0` runs
@@ -64,7 +64,7 @@ lint: install
 	$(BIN)/mypy
 	$(BIN)/python -m mypy.stubtest gaitmodes._engine
 	cargo fmt --all -- --check
-	env -u MAKEFLAGS cargo clippy --workspace --all-targets --quiet -- -D warnings
+	env -u MAKEFLAGS -u MFLAGS cargo clippy --workspace --all-targets --quiet -- -D warnings
 
 fmt: install
 	$(BIN)/ruff format python tests benches tools
