@@ -185,6 +185,7 @@ def test_switching_can_be_turned_off() -> None:
     c = continuation("horse", lo=2.0, hi=2.6, gaits=("trot",), switch=False)
     assert [b.parent for b in c.branches] == [None]
     assert all(x.switches_to is None for x in c.bifurcations)
+    assert all(x.switch is None for x in c.bifurcations)  # nothing tried, nothing reported
     with pytest.raises(gm.ConfigError, match="switch"):
         continuation("horse", switch="yes")
 

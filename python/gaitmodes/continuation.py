@@ -890,7 +890,8 @@ def continuation(
     into: dict[int, int] = {}  # branch point key -> the switched branch off it
     for j, (got, (k, _, _, c)) in enumerate(zip(switched, points_of, strict=True)):
         if got is None:
-            c.bifurcation(param).switch = "no branch found off it"
+            if switch:  # (not asked for: nothing to say)
+                c.bifurcation(param).switch = "no branch found off it"
             continue
         meets = ends[j]
         if meets is not None and meets < j and ends[meets] == j and meets in into:
