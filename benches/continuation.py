@@ -33,7 +33,7 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--write", type=Path, help="append the table to this Markdown file")
     a = ap.parse_args()
-    gm.continuation("horse", lo=1.4, hi=1.6, gaits=("trot",))  # warm
+    gm.continuation("horse", param_range=(1.4, 1.6), gaits=("trot",))  # warm
     lines = [
         "",
         "## Every branch of a preset (`python benches/continuation.py`)",
@@ -74,7 +74,7 @@ def scipy_lines() -> list[str]:
         stable.append(abs(lead) < 1)
     scipy_s = time.perf_counter() - t
     t = time.perf_counter()
-    c = gm.continuation(p, lo=1.2, hi=2.4, gaits=("trot",), switch=False)
+    c = gm.continuation(p, param_range=(1.2, 2.4), gaits=("trot",), switch=False)
     ours_s = time.perf_counter() - t
     edge = next((float(w) for w, s in zip(grid, stable, strict=True) if not s), None)
     ours_edge = max(q.value for q in c.branches[0].points if q.stable)

@@ -43,17 +43,29 @@ def test_record_span_keeps_the_last_time_units():
 HUGE = [[1e200] * 3] * 4
 
 
-def test_throw_false_gives_a_status_and_true_raises():
-    sim = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, coupling=HUGE, throw=False)
-    assert sim.status == "non-finite"
+def test_a_failed_run_is_a_status_and_throw_raises():
+    sim = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, coupling=HUGE)
+    assert (sim.status, sim.success) == ("non-finite", False)
+    assert sim.message.startswith("the state went non-finite at t = ")
     assert not np.isfinite(sim.final_state).all()
+    assert sim.to_dict()["status"] == "non-finite"
     ok = gm.simulate("horse", 1.5, t_end=10.0, window=5.0)
-    assert ok.status == "ok"
+    assert (ok.status, ok.success, ok.message) == ("ok", True, "integrated to t = 10")
     with pytest.raises(gm.IntegrationError, match="trajectory 0 went non-finite"):
-        gm.simulate("horse", 1.5, t_end=10.0, window=5.0, coupling=HUGE)
+        gm.simulate("horse", 1.5, t_end=10.0, window=5.0, coupling=HUGE, throw=True)
     huge = gm.Params.preset("horse", n=HUGE)
-    ens = gm.ensemble([gm.Params(), huge], 1.5, n=2, t_end=10.0, window=5.0)
-    assert [ens[0].status, ens[1].status] == ["ok", "non-finite"]
+    ens = gm.ensemble([gm.Params(), huge, gm.Params()], 1.5, n=3, t_end=10.0, window=5.0)
+    assert [ens[j].status for j in range(3)] == ["ok", "non-finite", "ok"]
+    assert list(ens.statuses) == ["ok", "non-finite", "ok"]
+    assert (ens.status, ens.success) == ("non-finite", False)
+    assert ens.message.startswith("trajectory 1 went non-finite") and "1 of 3 failed" in ens.message
+    d = ens.to_dict()
+    assert (d["status"], d["n_failed"], d["complete"]) == ("non-finite", 1, True)
+    summary = gm.ensemble([gm.Params(), huge], 1.5, n=2, t_end=10.0, window=5.0, keep="summary")
+    assert (summary.status, summary.n_failed, summary.success) == ("non-finite", 1, False)
+    assert summary.to_dict()["message"] == "1 of 2 trajectories went non-finite"
+    fine = gm.ensemble("horse", 1.5, n=2, t_end=10.0, window=5.0)
+    assert (fine.status, fine.success, list(fine.statuses)) == ("ok", True, ["ok", "ok"])
     with pytest.raises(gm.IntegrationError, match="trajectory 1 went non-finite"):
         gm.ensemble([gm.Params(), huge], 1.5, n=2, t_end=10.0, window=5.0, throw=True)
 
@@ -121,6 +133,8 @@ def test_status_names_every_engine_code():
 
     huge = gm.Params.preset("horse", n=HUGE)
     ens = gm.ensemble([gm.Params(), huge], 1.5, n=2, t_end=10.0, window=5.0)
-    assert set(np.unique(ens.status)) == {0, 1}
-    assert [STATUS[int(c)] for c in ens.status] == ["ok", "non-finite"]
+    assert set(np.unique(ens.status_codes)) == {0, 1}
+    assert [STATUS[int(c)] for c in ens.status_codes] == ["ok", "non-finite"]
+    # The engine's names are outcomes of the one vocabulary.
+    assert set(STATUS.values()) <= set(gm.outcome.STATUSES)
     assert list(ens.to_xarray()["status"].values) == [0, 1]

@@ -233,9 +233,9 @@ def test_ensemble_options_reach_the_run(args, kwargs):
     d = cli_json("ensemble", "--n", 24, "--t-end", 600, "--window", 200, "--no-progress", *args)
     kw = {"model": "horse", "omega": 1.5, "n": 24, "t_end": 600.0, "window": 200.0, **kwargs}
     ens = gm.ensemble(kw.pop("model"), kw.pop("omega"), **kw)
-    assert d == api_json({**ens.summary(), **ens.run_info(), "complete": True})
+    assert d == api_json(ens.to_dict())
     default = gm.ensemble("horse", 1.5, n=24, t_end=600.0, window=200.0)
-    assert d != api_json({**default.summary(), **default.run_info(), "complete": True})
+    assert d != api_json(default.to_dict())
 
 
 def test_ensemble_json_and_threads():
@@ -246,7 +246,7 @@ def test_ensemble_json_and_threads():
     assert sum(v["count"] for v in one["gaits"].values()) == 40
     assert sum(v["fraction"] for v in one["gaits"].values()) == pytest.approx(1.0)
     ens = gm.ensemble("horse", 1.5, n=40, t_end=1000)
-    assert one == api_json({**ens.summary(), **ens.run_info(), "complete": True})
+    assert one == api_json(ens.to_dict())
 
 
 def test_ensemble_progress_goes_to_stderr():
@@ -301,8 +301,12 @@ HYSTERESIS_OPTIONS = [
         {"model": "camel", "rate": 2e-3, "width": 40.0, "step": 20.0, "seed": 3},
     ),
     (
-        ["--omega-min", "0.5", "--omega-max", "2.0", "--rate", "2e-3", "--sigma", "0.02"],
-        {"omega_min": 0.5, "omega_max": 2.0, "rate": 2e-3, "sigma": 0.02},
+        ["--from", "0.5", "--to", "2.0", "--rate", "2e-3", "--sigma", "0.02"],
+        {"omega_range": (0.5, 2.0), "rate": 2e-3, "sigma": 0.02},
+    ),
+    (  # the old names of --from/--to, kept for one release
+        ["--omega-min", "0.5", "--omega-max", "2.0", "--rate", "2e-3"],
+        {"omega_range": (0.5, 2.0), "rate": 2e-3},
     ),
     (
         ["--rate", "2e-3", "--method", "heun", "--dt", "0.02", "--init", "2.0"],
@@ -326,7 +330,7 @@ def test_hysteresis_options_reach_the_sweep(args, kwargs):
     want = {**sweep.to_dict(), "dt": kw.get("dt", 0.01), "method": kw.get("method", "euler")}
     assert d == api_json({**want, "rate": kw["rate"]})
     # The schedule and the windows the options ask for.
-    lo, hi = kw.get("omega_min", 0.35), kw.get("omega_max", 3.0)
+    lo, hi = kw.get("omega_range", (0.35, 3.0))
     span = (hi - lo) / kw["rate"]
     np.testing.assert_allclose(np.array(d["omega"]), [[0, lo], [span, hi], [2 * span, lo]])
     t = np.array([w["t"] for w in d["windows"]])

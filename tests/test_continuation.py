@@ -16,7 +16,7 @@ from gaitmodes.continuation import BIFURCATIONS, LOCATE_TOL, Bifurcation, contin
 
 @pytest.fixture(scope="module")
 def horse():
-    return continuation("horse", lo=1.0, hi=2.8, gaits=("trot", "pace", "bound"))
+    return continuation("horse", param_range=(1.0, 2.8), gaits=("trot", "pace", "bound"))
 
 
 def stable_span(branch) -> tuple[float, float]:
@@ -84,22 +84,27 @@ def test_the_cli_prints_branches_and_bifurcations(tmp_path) -> None:
     for b in d["branches"]:
         assert b["gait"] in gm.GAITS
         for p in b["points"]:
-            assert {"omega", "period", "leading_multiplier", "stable", "amplitude", "load"} <= set(
-                p
-            )
+            assert {
+                "omega",
+                "period",
+                "leading_multiplier",
+                "stable",
+                "mode_amplitude",
+                "load",
+            } <= set(p)
     for x in d["bifurcations"]:
         assert x["type"] in BIFURCATIONS and "omega" in x and "branch" in x
     assert (tmp_path / "b.png").stat().st_size > 10_000
     pace = next(b for b in d["branches"] if b["gait"] == "pace")
     assert all(p["stable"] for p in pace["points"])  # the camel paces here
-    ds = continuation("camel", lo=1.4, hi=1.6, gaits=("pace",)).to_xarray()
+    ds = continuation("camel", param_range=(1.4, 1.6), gaits=("pace",)).to_xarray()
     assert np.all(ds["stable"].values) and ds.attrs["branch_gaits"] == "pace"
 
 
 def test_bad_input_is_refused() -> None:
     for args, fragment in [
         (["--param", "n"], "error: --param = 'n'"),
-        (["--from", "2", "--to", "1"], "error: --to = 1.0: allowed"),
+        (["--from", "2", "--to", "1"], "error: --from/--to = (2.0, 1.0): allowed"),
         (["--step", "0"], "error: --step = 0.0: allowed"),
     ]:
         r = CliRunner().invoke(main, ["continue", *args])
@@ -109,7 +114,7 @@ def test_bad_input_is_refused() -> None:
 def test_a_model_parameter_is_continued_within_its_allowed_range() -> None:
     # γ_P down to (almost) 0: the branch stops at the end of the range or
     # where γ_P would leave [0, ∞), never with a refusal from the model.
-    c = continuation("horse", param="gamma_P", lo=0.05, hi=3.0, gaits=("trot",), omega=1.5)
+    c = continuation("horse", param="gamma_P", param_range=(0.05, 3.0), gaits=("trot",), omega=1.5)
     trot = c.branches[0]
     assert [b.parent for b in c.branches[1:]] == [0] * (len(c.branches) - 1)
     at = min(trot.points, key=lambda p: abs(p.value - 2.0))
@@ -182,7 +187,7 @@ def test_the_branch_off_the_trots_end_joins_the_bounds_start(horse) -> None:
 
 
 def test_switching_can_be_turned_off() -> None:
-    c = continuation("horse", lo=2.0, hi=2.6, gaits=("trot",), switch=False)
+    c = continuation("horse", param_range=(2.0, 2.6), gaits=("trot",), switch=False)
     assert [b.parent for b in c.branches] == [None]
     assert all(x.switches_to is None for x in c.bifurcations)
     assert all(x.switch is None for x in c.bifurcations)  # nothing tried, nothing reported
@@ -194,7 +199,9 @@ def test_the_bifurcations_have_converged_in_the_steps() -> None:
     # The default 200 steps a period against 400: rk4's error is 16x
     # smaller at 400, so agreement to 1e-5 means both are within ~1e-5.
     def located(steps: int) -> list[tuple[str, float]]:
-        c = continuation("horse", lo=2.0, hi=2.7, gaits=("trot",), steps=steps, switch=False)
+        c = continuation(
+            "horse", param_range=(2.0, 2.7), gaits=("trot",), steps=steps, switch=False
+        )
         assert c.steps == steps
         return [(x.type, x.value) for x in c.bifurcations if x.type != "end"]
 
@@ -256,7 +263,7 @@ def test_the_bounds_upper_edge_is_located_where_its_multiplier_reaches_one() -> 
     # Independent of the bisection: the crossing multiplier's modulus is
     # linear in ω near the edge, and two symmetric bound orbits on each side
     # (found by gm.orbit on their own) put its zero at 4.1541241 from both.
-    c = continuation("horse", lo=3.5, hi=4.6, gaits=("bound",), switch=False)
+    c = continuation("horse", param_range=(3.5, 4.6), gaits=("bound",), switch=False)
     edge = next(b for b in c.bifurcations if b.type == "branch-point" and 4.0 < b.value < 4.3)
     assert isinstance(edge, Bifurcation) and edge.located and edge.width <= LOCATE_TOL
     assert min(edge.bracket) <= edge.value <= max(edge.bracket)
@@ -275,7 +282,7 @@ def test_a_bracket_left_wide_is_reported_as_not_located(monkeypatch) -> None:
     # stability (as one may beside a singular point) stops the bisection
     # there: the edge carries its bracket and says it is not located.
     mod = sys.modules["gaitmodes.continuation"]
-    first = continuation("horse", lo=2.2, hi=2.5, gaits=("trot",), switch=False)
+    first = continuation("horse", param_range=(2.2, 2.5), gaits=("trot",), switch=False)
     w_c = next(b.value for b in first.bifurcations if b.type == "branch-point")
     real = mod._correct
 
@@ -285,7 +292,7 @@ def test_a_bracket_left_wide_is_reported_as_not_located(monkeypatch) -> None:
         return real(fam, guess, t, anchor, lift, hasty)
 
     monkeypatch.setattr(mod, "_correct", failing)
-    c = continuation("horse", lo=2.2, hi=2.5, gaits=("trot",), switch=False)
+    c = continuation("horse", param_range=(2.2, 2.5), gaits=("trot",), switch=False)
     edge = next(b for b in c.bifurcations if b.type == "branch-point")
     assert not edge.located and edge.width > LOCATE_TOL
     lo, hi = sorted(edge.bracket)

@@ -15,7 +15,7 @@ from gaitmodes.curves import params_at
 
 @pytest.fixture(scope="module")
 def horse():
-    return gm.bifurcation_curves("horse", lo=1.0, hi=3.0, gaits=("trot", "pace", "bound"))
+    return gm.bifurcation_curves("horse", omega_range=(1.0, 3.0), gaits=("trot", "pace", "bound"))
 
 
 def crossings(curve, row: float) -> list[float]:
@@ -43,7 +43,9 @@ def test_curves_from_the_horse_arrive_at_the_camels_own_bifurcations(horse) -> N
     at_camel = {c.gait: [] for c in horse.curves}
     for c in horse.curves:
         at_camel[c.gait] += crossings(c, -0.2)
-    camel = gm.continuation("camel", lo=1.0, hi=3.0, gaits=("trot", "pace", "bound"), switch=False)
+    camel = gm.continuation(
+        "camel", param_range=(1.0, 3.0), gaits=("trot", "pace", "bound"), switch=False
+    )
     own = {b.gait: k for k, b in enumerate(camel.branches)}
     for gait in ("trot", "pace", "bound"):
         bps = [
@@ -90,4 +92,8 @@ def test_the_cli_prints_the_curves_and_refuses_bad_planes(tmp_path) -> None:
     assert d["param"] == "delta_gamma" and d["curves"] and (tmp_path / "c.png").stat().st_size
     assert all(len(c["omega"]) == len(c["delta_gamma"]) for c in d["curves"])
     r = CliRunner().invoke(main, ["curves", "--from2", "0.3", "--to2", "0.4"])
-    assert r.exit_code == 2 and r.output.startswith("error: --from2 = 0.3: allowed"), r.output
+    assert r.exit_code == 2, r.output
+    assert r.output.startswith("error: --from2/--to2 = (0.3, 0.4): allowed a range that holds")
+    r = CliRunner().invoke(main, ["curves", "--from", "2", "--to", "1"])
+    assert r.exit_code == 2, r.output
+    assert r.output.startswith("error: --from/--to = (2.0, 1.0): allowed (a, b) with"), r.output

@@ -113,7 +113,7 @@ def test_the_pronk_is_analytic_and_unstable() -> None:
     for omega in (1.5, 3.0):
         o = orbit("horse", omega, gait="pronk")
         assert o.period == pytest.approx(2 * np.pi / math.sqrt(omega**2 - 0.25), rel=1e-10)
-        assert max(o.amplitude) < 1e-12 and o.gait == "pronk"
+        assert max(o.mode_amplitude) < 1e-12 and o.gait == "pronk"
         assert not o.stable and o.decay_rate < 0
         assert {(s.swap, s.shift) for s in o.symmetries} == {
             ("left-right", 0.0),
@@ -283,9 +283,22 @@ def test_the_cli_prints_an_orbit_and_exits_by_the_brief() -> None:
         assert r.exit_code == 2 and r.stderr.startswith(fragment), r.stderr
 
 
-def test_no_orbit_raises_a_convergence_error() -> None:
+def test_no_orbit_is_a_status_and_raises_only_when_asked() -> None:
+    o = orbit("horse", 0.2)
+    assert (o.status, o.success, o.gait) == ("no-convergence", False, "failed")
+    assert "the legs stop" in o.message
+    assert np.isnan(o.period) and np.isnan(o.load) and len(o.multipliers) == 0
     with pytest.raises(ConvergenceError, match="the legs stop"):
-        orbit("horse", 0.2)
+        o.floquet  # noqa: B018 (no multipliers to read)
+    d = o.to_dict()
+    assert (d["status"], d["success"], d["omega"]) == ("no-convergence", False, 0.2)
+    assert "multipliers" not in d
+    with pytest.raises(ConvergenceError, match="the legs stop"):
+        orbit("horse", 0.2, throw=True)
+    found = orbit("horse", 1.5, gait="trot", steps=200)
+    assert (found.status, found.success) == ("ok", True)
+    assert found.message.startswith("Newton's iteration converged in")
+    assert found.to_dict()["status"] == "ok"
 
 
 def test_the_lasting_state_near_2_2_is_quasi_periodic() -> None:
@@ -413,7 +426,7 @@ def test_multipliers_sort_once_and_name_the_crossing_on_synthetic_values() -> No
 
 def test_an_orbit_and_a_branch_point_share_one_multipliers_value() -> None:
     o = gm.orbit("horse", 1.5, gait="trot", steps=200)
-    c = gm.continuation("horse", lo=1.45, hi=1.55, gaits=("trot",), switch=False, steps=200)
+    c = gm.continuation("horse", param_range=(1.45, 1.55), gaits=("trot",), switch=False, steps=200)
     p = min(c.branches[0].points, key=lambda q: abs(q.value - 1.5))
     assert type(o.floquet) is type(p.floquet)
     q = gm.orbit("horse", p.value, init=p.state, steps=200)

@@ -233,6 +233,8 @@ def test_simulation_json_document():
         [
             "gait",
             "sequence",
+            "success",
+            "message",
             "stride_period",
             "duty_factor",
             "phase_lag",

@@ -244,7 +244,10 @@ def test_the_cli_gives_the_issues_json_and_refuses_bad_input() -> None:
         "speed",
         "cost_of_transport",
         "phase_gait",
-        "mode_amplitude",
+        "mode_rms",
+        "status",
+        "success",
+        "message",
         "trunk",
         "time_scale",
     ):
@@ -275,12 +278,12 @@ def test_without_mujoco_the_cli_exits_3_with_the_install_command(monkeypatch) ->
     assert len(r.output.strip().splitlines()) == 1
 
 
-def test_a_short_sweep_reports_as_hysteresis_does() -> None:
+def test_a_short_ramp_reports_as_hysteresis_does() -> None:
     r = CliRunner().invoke(
         main,
         [
             "robot",
-            "sweep",
+            "ramp",
             "--preset",
             "horse",
             "--from",
@@ -299,6 +302,7 @@ def test_a_short_sweep_reports_as_hysteresis_does() -> None:
     assert r.exit_code == 0, r.output
     d = json.loads(r.output)
     assert {"transitions", "hysteresis", "windows", "trunk"} <= set(d)
+    assert (d["status"], d["success"]) in {("ok", True), ("fell", True)}
     assert d["reach"] is False  # the physical body's default
     w = d["windows"]
     assert w[0]["direction"] == "up" and w[-1]["direction"] == "down"
@@ -307,11 +311,22 @@ def test_a_short_sweep_reports_as_hysteresis_does() -> None:
         assert {"direction", "omega", "from", "to", "t"} <= set(tr)
 
 
-def test_the_bad_sweeps_are_refused() -> None:
+def test_the_bad_ramps_are_refused() -> None:
     with pytest.raises(ConfigError, match="rate"):
-        robot.sweep("horse", rate=0.0)
-    with pytest.raises(ConfigError, match="omega_to"):
-        robot.sweep("horse", omega_from=1.0, omega_to=1.0)
+        robot.ramp("horse", rate=0.0)
+    with pytest.raises(ConfigError, match=r"omega_range = \(1.0, 1.0\): allowed \(a, b\)"):
+        robot.ramp("horse", omega_range=(1.0, 1.0))
+    # The old spelling, and the old name, for one release.
+    with pytest.warns(DeprecationWarning, match="omega_from=, omega_to="):
+        with pytest.raises(ConfigError, match="omega_range"):
+            robot.ramp("horse", omega_from=1.0, omega_to=1.0)
+    with pytest.warns(DeprecationWarning, match="gaitmodes.robot.sweep is deprecated"):
+        with pytest.raises(ConfigError, match="rate"):
+            robot.sweep("horse", rate=0.0)
+    with pytest.warns(DeprecationWarning, match="RobotSweep"):
+        assert robot.RobotSweep is robot.RobotRamp
+    r = CliRunner().invoke(main, ["robot", "sweep", "--rate", "0"])
+    assert r.exit_code == 2 and "deprecated" in r.output, r.output
 
 
 def test_a_gif_of_the_run_is_written(tmp_path) -> None:

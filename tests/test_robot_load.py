@@ -136,8 +136,8 @@ def test_the_rigid_trunk_holds_its_joints_and_the_compliant_one_gives() -> None:
     hard = robot.run("horse", 1.5, trunk="rigid", **SHORT)
     assert hard.trunk == "rigid" and soft.trunk == "compliant"
     for j in robot.TRUNK_JOINTS:
-        assert hard.joint_amplitude[j] < 2e-3
-    assert soft.joint_amplitude["twist"] > 10 * hard.joint_amplitude["twist"]
+        assert hard.joint_rms[j] < 2e-3
+    assert soft.joint_rms["twist"] > 10 * hard.joint_rms["twist"]
 
 
 def test_speed_and_cost_of_transport_recomputed_from_the_robot_stepped_by_hand() -> None:

@@ -1,6 +1,7 @@
 """Every validation error names the parameter and the allowed range."""
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -149,14 +150,16 @@ def test_non_finite_trajectory_raises_with_when():
     with pytest.raises(
         gm.IntegrationError, match=r"trajectory 0 went non-finite at t = [0-9.]+ \(step \d+\)"
     ):
-        gm.simulate("horse", 1.5, t_end=10.0, window=5.0, n=huge)
+        gm.simulate("horse", 1.5, t_end=10.0, window=5.0, n=huge, throw=True)
+    sim = gm.simulate("horse", 1.5, t_end=10.0, window=5.0, n=huge)
+    assert re.match(r"the state went non-finite at t = [0-9.]+ \(step \d+\)", sim.message)
 
 
 def test_non_finite_in_ensemble_is_a_status():
     huge = gm.Params.preset("horse", n=[[1e200] * 3] * 4)
     ok = gm.Params.preset("horse")
     ens = gm.ensemble([ok, huge, ok], 1.5, n=3, t_end=20.0, window=10.0)
-    assert list(ens.status) == [0, 1, 0]
+    assert list(ens.status_codes) == [0, 1, 0]
     assert list(ens.labels)[1] == "failed"
     assert ens.summary()["n_failed"] == 1
     assert 0 < ens.raw["fail_time"][1] < 20.0

@@ -59,10 +59,9 @@ def sweep_one(job: dict[str, Any]) -> dict[str, Any]:
     """One robot sweep up and down, as plain numbers (with each window's speed)."""
     from gaitmodes import robot
 
-    sw = robot.sweep(
+    sw = robot.ramp(
         job["preset"],
-        omega_from=0.3,
-        omega_to=4.0,
+        omega_range=(0.3, 4.0),
         rate=job["rate"],
         seed=job["seed"],
         settle=SETTLE,
@@ -95,8 +94,8 @@ def gait_table(ds: Any, preset: str) -> list[dict[str, Any]]:
                 "speed": float(np.nanmean(at["speed"].values)),
                 "fell": int(at["fell"].values.sum()),
                 "load": [float(x) for x in np.nanmean(at["load"].values, axis=0)],
-                "modes": [float(x) for x in np.nanmean(at["mode_amplitude"].values, axis=0)],
-                "joints": [float(x) for x in np.nanmean(at["joint_amplitude"].values, axis=0)],
+                "modes": [float(x) for x in np.nanmean(at["mode_rms"].values, axis=0)],
+                "joints": [float(x) for x in np.nanmean(at["joint_rms"].values, axis=0)],
             }
         )
     return rows

@@ -54,8 +54,8 @@ def one(job: dict[str, Any]) -> dict[str, Any]:
         "duty": [round(x, 3) if math.isfinite(x) else None for x in r.gait.duty_factor],
         "phase_duty": [round(x, 3) if math.isfinite(x) else None for x in r.phase_gait.duty_factor],
         "lag": [round(x, 3) if math.isfinite(x) else None for x in r.gait.phase_lag],
-        "modes": r.mode_amplitude,
-        "joints": r.joint_amplitude,
+        "modes": r.mode_rms,
+        "joints": r.joint_rms,
     }
 
 
@@ -63,7 +63,7 @@ def sweep_job(job: dict[str, Any]) -> dict[str, Any]:
     """One robot sweep, as plain numbers."""
     from gaitmodes import robot
 
-    sw = robot.sweep(
+    sw = robot.ramp(
         job["preset"], body=job["body"], feedback=_height(job["body"]), seed=0, rate=job["rate"]
     )
     d = sw.to_dict()

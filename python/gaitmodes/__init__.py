@@ -12,7 +12,7 @@ pace, and bound as the leg frequency ω rises.
 
 from importlib.metadata import PackageNotFoundError, version
 
-from . import errors
+from . import errors, outcome
 from .continuation import Continuation, continuation
 from .control import ControllerOutput, GaitController
 from .curves import Curves, bifurcation_curves
@@ -68,6 +68,7 @@ __all__ = [
     "load_spec",
     "open_sweep",
     "orbit",
+    "outcome",
     "preset",
     "simulate",
     "sweep",

@@ -15,9 +15,20 @@ from typing import Any
 
 import numpy as np
 
-from .errors import ConfigError, MissingExtra
+from .errors import ConfigError, MissingExtra, warn_deprecated
 
-__all__ = ["ECHO_LIMIT", "MissingExtra", "count", "max_threads", "real", "refuse", "show", "trim"]
+__all__ = [
+    "ECHO_LIMIT",
+    "MissingExtra",
+    "count",
+    "max_threads",
+    "real",
+    "refuse",
+    "renamed_span",
+    "show",
+    "span",
+    "trim",
+]
 
 ECHO_LIMIT = 60
 """The most characters of a value a message echoes."""
@@ -79,6 +90,54 @@ def real(
     if high is not None and (v > high or (high_open and v == high)):
         raise refuse(name, value, allowed)
     return v
+
+
+def span(
+    name: str,
+    value: Any,
+    *,
+    low: float,
+    high: float,
+    ordered: bool = True,
+    why: str = "",
+) -> tuple[float, float]:
+    """A pair ``(a, b)`` of finite reals in ``[low, high]``, ``a < b`` (``ordered``) or ``a != b``.
+
+    The one spelling of a range in the API (``omega_range``, ``param_range``);
+    the CLI spells it ``--from``/``--to``.
+    """
+    rel = "<" if ordered else "!="
+    allowed = f"(a, b) with {low:g} <= a, b <= {high:g} and a {rel} b" + (
+        f" ({why})" if why else ""
+    )
+    if isinstance(value, (str, bytes)) or not hasattr(value, "__len__") or len(value) != 2:
+        raise refuse(name, value, allowed)
+    a, b = value
+    if not (_is_real(a) and _is_real(b)):
+        raise refuse(name, value, allowed)
+    fa, fb = float(a), float(b)
+    ok = all(math.isfinite(v) and low <= v <= high for v in (fa, fb))
+    if not ok or (fa >= fb if ordered else fa == fb):
+        raise refuse(name, value, allowed)
+    return fa, fb
+
+
+def renamed_span(
+    name: str, value: Any, old: dict[str, Any], default: tuple[float, float], where: str
+) -> Any:
+    """``value``, or the pair the deprecated two names in ``old`` give (with a warning).
+
+    ``old`` maps each old keyword (first end, second end) to what was passed
+    (None: not passed); an end not passed keeps ``default``'s.
+    """
+    given = {k: v for k, v in old.items() if v is not None}
+    if not given:
+        return default if value is None else value
+    names = list(old)
+    if value is not None:
+        raise refuse(name, value, f"left out when {' and '.join(given)} is given (deprecated)")
+    warn_deprecated(f"{where}({', '.join(f'{k}=' for k in names)})", f"{where}({name}=(a, b))")
+    return (given.get(names[0], default[0]), given.get(names[1], default[1]))
 
 
 def count(

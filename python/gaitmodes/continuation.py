@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from .checks import count, real, refuse
+from .checks import count, real, refuse, renamed_span, span
 from .errors import warn_deprecated
 from .gait import classify
 from .model import MODES, ConfigError, Params, as_params
@@ -49,6 +49,7 @@ from .orbit import (
     _symmetries,
     orbit,
 )
+from .outcome import Outcome, worst
 
 __all__ = ["BIFURCATIONS", "LOCATE_TOL", "Bifurcation", "Branch", "Continuation", "continuation"]
 
@@ -95,10 +96,17 @@ class Point:
     period: float
     multipliers: np.ndarray
     trivial_index: int
-    amplitude: tuple[float, ...]
+    mode_amplitude: tuple[float, ...]
+    """Half the peak-to-peak range of each body mode over the period."""
     load: float
     gait: str
     state: np.ndarray
+
+    @property
+    def amplitude(self) -> tuple[float, ...]:
+        """Deprecated: ``mode_amplitude`` (as an Orbit's and a Simulation's)."""
+        warn_deprecated("Point.amplitude", "Point.mode_amplitude")
+        return self.mode_amplitude
 
     @property
     def floquet(self) -> Multipliers:
@@ -130,8 +138,12 @@ class Point:
 
 
 @dataclass
-class Branch:
-    """A branch of orbits followed from one start."""
+class Branch(Outcome):
+    """A branch of orbits followed from one start.
+
+    ``status`` is the worse of its two ends' (see :class:`Bifurcation`), and
+    ``message`` says how each end came.
+    """
 
     gait: str
     param: str
@@ -140,11 +152,16 @@ class Branch:
     """The branch this one was switched from at a branch point (None: found from a gait)."""
     switched_at: float | None = None
     """The parameter value of that branch point."""
+    status: str = "ok"
+    message: str = ""
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: the gait and every point."""
+        """JSON-ready: the gait, the outcome and every point."""
         return {
             "gait": self.gait,
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "parent": self.parent,
             "switched_at": self.switched_at,
             "points": [
@@ -153,7 +170,7 @@ class Branch:
                     "period": p.period,
                     "leading_multiplier": [p.floquet.leading.real, p.floquet.leading.imag],
                     "stable": p.stable,
-                    "amplitude": dict(zip(MODES, p.amplitude, strict=True)),
+                    "mode_amplitude": dict(zip(MODES, p.mode_amplitude, strict=True)),
                     "load": p.load,
                     "gait": p.gait,
                 }
@@ -163,7 +180,7 @@ class Branch:
 
 
 @dataclass
-class Bifurcation:
+class Bifurcation(Outcome):
     """A bifurcation on a branch of a :class:`Continuation`, or the branch's end.
 
     Bisection brackets it between two corrected orbits, one on each side;
@@ -197,10 +214,37 @@ class Bifurcation:
     """The branch switched to at this branch point, if one was found."""
     switch: str | None = None
     """Why no branch was switched to at this branch point."""
+    end_status: str = "ok"
+    """An end's outcome (``ok``, ``out-of-range``, ``no-convergence``, ``budget``)."""
+
+    @property
+    def status(self) -> str:
+        """An end's outcome; a bifurcation's: ``ok`` if located, else ``no-convergence``."""
+        if self.type == "end":
+            return self.end_status
+        return "ok" if self.located else "no-convergence"
+
+    @property
+    def message(self) -> str:
+        """One line: an end's reason, or where the bifurcation is and how closely."""
+        if self.type == "end":
+            return self.reason or ""
+        where = f"{self.type} at {self.param} = {self.value:.8g}"
+        if self.width is None or not math.isfinite(self.width):
+            return where
+        if self.located:
+            return f"{where} (bracket {self.width:.1e} wide)"
+        return f"{where}, not located: its bracket is {self.width:.1e} wide (> {LOCATE_TOL:g})"
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: ``type``, the parameter's name with its value, and the rest that is set."""
-        out: dict[str, Any] = {"type": self.type, self.param: self.value, "branch": self.branch}
+        out: dict[str, Any] = {
+            "type": self.type,
+            self.param: self.value,
+            "branch": self.branch,
+            "status": self.status,
+            "success": self.success,
+        }
         if self.type != "end":
             out.update(
                 period=self.period,
@@ -224,8 +268,13 @@ class Bifurcation:
 
 
 @dataclass
-class Continuation:
-    """Branches of orbits against a parameter, with their bifurcations."""
+class Continuation(Outcome):
+    """Branches of orbits against a parameter, with their bifurcations.
+
+    ``status`` is the worst of its branches' and bifurcations' outcomes
+    (``ok`` when every branch ended naturally and every bifurcation was
+    located), and ``message`` names the first that was not.
+    """
 
     param: str
     branches: list[Branch]
@@ -234,9 +283,30 @@ class Continuation:
     steps: int = DEFAULT_STEPS
     """The method and steps per period of every orbit on the branches."""
 
+    @property
+    def _outcomes(self) -> list[tuple[str, str]]:
+        out = [(b.status, f"the {b.gait} branch: {b.message}") for b in self.branches]
+        return out + [(x.status, x.message) for x in self.bifurcations if x.type != "end"]
+
+    @property
+    def status(self) -> str:
+        """The worst outcome of its branches and bifurcations."""
+        return worst(s for s, _ in self._outcomes)
+
+    @property
+    def message(self) -> str:
+        """One line: how many branches and bifurcations, and the first that failed."""
+        n_bif = sum(x.type != "end" for x in self.bifurcations)
+        head = f"{len(self.branches)} branches in {self.param}, {n_bif} bifurcations"
+        bad = [m for s, m in self._outcomes if s == self.status and not self.success]
+        return f"{head}; {bad[0]}" if bad else head
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the fields of ``gaitmodes continue --json``."""
         return {
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "param": self.param,
             "method": self.method,
             "steps": self.steps,
@@ -259,7 +329,10 @@ class Continuation:
                     np.array([abs(p.floquet.leading) for _, p in rows]),
                 ),
                 "stable": (("point",), np.array([p.stable for _, p in rows])),
-                "amplitude": (("point", "mode"), np.array([p.amplitude for _, p in rows])),
+                "mode_amplitude": (
+                    ("point", "mode"),
+                    np.array([p.mode_amplitude for _, p in rows]),
+                ),
                 "load": (("point",), np.array([p.load for _, p in rows])),
             },
             coords={"mode": list(MODES)},
@@ -508,6 +581,7 @@ def _follow(
     h, h_min, h_max = step, step / 64, step * 8
     period0 = float(x[9])
     reason = f"reached the end of the range ({lo:g}, {hi:g})"
+    status = "ok"
     met: tuple[float, str, int | None, int] | None = None
     while len(points) < max_points and met is None:
         if STOP.is_set():
@@ -516,6 +590,7 @@ def _follow(
         if not fam.valid(guess[10]):
             if h / 2 < h_min:
                 reason = f"{fam.param} leaves its allowed range (at {guess[10]:.4g})"
+                status = "out-of-range"
                 break
             h /= 2
             continue
@@ -523,6 +598,7 @@ def _follow(
         if got is None:
             if h / 2 < h_min:
                 reason = "Newton's iteration fails at the smallest step"
+                status = "no-convergence"
                 break
             h /= 2
             continue
@@ -575,13 +651,14 @@ def _follow(
     else:
         if met is None:
             reason = f"the point budget ({max_points}) is spent"
+            status = "budget"
     end = Bifurcation("end", fam.param, points[-1].value)
     key = None
     if met is not None:
         value, gait, key, end.joins = met
         where = "at its branch point " if key is not None else ""
         reason = f"meets the {gait} branch {where}({fam.param} = {value:.5g})"
-    end.reason = reason
+    end.reason, end.end_status = reason, status
     bifurcations.append(end)
     return _Path(points, bifurcations, crossings, key)
 
@@ -768,8 +845,7 @@ def continuation(
     model: Params | str = "horse",
     *,
     param: str = "omega",
-    lo: float = 0.3,
-    hi: float = 5.0,
+    param_range: tuple[float, float] | None = None,
     gaits: tuple[str, ...] = ("walk", "trot", "pace", "bound", "pronk"),
     start: float | None = None,
     omega: float = 1.5,
@@ -779,9 +855,14 @@ def continuation(
     steps: int = DEFAULT_STEPS,
     threads: int = 2,
     switch: bool = True,
+    lo: float | None = None,
+    hi: float | None = None,
     **overrides: Any,
 ) -> Continuation:
-    """Follow the branch of each gait in ``gaits`` both ways, within ``[lo, hi]``.
+    """Follow the branch of each gait in ``gaits`` both ways, within ``param_range``.
+
+    ``param_range = (lo, hi)`` bounds ``param`` (default (0.3, 5.0));
+    ``lo=``/``hi=`` are its deprecated spelling.
 
     In ω, each gait's orbit is found at its :data:`STARTS` value (or
     ``start``); in another parameter, at the model's value (or ``start``) with
@@ -794,8 +875,12 @@ def continuation(
     """
     if param not in PARAMS:
         raise refuse("param", param, ", ".join(map(repr, PARAMS)))
-    lo = real("lo", lo, low=0.0, high=1e3)
-    hi = real("hi", hi, low=lo, low_open=True, high=1e3)
+    lo, hi = span(
+        "param_range",
+        renamed_span("param_range", param_range, {"lo": lo, "hi": hi}, (0.3, 5.0), "continuation"),
+        low=0.0,
+        high=1e3,
+    )
     step = real("step", step, low=0.0, low_open=True, high=10.0)
     max_points = count("max_points", max_points, low=2, high=100_000)
     steps = count("steps", steps, low=8, high=MAX_STEPS)
@@ -820,7 +905,14 @@ def continuation(
         v = start_of(g)
         p = base if param == "omega" else base.replace(**{param: v})
         try:
-            o = orbit(p, v if param == "omega" else omega, gait=g, method=method, steps=int(steps))
+            o = orbit(
+                p,
+                v if param == "omega" else omega,
+                gait=g,
+                method=method,
+                steps=int(steps),
+                throw=True,
+            )
         except ConvergenceError:
             return None
         return o if o.gait == g else None
@@ -879,6 +971,9 @@ def continuation(
     def add(b: Branch, bifs: list[Bifurcation]) -> None:
         for x in bifs:
             x.branch = len(branches)
+        ends = [x for x in bifs if x.type == "end"]
+        b.status = worst(x.status for x in ends)
+        b.message = "; ".join(f"{x.param} = {x.value:.5g}: {x.reason}" for x in ends)
         branches.append(b)
         bifurcations.extend(bifs)
 

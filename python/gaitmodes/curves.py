@@ -30,10 +30,11 @@ from typing import Any
 
 import numpy as np
 
-from .checks import count, real, refuse
+from .checks import count, real, refuse, renamed_span, span
 from .continuation import DEFAULT_STEPS, PARAMS, STARTS, STOP, continuation, stoppable_pool
 from .model import ConfigError, Params, as_params
 from .orbit import GUESSES, ConvergenceError, _Model, orbit
+from .outcome import Outcome, worst
 
 __all__ = ["PLANE_PARAMS", "Curve", "Curves", "bifurcation_curves"]
 
@@ -62,8 +63,13 @@ def value_of(base: Params, name: str) -> float:
 
 
 @dataclass
-class Curve:
-    """One curve of stability changes in the plane (ω, second parameter)."""
+class Curve(Outcome):
+    """One curve of stability changes in the plane (ω, second parameter).
+
+    Each of its two directions ends with an outcome (:attr:`end_statuses`,
+    from :data:`gaitmodes.outcome.STATUSES`) and a reason (:attr:`ends`);
+    ``status`` is the worse of the two, ``message`` both reasons.
+    """
 
     gait: str
     """The branch on which the multiplier crosses."""
@@ -74,33 +80,67 @@ class Curve:
     period: list[float] = field(default_factory=list)
     ends: list[str] = field(default_factory=list)
     """Why the curve stops, one reason for each of its two directions."""
+    end_statuses: list[str] = field(default_factory=list)
+    """The outcome of each direction (``ok``, ``out-of-range`` at the box's
+    edge, ``no-convergence``, ``budget``)."""
+    param: str = "second"
+    """The plane's second parameter (the key of :attr:`second` in the JSON)."""
 
-    def to_dict(self, name: str) -> dict[str, Any]:
+    @property
+    def status(self) -> str:
+        """The worse of its two ends' outcomes."""
+        return worst(self.end_statuses)
+
+    @property
+    def message(self) -> str:
+        """Why each direction stopped."""
+        return "; ".join(self.ends)
+
+    def to_dict(self) -> dict[str, Any]:
         """JSON-ready."""
         return {
             "gait": self.gait,
             "type": self.kind,
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "omega": self.omega,
-            name: self.second,
+            self.param: self.second,
             "period": self.period,
             "ends": self.ends,
+            "end_statuses": self.end_statuses,
         }
 
 
 @dataclass
-class Curves:
-    """The curves of one preset's stability changes in a plane."""
+class Curves(Outcome):
+    """The curves of one preset's stability changes in a plane (``status``: the worst curve's)."""
 
     param: str
     base: float
     curves: list[Curve]
 
+    @property
+    def status(self) -> str:
+        """The worst outcome of its curves."""
+        return worst(c.status for c in self.curves)
+
+    @property
+    def message(self) -> str:
+        """How many curves, and the first that failed."""
+        head = f"{len(self.curves)} curves in (omega, {self.param})"
+        bad = [c for c in self.curves if not c.success]
+        return f"{head}; the {bad[0].gait} {bad[0].kind}: {bad[0].message}" if bad else head
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the second parameter's name, the preset's value and each curve."""
         return {
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "param": self.param,
             "base": self.base,
-            "curves": [c.to_dict(self.param) for c in self.curves],
+            "curves": [c.to_dict() for c in self.curves],
         }
 
 
@@ -167,8 +207,8 @@ def _trace(
     step: float,
     max_points: int,
     direction: float,
-) -> tuple[list[tuple[float, float, float]], str]:
-    """Follow ``g = 0`` from ``z0`` one way; the points (ω, second, T) and why it stopped."""
+) -> tuple[list[tuple[float, float, float]], str, str]:
+    """Follow ``g = 0`` from ``z0`` one way: the points (ω, second, T), the outcome and why."""
     lo, hi, lo2, hi2 = box
     scale = np.array([hi - lo, hi2 - lo2])  # the plane in units of the box
     z, x, crit = z0.copy(), x0.copy(), crit0
@@ -187,11 +227,11 @@ def _trace(
                 ]
             )
         except ConvergenceError:
-            return out, "no orbit near the curve"
+            return out, "no-convergence", "no orbit near the curve"
         grad_s = grad * scale  # in box units
         t = np.array([-grad_s[1], grad_s[0]])
         if not np.any(t):
-            return out, "the test function is flat (a degenerate point)"
+            return out, "no-convergence", "the test function is flat (a degenerate point)"
         t /= np.linalg.norm(t)
         if prev_t is None:
             t *= direction
@@ -200,9 +240,9 @@ def _trace(
         prev_t = t
         out.append((float(z[0]), float(z[1]), float(x[9])))
         if not (lo <= z[0] <= hi and lo2 <= z[1] <= hi2):
-            return out, "leaves the plane's box"
+            return out, "out-of-range", "leaves the plane's box"
         if len(out) > 5 and np.linalg.norm((z - np.array(out[0][:2])) / scale) < step / 2:
-            return out, "closes on itself"
+            return out, "ok", "closes on itself"
         # Predict along the curve, correct along the gradient; halve the
         # step where that fails, and grow it back after a success.
         while True:
@@ -210,21 +250,19 @@ def _trace(
             if got is not None:
                 break
             if h_step / 2 < step / 16:
-                return out, "Newton fails on the curve at the smallest step"
+                return out, "no-convergence", "Newton fails on the curve at the smallest step"
             h_step /= 2
         z, x, crit = got
         h_step = min(step, 1.5 * h_step)
-    return out, f"the point budget ({max_points}) is spent"
+    return out, "budget", f"the point budget ({max_points}) is spent"
 
 
 def bifurcation_curves(
     model: Params | str = "horse",
     *,
     param: str = "delta_gamma",
-    lo: float = 0.5,
-    hi: float = 4.5,
-    lo2: float = -0.4,
-    hi2: float = 0.4,
+    omega_range: tuple[float, float] | None = None,
+    param_range: tuple[float, float] | None = None,
     gaits: tuple[str, ...] = ("walk", "trot", "pace", "bound", "pronk"),
     step: float = 0.02,
     max_points: int = 200,
@@ -232,6 +270,11 @@ def bifurcation_curves(
     method: str = "rk4",
     steps: int = DEFAULT_STEPS,
     threads: int = 2,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo2: float | None = None,
+    hi2: float | None = None,
+    **overrides: Any,
 ) -> Curves:
     """The curves in the plane (ω, ``param``) where the gaits' branches change stability.
 
@@ -239,14 +282,27 @@ def bifurcation_curves(
     model's own ``param``, and from the changes along ``param`` at each
     gait's :data:`~gaitmodes.continuation.STARTS` ω (``scan`` values from
     ``lo2`` to ``hi2``), each then followed both ways within the box
-    ``[lo, hi] × [lo2, hi2]`` in steps of ``step`` (a fraction of the box).
+    ``omega_range × param_range`` (default (0.5, 4.5) × (−0.4, 0.4); the
+    second must hold the model's own ``param``) in steps of ``step`` (a
+    fraction of the box). ``**overrides`` change the model's parameters, as
+    everywhere. ``lo``/``hi`` and ``lo2``/``hi2`` are the ranges' deprecated
+    spelling.
     """
     if param not in PLANE_PARAMS:
         raise refuse("param", param, ", ".join(map(repr, PLANE_PARAMS)))
-    lo = real("lo", lo, low=0.0, low_open=True, high=1e3)
-    hi = real("hi", hi, low=lo, low_open=True, high=1e3)
-    lo2 = real("lo2", lo2, low=-1e3, high=1e3)
-    hi2 = real("hi2", hi2, low=lo2, low_open=True, high=1e3)
+    where = "bifurcation_curves"
+    lo, hi = span(
+        "omega_range",
+        renamed_span("omega_range", omega_range, {"lo": lo, "hi": hi}, (0.5, 4.5), where),
+        low=1e-9,
+        high=1e3,
+    )
+    lo2, hi2 = span(
+        "param_range",
+        renamed_span("param_range", param_range, {"lo2": lo2, "hi2": hi2}, (-0.4, 0.4), where),
+        low=-1e3,
+        high=1e3,
+    )
     step = real("step", step, low=0.0, low_open=True, high=0.5)
     max_points = count("max_points", max_points, low=2, high=100_000)
     scan = count("scan", scan, low=2, high=1000)
@@ -254,12 +310,20 @@ def bifurcation_curves(
     for g in gaits:
         if g not in GUESSES:
             raise refuse("gaits", g, ", ".join(map(repr, GUESSES)))
-    base = as_params(model, {})
+    base = as_params(model, dict(overrides))
     v0 = value_of(base, param)
     if not lo2 <= v0 <= hi2:
-        raise refuse("lo2", lo2, f"a range [lo2, hi2] that holds the model's own {param} = {v0:g}")
+        raise refuse(
+            "param_range", (lo2, hi2), f"a range that holds the model's own {param} = {v0:g}"
+        )
     cont = continuation(
-        base, lo=lo, hi=hi, gaits=gaits, method=method, steps=steps, threads=threads, switch=False
+        base,
+        param_range=(lo, hi),
+        gaits=gaits,
+        method=method,
+        steps=steps,
+        threads=threads,
+        switch=False,
     )
     starts: list[tuple[str, str, np.ndarray, np.ndarray, complex, np.ndarray]] = []
     for k, b in enumerate(cont.branches):
@@ -285,7 +349,7 @@ def bifurcation_curves(
     for g in gaits:
         w = STARTS.get(g, 1.5)
         try:
-            o = orbit(base, w, gait=g, method=method, steps=steps)
+            o = orbit(base, w, gait=g, method=method, steps=steps, throw=True)
         except ConvergenceError:
             continue
         if o.gait != g:
@@ -327,12 +391,13 @@ def bifurcation_curves(
     def follow(s: tuple[str, str, np.ndarray, np.ndarray, complex, np.ndarray]) -> Curve:
         gait, kind, z0, x0, crit, winding = s
         plane = _Plane(base, param, method, steps, winding)
-        c = Curve(gait, kind)
+        c = Curve(gait, kind, param=param)
         halves = []
         for d in (1.0, -1.0):
-            pts, why = _trace(plane, z0, x0, crit, box, step, max_points, d)
+            pts, status, why = _trace(plane, z0, x0, crit, box, step, max_points, d)
             halves.append(pts)
             c.ends.append(why)
+            c.end_statuses.append(status)
         joined = halves[1][::-1] + halves[0][1:]
         c.omega = [p[0] for p in joined]
         c.second = [p[1] for p in joined]

@@ -1,7 +1,7 @@
 r"""Up-and-down ω sweeps (the paper's Fig. 1i–j) and the gait transitions along them.
 
-A sweep starts from all phases equal (``θ_i = 3π/2`` by default), raises ω
-linearly from ``omega_min`` to ``omega_max`` at ``rate`` and lowers it back.
+A ramp starts from all phases equal (``θ_i = 3π/2`` by default), raises ω
+linearly across ``omega_range = (lo, hi)`` at ``rate`` and lowers it back.
 From exactly equal phases at σ = 0 nothing breaks the left–right and
 fore–hind symmetry (every mode's forcing :math:`\sum_i n_{iX}\sin\theta_i`
 cancels), so the legs stay together; a small noise σ selects the gaits.
@@ -22,14 +22,16 @@ from typing import Any
 
 import numpy as np
 
-from .checks import count, real
+from .checks import count, real, renamed_span, span
+from .errors import warn_deprecated
 from .gait import GaitSummary, gait_along
 from .model import Params, as_params
+from .outcome import Outcome
 from .result import Ensemble, Simulation
 from .schedule import Schedule
 from .simulate import MAX_CAPACITY, ensemble
 
-__all__ = ["Sweep", "Transition", "find_transitions", "hysteresis", "loop_widths"]
+__all__ = ["Ramp", "Transition", "find_transitions", "hysteresis", "loop_widths"]
 
 
 @dataclass(frozen=True)
@@ -54,8 +56,13 @@ class Transition:
 
 
 @dataclass
-class Sweep:
-    """One up-and-down sweep of one trajectory: windows, labels, transitions."""
+class Ramp(Outcome):
+    """One up-and-down ω ramp of one trajectory: windows, labels, transitions.
+
+    (Called ``Sweep`` before; a *sweep* is now only a grid of runs,
+    :func:`gaitmodes.sweep`.) ``status`` is its trajectory's (``ok`` or
+    ``non-finite``).
+    """
 
     params: Params
     schedule: Schedule
@@ -70,6 +77,16 @@ class Sweep:
     transitions: list[Transition]
     result: Ensemble
     index: int
+
+    @property
+    def status(self) -> str:
+        """Its trajectory's outcome."""
+        return self.result[self.index].status
+
+    @property
+    def message(self) -> str:
+        """Its trajectory's message."""
+        return self.result[self.index].message
 
     @property
     def labels(self) -> list[str]:
@@ -88,6 +105,9 @@ class Sweep:
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: transitions, windowed labels, loop widths."""
         return {
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "preset": self.params.label(),
             "params": self.params.as_dict(),
             "omega": self.schedule.to_json(),
@@ -159,6 +179,17 @@ def find_transitions(
     return out
 
 
+OMEGA_RANGE = (0.35, 3.0)
+"""The default ω range of a ramp (the paper's Fig. 1i–j)."""
+
+
+def __getattr__(name: str) -> Any:
+    if name == "Sweep":
+        warn_deprecated("gaitmodes.hysteresis.Sweep", "gaitmodes.hysteresis.Ramp")
+        return Ramp
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def hysteresis(
     model: Params | str = "horse",
     *,
@@ -167,8 +198,7 @@ def hysteresis(
     seed: int = 1,
     first_id: int = 0,
     rate: float = 1e-4,
-    omega_min: float = 0.35,
-    omega_max: float = 3.0,
+    omega_range: tuple[float, float] | None = None,
     init: Any = 1.5 * math.pi,
     dt: float = 0.01,
     method: str = "euler",
@@ -178,9 +208,11 @@ def hysteresis(
     record_every: int | None = None,
     threads: int = 0,
     progress: Any = False,
+    omega_min: float | None = None,
+    omega_max: float | None = None,
     **overrides: Any,
-) -> list[Sweep]:
-    """Run up-and-down sweeps, one per trajectory, all in one batch.
+) -> list[Ramp]:
+    """Run up-and-down ω ramps, one per trajectory, all in one batch.
 
     Parameters
     ----------
@@ -194,8 +226,11 @@ def hysteresis(
         Seed of the noise (each trajectory id draws its own noise from it).
     first_id : int
         Id of the first sweep.
-    rate, omega_min, omega_max : float
-        The ω schedule: up at ``rate`` from ``omega_min`` to ``omega_max``, then down.
+    rate : float
+        dω/dt of the ramp (the paper's 10⁻⁴).
+    omega_range : (float, float)
+        Up at ``rate`` from the first to the second, then down (default
+        (0.35, 3.0)). ``omega_min``/``omega_max`` are its deprecated spelling.
     init : float or array
         Initial phases (default all 3π/2, as the paper).
     dt, method : float, str
@@ -213,7 +248,7 @@ def hysteresis(
 
     Returns
     -------
-    list of Sweep
+    list of Ramp
 
     Examples
     --------
@@ -223,8 +258,18 @@ def hysteresis(
     """
     sigma = real("sigma", sigma, low=0.0)
     params = as_params(model, {**overrides, "sigma": sigma})
-    omega_min = real("omega_min", omega_min, low=0.0)
-    omega_max = real("omega_max", omega_max, low=omega_min, low_open=True)
+    omega_min, omega_max = span(
+        "omega_range",
+        renamed_span(
+            "omega_range",
+            omega_range,
+            {"omega_min": omega_min, "omega_max": omega_max},
+            OMEGA_RANGE,
+            "hysteresis",
+        ),
+        low=0.0,
+        high=1e3,
+    )
     dt = real("dt", dt, low=0.0, low_open=True)
     # Every footfall of the sweep is kept: at most MAX_CAPACITY per leg.
     footfalls = 2 * (omega_max - omega_min) * (omega_max + 2.0) / (2 * math.pi) * 1.2
@@ -274,7 +319,7 @@ def hysteresis(
             else np.full((len(t_mid), 3), np.nan)
         )
         sweeps.append(
-            Sweep(
+            Ramp(
                 params=params,
                 schedule=sched,
                 sigma=sigma,

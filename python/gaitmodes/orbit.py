@@ -48,9 +48,10 @@ import numpy as np
 
 from . import _engine
 from .checks import count, real, refuse
-from .errors import ConvergenceError, warn_deprecated
+from .errors import ConvergenceError, IntegrationError, warn_deprecated
 from .gait import PHASE_TOL, classify
 from .model import LEGS, MODES, Params, as_params
+from .outcome import Outcome
 
 __all__ = [
     "GUESSES",
@@ -187,8 +188,16 @@ class Multipliers:
 
 
 @dataclass(frozen=True)
-class Orbit:
-    """A periodic orbit with its stability, symmetry, gait and load."""
+class Orbit(Outcome):
+    """A periodic orbit with its stability, symmetry, gait and load.
+
+    ``status`` is ``ok`` for an orbit found (stable or not), and
+    ``no-convergence`` (or ``non-finite``, when the settling run from a
+    random start blew up) when there is none: then ``message`` says why,
+    ``state`` is where Newton's iteration started, the measures are NaN, and
+    reading the multipliers raises :class:`ConvergenceError` with the
+    message.
+    """
 
     params: Params
     omega: float
@@ -211,17 +220,34 @@ class Orbit:
     sequence: str | None
     phase_lag: tuple[float, ...]
     duty_factor: tuple[float, ...]
-    amplitude: tuple[float, ...]
-    """Half the peak-to-peak range of each body mode over the period."""
+    mode_amplitude: tuple[float, ...]
+    """Half the peak-to-peak range of each body mode over the period (as
+    :attr:`Simulation.mode_amplitude <gaitmodes.Simulation.mode_amplitude>`)."""
     load: float
     load_per_stride: float
     symmetries: list[Symmetry] = field(default_factory=list)
     samples: np.ndarray = field(default_factory=lambda: np.zeros((0, 10)), repr=False)
     """The states at ``steps + 1`` equally spaced times over one period (lifted)."""
+    status: str = "ok"
+    """An outcome of :data:`gaitmodes.outcome.STATUSES`."""
+    message: str = "converged"
+    """One line: how Newton's iteration ended."""
+
+    @property
+    def amplitude(self) -> tuple[float, ...]:
+        """Deprecated: ``mode_amplitude`` (the name a Simulation uses for the same measure)."""
+        warn_deprecated("Orbit.amplitude", "Orbit.mode_amplitude")
+        return self.mode_amplitude
 
     @property
     def floquet(self) -> Multipliers:
-        """The multipliers as the one value orbits and branch points share."""
+        """The multipliers as the one value orbits and branch points share.
+
+        Raises :class:`ConvergenceError` (with :attr:`message`) on an orbit
+        that was not found.
+        """
+        if not self.success:
+            raise ConvergenceError(self.message)
         return Multipliers(self.multipliers, self.trivial_index)
 
     @property
@@ -263,12 +289,24 @@ class Orbit:
         return np.linspace(0.0, self.period, self.steps + 1)
 
     def to_dict(self) -> dict[str, Any]:
-        """JSON-ready: the fields of ``gaitmodes orbit --json``."""
+        """JSON-ready: the fields of ``gaitmodes orbit --json`` (none found: the outcome)."""
 
         def pair(z: complex) -> list[float]:
             return [float(z.real), float(z.imag)]
 
+        head = {"status": self.status, "success": self.success, "message": self.message}
+        setting = {
+            "omega": self.omega,
+            "method": self.method,
+            "steps": self.steps,
+            "segments": self.segments,
+            "params": self.params.as_dict(),
+            "legs": list(LEGS),
+        }
+        if not self.success:
+            return {**head, "gait": self.gait, "state": self.state.tolist(), **setting}
         return {
+            **head,
             "gait": self.gait,
             "sequence": self.sequence,
             "period": self.period,
@@ -290,24 +328,21 @@ class Orbit:
             ],
             "phase_lag": list(self.phase_lag),
             "duty_factor": list(self.duty_factor),
-            "amplitude": dict(zip(MODES, self.amplitude, strict=True)),
+            "mode_amplitude": dict(zip(MODES, self.mode_amplitude, strict=True)),
             "load": self.load,
             "load_per_stride": self.load_per_stride,
             "state": self.state.tolist(),
-            "omega": self.omega,
-            "method": self.method,
-            "steps": self.steps,
-            "segments": self.segments,
             "newton_iterations": self.newton_iterations,
             "residual": self.residual,
-            "params": self.params.as_dict(),
-            "legs": list(LEGS),
+            **setting,
         }
 
     def to_xarray(self) -> Any:
         """The orbit over one period and its multipliers as an xarray Dataset."""
         import xarray as xr
 
+        if not self.success:
+            raise ConvergenceError(self.message)
         s = self.samples
         return xr.Dataset(
             {
@@ -322,6 +357,7 @@ class Orbit:
             },
             coords={"time": self.times, "leg": list(LEGS), "mode": list(MODES)},
             attrs={
+                "status": self.status,
                 "gait": self.gait,
                 "period": self.period,
                 "stable": int(self.stable),
@@ -649,7 +685,15 @@ def _start(m: _Model, gait: str | None, seed: int, settle: float) -> np.ndarray:
     sim = simulate(
         m.p, m.omega, t_end=settle, dt=0.01, method="rk4", seed=seed, record="none", window=100.0
     )
+    if not sim.success:
+        raise _Unsettled(
+            f"no periodic orbit at omega = {m.omega:g}: the settling run {sim.message}"
+        )
     return np.array(sim.final_state)
+
+
+class _Unsettled(ConvergenceError):
+    """The random start's settling run went non-finite."""
 
 
 def orbit(
@@ -665,6 +709,7 @@ def orbit(
     tol: float = 1e-10,
     max_iter: int = 30,
     segments: int = 1,
+    throw: bool = False,
     **overrides: Any,
 ) -> Orbit:
     """Find a periodic orbit at constant ω and compute its Floquet multipliers.
@@ -693,8 +738,14 @@ def orbit(
         then come from the segments' maps without forming their product
         (:func:`product_eigvals`). 1: single shooting.
 
-    Raises :class:`ConvergenceError` (a numerical failure) if Newton's
-    iteration does not converge, or the legs do not move round.
+    throw : bool
+        Raise :class:`ConvergenceError` when no orbit is found, instead of
+        returning one whose ``status`` says so.
+
+    An orbit that Newton's iteration does not find (no convergence, or the
+    legs do not move round) comes back with ``status = "no-convergence"``
+    and a ``message`` (``success`` False); bad input raises
+    :class:`~gaitmodes.errors.ConfigError`.
     """
     if not isinstance(method, str) or method not in ORBIT_METHODS:
         raise refuse("method", method, ", ".join(map(repr, ORBIT_METHODS)))
@@ -717,8 +768,48 @@ def orbit(
         y = np.asarray(init, dtype=float)
         if y.shape != (10,) or not np.all(np.isfinite(y)):
             raise refuse("init", init, "10 finite values (4 phases, 3 modes, 3 velocities)")
-    else:
-        y = _start(m, gait, int(seed), float(settle))
+    try:
+        if init is None:
+            y = _start(m, gait, int(seed), float(settle))
+        return _find(m, y, int(segments), tol, int(max_iter))
+    except ConvergenceError as exc:
+        if throw:
+            raise
+        start = y if init is not None or not isinstance(exc, _Unsettled) else np.full(10, np.nan)
+        return _not_found(m, int(segments), start, exc)
+
+
+def _not_found(m: _Model, segments: int, y: np.ndarray, exc: IntegrationError) -> Orbit:
+    """The result of a search that found no orbit: its outcome, and NaN measures."""
+    nan4 = (math.nan,) * 4
+    return Orbit(
+        params=m.p,
+        omega=float(m.omega),
+        method=m.method,
+        steps=int(m.steps),
+        segments=segments,
+        state=np.asarray(y, dtype=float),
+        period=math.nan,
+        winding=(),
+        multipliers=np.zeros(0, dtype=complex),
+        trivial_index=-1,
+        newton_iterations=0,
+        residual=math.nan,
+        gait="failed",
+        sequence=None,
+        phase_lag=nan4,
+        duty_factor=nan4,
+        mode_amplitude=(math.nan,) * 3,
+        load=math.nan,
+        load_per_stride=math.nan,
+        status="non-finite" if isinstance(exc, _Unsettled) else "no-convergence",
+        message=str(exc),
+    )
+
+
+def _find(m: _Model, y: np.ndarray, segments: int, tol: float, max_iter: int) -> Orbit:
+    """Newton from ``y``: the orbit, or ConvergenceError."""
+    omega = m.omega
     stride_max = min(50.0 * 2 * np.pi / omega, MAX_SECTION_TIME)
     first = m.section(y, stride_max)
     if first is None:
@@ -739,7 +830,7 @@ def orbit(
     lift[:4] = 2 * np.pi * winding
     # One segment is single shooting: the same equations, one map.
     y0, period, iterations, res, blocks, samples = _multiple_shooting(
-        m, y0, period, lift, int(segments), tol, int(max_iter)
+        m, y0, period, lift, segments, tol, max_iter
     )
     return _orbit_result(
         m, y0, period, winding, product_eigvals(blocks), iterations, res, samples, blocks
@@ -782,9 +873,10 @@ def _orbit_result(
         sequence=seq,
         phase_lag=lags,
         duty_factor=duty,
-        amplitude=amp,
+        mode_amplitude=amp,
         load=load,
         load_per_stride=load * float(period),
         symmetries=sym,
         samples=samples,
+        message=f"Newton's iteration converged in {iterations} steps (residual {res:.2g})",
     )

@@ -406,7 +406,7 @@ def bifurcation_diagram(
     markers = {"fold": "o", "period-doubling": "s", "torus": "D", "branch-point": "^"}
     for k, b in enumerate(cont.branches):
         x = np.array([p.value for p in b.points])
-        y = np.array([max(p.amplitude) for p in b.points])
+        y = np.array([max(p.mode_amplitude) for p in b.points])
         st = np.array([p.stable for p in b.points])
         color = GAIT_COLORS.get(b.gait, (0.3, 0.3, 0.3))
         # Runs of equal stability, each drawn with its style (joined at the ends).

@@ -24,6 +24,7 @@ from .gait import (
     summarise,
 )
 from .model import LEGS, MODES, Params
+from .outcome import Outcome, worst
 from .state import RunState
 
 if TYPE_CHECKING:
@@ -44,7 +45,7 @@ def _version() -> str:
     return __version__
 
 
-class Ensemble:
+class Ensemble(Outcome):
     """Results of a batch: per-trajectory status, events, gait summaries, states.
 
     Index it (``ens[j]``) for one :class:`Simulation`.
@@ -60,8 +61,11 @@ class Ensemble:
         ids: np.ndarray,
         init: np.ndarray,
         threads: int = 0,
+        requested: int | None = None,
     ) -> None:
         self.raw = raw
+        self.requested = len(ids) if requested is None else requested
+        """How many trajectories the call asked for (more than ``len`` if it was interrupted)."""
         self.threads = threads
         """Engine threads of the run, also used for its gait measures (0: all cores)."""
         self.params = params
@@ -87,14 +91,42 @@ class Ensemble:
         return self.schedules[0 if len(self.schedules) == 1 else j]
 
     @property
-    def status(self) -> np.ndarray:
-        """Engine status per trajectory (0 ok, 1 non-finite)."""
+    def status_codes(self) -> np.ndarray:
+        """The engine's status code per trajectory (names in :data:`STATUS`)."""
         return self.raw["status"]
+
+    @property
+    def statuses(self) -> np.ndarray:
+        """Each trajectory's outcome, a name from :data:`gaitmodes.outcome.STATUSES`."""
+        return np.array([STATUS[int(c)] for c in self.status_codes], dtype=object)
+
+    @property
+    def status(self) -> str:
+        """The batch's outcome: ``ok``, or the worst of its trajectories' (``non-finite``)."""
+        if len(self) < self.requested:
+            return "interrupted"
+        return worst(STATUS[int(c)] for c in np.unique(self.status_codes))
+
+    @property
+    def message(self) -> str:
+        """One line: how many trajectories failed, and the first of them."""
+        bad = np.flatnonzero(self.failed)
+        if len(self) < self.requested:
+            return f"interrupted after {len(self)} of {self.requested} trajectories"
+        if not len(bad):
+            return f"{len(self)} trajectories integrated to t = {self.spec.t_end:g}"
+        j = int(bad[0])
+        t = float(self.raw["fail_time"][j])
+        return (
+            f"trajectory {int(self.ids[j])} went non-finite at t = {t:g} "
+            f"(step {round(t / self.spec.dt)}) with method {self.spec.method!r}, "
+            f"dt = {self.spec.dt}; {len(bad)} of {len(self)} failed"
+        )
 
     @property
     def failed(self) -> np.ndarray:
         """Mask of trajectories that went non-finite."""
-        return self.status != 0
+        return self.status_codes != 0
 
     @property
     def mode_amplitude(self) -> np.ndarray:
@@ -103,16 +135,8 @@ class Ensemble:
 
     def raise_on_failure(self) -> None:
         """Raise :class:`IntegrationError` naming the first failed trajectory."""
-        bad = np.flatnonzero(self.failed)
-        if len(bad):
-            j = int(bad[0])
-            t = float(self.raw["fail_time"][j])
-            raise IntegrationError(
-                f"trajectory {int(self.ids[j])} went non-finite at t = {t:g} "
-                f"(step {round(t / self.spec.dt)}) with method {self.spec.method!r}, "
-                f"dt = {self.spec.dt}; {len(bad)} of {len(self)} failed. "
-                "Reduce dt or check the parameters."
-            )
+        if self.failed.any():
+            raise IntegrationError(f"{self.message}. Reduce dt or check the parameters.")
 
     def events(self, j: int) -> tuple[list[np.ndarray], list[np.ndarray]]:
         """Touchdown and lift-off times of trajectory ``j`` in the window, per leg."""
@@ -229,7 +253,7 @@ class Ensemble:
         gait[self.failed] = -1
         out = {
             "gait": gait,
-            "status": self.status.astype(np.int8),
+            "status": self.status_codes.astype(np.int8),
             "stride_period": self.stride_period,
             "limb_phase": self.limb_phase,
             "mode_amplitude": self.mode_amplitude,
@@ -255,6 +279,10 @@ class Ensemble:
     def run_info(self) -> dict[str, Any]:
         """The settings of the call, JSON-ready."""
         return _run_info(self)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the gait summary, the call's settings and the outcome (as the tally's)."""
+        return tally(self).to_dict()
 
     def to_xarray(self) -> xr.Dataset:
         """Per-trajectory results (and recorded states, if any) as an xarray Dataset.
@@ -321,7 +349,7 @@ LABELS: tuple[str, ...] = (*GAITS, "failed")
 """A tally's label codes: the gaits in code order, then ``failed``."""
 
 
-class Tally:
+class Tally(Outcome):
     """What an ensemble's summary needs, per trajectory, and nothing else.
 
     The label code (index into :data:`LABELS`), the four duty factors and the
@@ -340,8 +368,11 @@ class Tally:
         params: list[Params],
         schedules: list[Schedule],
         spec: RunSpec,
+        requested: int | None = None,
     ) -> None:
         self.codes = codes
+        self.requested = len(codes) if requested is None else requested
+        """How many trajectories the call asked for (more than ``len`` if it was interrupted)."""
         self.duty_factor = duty_factor
         self.stride_period = stride_period
         self.params = params
@@ -377,6 +408,41 @@ class Tally:
         """The settings of the call, JSON-ready (as :meth:`Ensemble.run_info`)."""
         return _run_info(self)
 
+    @property
+    def n_failed(self) -> int:
+        """How many trajectories went non-finite."""
+        return int(np.count_nonzero(self.codes == len(LABELS) - 1))
+
+    @property
+    def status(self) -> str:
+        """``ok``, ``non-finite`` if any trajectory went non-finite, or ``interrupted``."""
+        if len(self) < self.requested:
+            return "interrupted"
+        return "non-finite" if self.n_failed else "ok"
+
+    @property
+    def message(self) -> str:
+        """One line: how many trajectories finished and failed."""
+        if len(self) < self.requested:
+            return f"interrupted after {len(self)} of {self.requested} trajectories"
+        if self.n_failed:
+            return f"{self.n_failed} of {len(self)} trajectories went non-finite"
+        return f"{len(self)} trajectories integrated to t = {self.spec.t_end:g}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready: the summary, the call's settings and the outcome (``ensemble --json``)."""
+        out = {
+            **self.summary(),
+            **self.run_info(),
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
+            "complete": len(self) == self.requested,
+        }
+        if len(self) < self.requested:
+            out["interrupted"] = {"done": len(self), "requested": self.requested}
+        return out
+
 
 def tally(ens: Ensemble) -> Tally:
     """The :class:`Tally` of an ensemble (its gaits measured and classified)."""
@@ -388,6 +454,7 @@ def tally(ens: Ensemble) -> Tally:
         params=ens.params,
         schedules=ens.schedules,
         spec=ens.spec,
+        requested=ens.requested,
     )
 
 
@@ -404,7 +471,7 @@ def concat_tallies(parts: list[Tally]) -> Tally:
     )
 
 
-class Simulation:
+class Simulation(Outcome):
     """One trajectory: recorded states, events and gait summary.
 
     Attributes
@@ -438,7 +505,19 @@ class Simulation:
     @property
     def status(self) -> str:
         """``"ok"`` or ``"non-finite"``."""
-        return STATUS[int(self._ens.status[self.index])]
+        return STATUS[int(self._ens.status_codes[self.index])]
+
+    @property
+    def message(self) -> str:
+        """One line: integrated to the end, or where the state went non-finite."""
+        s = self._ens.spec
+        if self.status == "ok":
+            return f"integrated to t = {s.t_end:g}"
+        t = float(self._ens.raw["fail_time"][self.index])
+        return (
+            f"the state went non-finite at t = {t:g} (step {round(t / s.dt)}) with method "
+            f"{s.method!r}, dt = {s.dt}: reduce dt or check the parameters"
+        )
 
     @property
     def t(self) -> np.ndarray:
@@ -531,6 +610,8 @@ class Simulation:
             **d,
             "legs": list(LEGS),
             "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "mode_amplitude": {
                 m: (float(a) if np.isfinite(a) else None) for m, a in zip(MODES, amp, strict=True)
             },

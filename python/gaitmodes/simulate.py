@@ -487,7 +487,9 @@ def ensemble(
     progress : bool or callable
         Show a progress bar, or call ``progress(done, total)`` after each chunk.
     throw : bool
-        Raise on the first trajectory that goes non-finite instead of recording its status.
+        Raise :class:`~gaitmodes.errors.IntegrationError` if a trajectory goes
+        non-finite, instead of recording its status (``status``, ``statuses``,
+        ``message``).
     keep : {"all", "summary"}
         ``"summary"`` streams the batch through the engine in chunks
         (``chunk``, default 4096 trajectories) and keeps of each trajectory
@@ -618,6 +620,8 @@ def ensemble(
             partial = _whole_tally(tallies, params, schedules, spec)
         elif done and y0 is not None:
             partial = _assemble(parts, params, schedules, spec, ids[:done], y0[:done], threads)
+        if partial is not None:
+            partial.requested = n
         raise Interrupted(partial) from None
     finally:
         bar(None, n)
@@ -736,7 +740,7 @@ def simulate(
     record_every: int = 1,
     capacity: int | None = None,
     trajectory_id: int | None = None,
-    throw: bool = True,
+    throw: bool = False,
     progress: bool = False,
     state: RunState | None = None,
     step0: int | None = None,
@@ -747,8 +751,10 @@ def simulate(
 
     Same arguments as :func:`ensemble` for one run (``trajectory_id`` keys the
     noise as ``first_id`` does there); by default the analysis window is also
-    recorded at every step. Raises :class:`~gaitmodes.errors.IntegrationError`
-    if the state goes non-finite, unless ``throw=False``. ``progress=True``
+    recorded at every step. A run whose state goes non-finite stops there
+    with ``status = "non-finite"`` and a ``message`` saying where; with
+    ``throw=True`` it raises :class:`~gaitmodes.errors.IntegrationError`
+    instead. ``progress=True``
     draws a bar of the run's steps on stderr.
 
     ``state=sim.state`` continues a run: it goes on from the step ``sim``

@@ -26,8 +26,8 @@ from .options import (
     default="omega",
     show_default=True,
 )
-@click.option("--from", "lo", type=REAL, default=0.3, show_default=True)
-@click.option("--to", "hi", type=REAL, default=5.0, show_default=True)
+@click.option("--from", "param_lo", type=REAL, default=0.3, show_default=True)
+@click.option("--to", "param_hi", type=REAL, default=5.0, show_default=True)
 @click.option("--step", type=REAL, default=0.1, show_default=True, help="first arclength step")
 @click.option(
     "--omega", type=REAL, default=1.5, show_default=True, help="when --param is not omega"
@@ -49,8 +49,8 @@ from .options import (
 def continue_(
     preset: str,
     param: str,
-    lo: float,
-    hi: float,
+    param_lo: float,
+    param_hi: float,
     step: float,
     omega: float,
     method: str,
@@ -71,8 +71,7 @@ def continue_(
     c = continuation(
         preset,
         param=param,
-        lo=lo,
-        hi=hi,
+        param_range=(param_lo, param_hi),
         step=step,
         omega=omega,
         method=method,

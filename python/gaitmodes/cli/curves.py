@@ -26,10 +26,12 @@ from .options import (
     show_default=True,
     help="the second parameter (delta_gamma: gamma_P - gamma_T at their sum)",
 )
-@click.option("--from", "lo", type=REAL, default=0.5, show_default=True, help="omega from")
-@click.option("--to", "hi", type=REAL, default=4.5, show_default=True, help="omega to")
-@click.option("--from2", "lo2", type=REAL, default=-0.4, show_default=True)
-@click.option("--to2", "hi2", type=REAL, default=0.4, show_default=True)
+@click.option("--from", "omega_lo", type=REAL, default=0.5, show_default=True, help="omega from")
+@click.option("--to", "omega_hi", type=REAL, default=4.5, show_default=True, help="omega to")
+@click.option(
+    "--from2", "param_lo", type=REAL, default=-0.4, show_default=True, help="--param from"
+)
+@click.option("--to2", "param_hi", type=REAL, default=0.4, show_default=True, help="--param to")
 @click.option("--steps", type=COUNT, default=200, show_default=True, help="steps per period")
 @click.option("--threads", type=COUNT, default=2, show_default=True)
 @click.option("--json", "as_json", is_flag=True, help="print one JSON object")
@@ -37,10 +39,10 @@ from .options import (
 def curves(
     preset: str,
     param: str,
-    lo: float,
-    hi: float,
-    lo2: float,
-    hi2: float,
+    omega_lo: float,
+    omega_hi: float,
+    param_lo: float,
+    param_hi: float,
     steps: int,
     threads: int,
     as_json: bool,
@@ -51,7 +53,12 @@ def curves(
 
     plot = plot_target("--plot", plot)
     c = bifurcation_curves(
-        preset, param=param, lo=lo, hi=hi, lo2=lo2, hi2=hi2, steps=steps, threads=threads
+        preset,
+        param=param,
+        omega_range=(omega_lo, omega_hi),
+        param_range=(param_lo, param_hi),
+        steps=steps,
+        threads=threads,
     )
     d = c.to_dict()
     if plot:

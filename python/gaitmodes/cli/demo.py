@@ -24,7 +24,7 @@ def demo(out: str, t_end: float) -> None:
     path.mkdir(parents=True, exist_ok=True)
     summary = []
     for omega in (0.7, 1.5, 3.0):
-        sim = run("horse", omega, t_end=t_end, seed=1)
+        sim = run("horse", omega, t_end=t_end, seed=1, throw=True)
         stem = path / f"horse_omega{omega:g}"
         for ext in (".png", ".svg"):
             save_footfall(sim, str(stem) + ext, window=(sim.spec.t_end - 30.0, sim.spec.t_end))

@@ -82,9 +82,7 @@ def ensemble(
         ens = exc.partial
     interrupted = len(ens) < n
     summary = ens.summary()
-    out = {**summary, **ens.run_info(), "complete": not interrupted}
-    if interrupted:
-        out["interrupted"] = {"done": len(ens), "requested": n}
+    out = ens.to_dict()
     if as_json:
         _emit_json(out)
         if interrupted:

@@ -26,8 +26,24 @@ from .options import (
 @click.option("--sigma", type=REAL, default=None, help="noise intensity [default: 0.01]")
 @click.option("--seed", type=COUNT, default=1, show_default=True)
 @click.option("--rate", type=REAL, default=1e-4, show_default=True, help="dω/dt of the sweep")
-@click.option("--omega-min", type=REAL, default=0.35, show_default=True)
-@click.option("--omega-max", type=REAL, default=3.0, show_default=True)
+@click.option(
+    "--from",
+    "--omega-min",
+    "omega_lo",
+    type=REAL,
+    default=0.35,
+    show_default=True,
+    help="ω the ramp starts and ends at (--omega-min: its old name, deprecated)",
+)
+@click.option(
+    "--to",
+    "--omega-max",
+    "omega_hi",
+    type=REAL,
+    default=3.0,
+    show_default=True,
+    help="ω the ramp turns at (--omega-max: its old name, deprecated)",
+)
 @click.option("--dt", type=REAL, default=0.01, show_default=True)
 @click.option("--method", type=METHOD_CHOICE, default="euler", show_default=True)
 @click.option("--width", type=REAL, default=200.0, show_default=True, help="analysis window")
@@ -42,8 +58,8 @@ def hysteresis(
     sigma: float | None,
     seed: int,
     rate: float,
-    omega_min: float,
-    omega_max: float,
+    omega_lo: float,
+    omega_hi: float,
     dt: float,
     method: str,
     width: float,
@@ -54,7 +70,7 @@ def hysteresis(
     plot: str | None,
     progress: bool | None,
 ) -> None:
-    """One up-and-down ω sweep: the gait along it and where it changes."""
+    """One up-and-down ω ramp: the gait along it and where it changes."""
     from ..hysteresis import hysteresis as run
 
     plot = plot_target("--plot", plot)
@@ -67,8 +83,7 @@ def hysteresis(
         sigma=sigma,
         seed=seed,
         rate=rate,
-        omega_min=omega_min,
-        omega_max=omega_max,
+        omega_range=(omega_lo, omega_hi),
         dt=dt,
         method=method,
         width=width,
@@ -92,7 +107,7 @@ def hysteresis(
     if as_json:
         return
     click.echo(
-        f"{sweep.params.label()}: ω {omega_min:g} → {omega_max:g} → {omega_min:g} at rate "
+        f"{sweep.params.label()}: ω {omega_lo:g} → {omega_hi:g} → {omega_lo:g} at rate "
         f"{rate:g}, σ = {sigma:g}, {method}, dt = {dt:g}, seed {seed}"
     )
     echo_transitions(sweep.transitions, sweep.widths())

@@ -71,6 +71,8 @@ PRESET_CHOICE = _Choice(sorted(PRESETS))
 
 _API_ALIASES = {"state": "from_state"}
 """API names whose option goes by another name."""
+_RANGES = {"omega_range": ("omega_lo", "omega_hi"), "param_range": ("param_lo", "param_hi")}
+"""The API's ranges (a pair) and the two options (``--from``/``--to``) each is given by."""
 
 
 def _cli_name(message: str, ctx: click.Context) -> str:
@@ -79,6 +81,11 @@ def _cli_name(message: str, ctx: click.Context) -> str:
     base, _, suffix = name.partition(" (")
     if not sep or " " in base:
         return message
+    if base in _RANGES:
+        opts = {p.name: p.opts[0] for p in ctx.command.params if isinstance(p, click.Option)}
+        ends = _RANGES[base]
+        if all(e in opts for e in ends):
+            return f"{opts[ends[0]]}/{opts[ends[1]]}{sep}{rest}"
     api = _API_ALIASES.get(base, base)
     for param in ctx.command.params:
         if param.name == api and isinstance(param, click.Option):

@@ -62,7 +62,15 @@ def orbit(
     if "n" in over:
         over["coupling"] = over.pop("n")
     o = run(
-        preset, omega, gait=gait, method=method, steps=steps, segments=segments, seed=seed, **over
+        preset,
+        omega,
+        gait=gait,
+        method=method,
+        steps=steps,
+        segments=segments,
+        seed=seed,
+        throw=True,
+        **over,
     )
     if as_json:
         _emit_json(o.to_dict())
@@ -82,7 +90,7 @@ def orbit(
         f"decay rate {o.decay_rate:.4g}"
     )
     console.print(f"phase lag {_fmt(o.phase_lag)}   duty factor {_fmt(o.duty_factor)}")
-    console.print(f"amplitude P T B {_fmt(o.amplitude, 3)}   load {o.load:.6g}")
+    console.print(f"amplitude P T B {_fmt(o.mode_amplitude, 3)}   load {o.load:.6g}")
     for s in o.symmetries:
         console.print(
             f"symmetry {s.name}: keeps {len(s.keeps)} multipliers, breaks {len(s.breaks)} "

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import sys
 from pathlib import Path
 from typing import Any
@@ -246,6 +247,7 @@ def run_cmd(
         video_seconds=video_seconds,
         fps=fps,
         slow_motion=slow_motion,
+        throw=True,
         **kw,
     )
     if show:
@@ -270,14 +272,14 @@ def run_cmd(
         click.echo(f"  fell at t = {r.fell_at:.1f}")
 
 
-@robot.command("sweep")
+@robot.command("ramp")
 @_common
-@click.option("--from", "omega_from", type=REAL, default=0.4, show_default=True)
-@click.option("--to", "omega_to", type=REAL, default=3.0, show_default=True)
+@click.option("--from", "omega_lo", type=REAL, default=0.4, show_default=True)
+@click.option("--to", "omega_hi", type=REAL, default=3.0, show_default=True)
 @click.option("--rate", type=REAL, default=0.005, show_default=True, help="dω/dt (model units)")
 @click.option("--width", type=REAL, default=40.0, show_default=True, help="analysis window")
 @click.option("--step", type=REAL, default=20.0, show_default=True, help="window spacing")
-def sweep_cmd(
+def ramp_cmd(
     preset: str,
     body: str,
     feedback: str | None,
@@ -292,14 +294,15 @@ def sweep_cmd(
     reach: bool | None,
     as_json: bool,
     progress: bool | None,
-    omega_from: float,
-    omega_to: float,
+    omega_lo: float,
+    omega_hi: float,
     rate: float,
     width: float,
     step: float,
 ) -> None:
     """Ramp ω up and back down on the robot; its transitions, as ``hysteresis`` gives them."""
     rb = _robot()
+    omega_from, omega_to = omega_lo, omega_hi
     total = 2 * abs(omega_to - omega_from) / rate if rate > 0 else 0.0
     show, kw = _settings(
         progress,
@@ -311,11 +314,11 @@ def sweep_cmd(
         reach,
         {"feedback": feedback, "load_gain": load_gain, "trunk": trunk, "impose": impose},
     )
-    sw = rb.sweep(
+    sw = rb.ramp(
         preset,
-        omega_from=omega_from,
-        omega_to=omega_to,
+        omega_range=(omega_from, omega_to),
         rate=rate,
+        throw=True,
         body=body,
         seed=seed,
         width=width,
@@ -334,6 +337,13 @@ def sweep_cmd(
     echo_transitions(sw.transitions, sw.widths())
     if sw.run.fell:
         click.echo(f"  fell at t = {sw.run.fell_at:.1f}")
+
+
+# The old name of `robot ramp`, kept for one release (hidden; click says it is deprecated).
+_sweep_alias = copy.copy(ramp_cmd)
+_sweep_alias.hidden = True
+_sweep_alias.deprecated = True
+robot.add_command(_sweep_alias, "sweep")
 
 
 @robot.command("grid")

@@ -82,6 +82,7 @@ def simulate(
         record="window" if plot else "none",
         progress=sys.stderr.isatty() if progress is None else progress,
         state=state,
+        throw=True,
         **_overrides(sigma, sets),
     )
     d = sim.to_dict()

@@ -252,7 +252,7 @@ class Session:
                     kw["t0"] = t0
         else:
             kw["state"] = self.state
-        sim = simulate(seg.model(), seg.schedule(), **kw)
+        sim = simulate(seg.model(), seg.schedule(), throw=True, **kw)
         self.state = sim.state
         self.step = stop
         return sim

@@ -182,7 +182,7 @@ def _footfall_pair(plan: RobotPlan, figdir: Path) -> dict[str, Any]:
 
     w = plan.footfall_omega
     r = run("horse", w, t_end=plan.t_end, settle=plan.settle, feedback="load")
-    sim = simulate("horse", omega=w, t_end=2000.0, window=60.0, seed=1)
+    sim = simulate("horse", omega=w, t_end=2000.0, window=60.0, seed=1, throw=True)
     plt = _pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(9, 3.8), sharex=False)
     t = r.trace_t

@@ -403,7 +403,9 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
     log_floor = math.log(1.0 / plan.sweep_sigma)
     for preset in ("horse", "camel"):
         # The sweeps' range: below it the walk's periods pass 60 and 200 steps are too few.
-        c = continuation(preset, lo=0.35, hi=5.0, steps=steps, step=0.15 if plan.quick else 0.1)
+        c = continuation(
+            preset, param_range=(0.35, 5.0), steps=steps, step=0.15 if plan.quick else 0.1
+        )
         sw = sweeps["presets"][preset]
         marks = [(t["direction"], t["mean"], t["from"], t["to"]) for t in sw["transitions"]]
         fig = bifurcation_diagram(
@@ -465,10 +467,8 @@ def stability_plane(plan: Plan, figdir: Path, steps: int) -> dict[str, Any]:
     lo, hi = 0.5, 3.0
     curves = bifurcation_curves(
         "horse",
-        lo=lo,
-        hi=hi,
-        lo2=-0.4,
-        hi2=0.4,
+        omega_range=(lo, hi),
+        param_range=(-0.4, 0.4),
         gaits=("walk", "trot", "pace", "bound"),
         steps=steps,
     )

@@ -53,7 +53,7 @@ from .body import (
     relative_heights,
 )
 from .contacts import DEBOUNCE, OFF_SHARE, contact_events, contact_flags, debounced, edges, switch
-from .ramp import RobotSweep, sweep
+from .ramp import RobotRamp, ramp, sweep
 from .runs import MAX_STEPS, RobotRun, footfall_figure, run
 from .trunk import TRUNK_JOINTS, TRUNK_STIFFENING, TrunkGains, trunk_gains
 from .video import VideoWriter, slow_motion, write_video
@@ -83,8 +83,8 @@ __all__ = [
     "TRUNK_STIFFENING",
     "MissingExtra",
     "Robot",
+    "RobotRamp",
     "RobotRun",
-    "RobotSweep",
     "TrunkGains",
     "VideoWriter",
     "contact_events",
@@ -97,6 +97,7 @@ __all__ = [
     "model_path",
     "modes_of",
     "mujoco_module",
+    "ramp",
     "relative_heights",
     "run",
     "slow_motion",
@@ -105,3 +106,12 @@ __all__ = [
     "trunk_gains",
     "write_video",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name == "RobotSweep":
+        from ..errors import warn_deprecated
+
+        warn_deprecated("gaitmodes.robot.RobotSweep", "gaitmodes.robot.RobotRamp")
+        return RobotRamp
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -83,8 +83,8 @@ VARIABLES: dict[str, tuple[tuple[str, ...], str, Any]] = {
     "duty_factor": (("leg",), "float64", math.nan),
     "phase_lag": (("leg",), "float64", math.nan),
     "load": (("leg",), "float64", math.nan),
-    "mode_amplitude": (("mode",), "float64", math.nan),
-    "joint_amplitude": (("joint",), "float64", math.nan),
+    "mode_rms": (("mode",), "float64", math.nan),
+    "joint_rms": (("joint",), "float64", math.nan),
     "done": ((), "uint8", 0),
 }
 """Each stored variable: its extra dimensions, dtype and fill value (``done``
@@ -96,8 +96,8 @@ UNITS = {
     "froude": "1",
     "stride_period": "model time units",
     "load": "share of the static quarter of the weight (mean in the window)",
-    "mode_amplitude": "model units (RMS)",
-    "joint_amplitude": "rad (RMS)",
+    "mode_rms": "model units (RMS)",
+    "joint_rms": "rad (RMS)",
     "gait": f"code into {list(GAITS)}",
     "phase_gait": f"code into {list(GAITS)}",
 }
@@ -337,8 +337,8 @@ def run_point(spec_json: str, index: int, seed_index: int) -> dict[str, Any]:
         "duty_factor": np.asarray(g.duty_factor, dtype=float),
         "phase_lag": np.asarray(g.phase_lag, dtype=float),
         "load": load,
-        "mode_amplitude": np.array([r.mode_amplitude[m] for m in MODES]),
-        "joint_amplitude": np.array([r.joint_amplitude[j] for j in TRUNK_JOINTS]),
+        "mode_rms": np.array([r.mode_rms[m] for m in MODES]),
+        "joint_rms": np.array([r.joint_rms[j] for j in TRUNK_JOINTS]),
     }
 
 

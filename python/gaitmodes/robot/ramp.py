@@ -8,16 +8,22 @@ from typing import Any
 
 import numpy as np
 
-from ..checks import real, refuse
+from ..checks import real, refuse, renamed_span, span
+from ..errors import warn_deprecated
 from ..gait import gait_along
 from ..hysteresis import Transition, find_transitions, loop_widths
 from ..model import Params
+from ..outcome import Outcome
 from .runs import RobotRun, run
 
 
 @dataclass
-class RobotSweep:
-    """ω ramped up and back down on the robot: windowed gaits from the contacts."""
+class RobotRamp(Outcome):
+    """ω ramped up and back down on the robot: windowed gaits from the contacts.
+
+    (Called ``RobotSweep`` before.) ``status``: its run's (``ok``, ``fell``,
+    ``non-finite``).
+    """
 
     run: RobotRun
     t_turn: float
@@ -32,14 +38,27 @@ class RobotSweep:
     transitions: list[Transition]
     phase_transitions: list[Transition]
 
+    @property
+    def status(self) -> str:
+        """Its run's outcome."""
+        return self.run.status
+
+    @property
+    def message(self) -> str:
+        """Its run's message."""
+        return self.run.message
+
     def widths(self) -> list[dict[str, Any]]:
         """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
         return loop_widths(self.transitions)
 
     def to_dict(self) -> dict[str, Any]:
-        """The JSON of ``gaitmodes robot sweep --json`` (keys as ``gaitmodes hysteresis``)."""
+        """The JSON of ``gaitmodes robot ramp --json`` (keys as ``gaitmodes hysteresis``)."""
         r = self.run
         return {
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
             "preset": r.params.label(),
             "body": r.body,
             "seed": r.seed,
@@ -78,36 +97,52 @@ class RobotSweep:
         }
 
 
-def sweep(
+OMEGA_RANGE = (0.4, 3.0)
+"""The robot ramp's default ω range: from the first, to the second, and back."""
+
+
+def ramp(
     model: Params | str = "horse",
     *,
-    omega_from: float = 0.4,
-    omega_to: float = 3.0,
+    omega_range: tuple[float, float] | None = None,
     rate: float = 0.005,
     body: str = "physics",
     seed: int = 0,
     width: float = 40.0,
     step: float = 20.0,
     progress: Callable[[float], None] | None = None,
+    omega_from: float | None = None,
+    omega_to: float | None = None,
     **kwargs: Any,
-) -> RobotSweep:
+) -> RobotRamp:
     """Ramp ω up and back down on the robot and find its transitions.
 
-    ω goes from ``omega_from`` to ``omega_to`` and back at ``rate`` (per model
-    time unit). Windows of ``width`` every ``step`` are labelled from the
+    ω goes from ``omega_range[0]`` to ``omega_range[1]`` and back at
+    ``rate`` (per model time unit; default (0.4, 3.0); the first may be the
+    larger, a ramp down and back up). ``omega_from``/``omega_to`` are the
+    deprecated spelling. Windows of ``width`` every ``step`` are labelled from the
     feet's contacts, and the transitions found as :func:`gaitmodes.hysteresis`
     finds them (:func:`~gaitmodes.hysteresis.find_transitions`).
     """
+    omega_from, omega_to = span(
+        "omega_range",
+        renamed_span(
+            "omega_range",
+            omega_range,
+            {"omega_from": omega_from, "omega_to": omega_to},
+            OMEGA_RANGE,
+            "robot.ramp",
+        ),
+        low=0.0,
+        high=20.0,
+        ordered=False,
+    )
     for name, v, lo, hi in (
-        ("omega_from", omega_from, 0.0, 20.0),
-        ("omega_to", omega_to, 0.0, 20.0),
         ("rate", rate, 1e-5, 1.0),
         ("width", width, 1.0, 1e4),
         ("step", step, 0.1, 1e4),
     ):
         real(name, v, low=lo, high=hi)
-    if omega_to == omega_from:
-        raise refuse("omega_to", omega_to, f"a value other than omega_from = {omega_from}")
     half = abs(omega_to - omega_from) / rate
     t_end = 2 * half
     if t_end > 1e6:
@@ -140,7 +175,7 @@ def sweep(
     speed = np.array([r.speed_between(*w.window) for w in windows])
     labels = [w.gait for w in windows]
     phase_labels = [w.gait for w in phase_windows]
-    return RobotSweep(
+    return RobotRamp(
         run=r,
         t_turn=half,
         t_mid=t_mid,
@@ -151,3 +186,16 @@ def sweep(
         transitions=find_transitions(t_mid, omega_mid, labels, half),
         phase_transitions=find_transitions(t_mid, omega_mid, phase_labels, half),
     )
+
+
+def sweep(*args: Any, **kwargs: Any) -> RobotRamp:
+    """Deprecated: :func:`ramp` (a *sweep* is a grid of runs, :func:`gaitmodes.sweep`)."""
+    warn_deprecated("gaitmodes.robot.sweep", "gaitmodes.robot.ramp")
+    return ramp(*args, **kwargs)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "RobotSweep":
+        warn_deprecated("RobotSweep", "RobotRamp")
+        return RobotRamp
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -12,10 +12,11 @@ import numpy as np
 
 from ..checks import real, refuse
 from ..control import DEFAULT_TIME_SCALE
+from ..errors import IntegrationError, warn_deprecated
 from ..gait import GaitSummary, analyse_events, limb_phase
 from ..jsonable import json_ready
 from ..model import MODES, Params
-from ..result import IntegrationError
+from ..outcome import Outcome
 from .body import GRAVITY, Robot, modes_of, relative_heights
 from .contacts import debounced, edges, switch
 from .trunk import TRUNK_JOINTS, TrunkGains
@@ -26,8 +27,12 @@ MAX_STEPS = 20_000_000
 
 
 @dataclass
-class RobotRun:
-    """One run of the robot: gait from the feet's contacts and from the phases, and the physics."""
+class RobotRun(Outcome):
+    """One run of the robot: gait from the feet's contacts and from the phases, and the physics.
+
+    ``status``: ``ok``, ``fell`` (a result: the run up to the fall), or
+    ``non-finite`` (the controller's state blew up; the run stops there).
+    """
 
     params: Params
     omega: Any
@@ -46,9 +51,10 @@ class RobotRun:
     distance: float
     cost_of_transport: float
     """Positive actuator work over m·g·distance in the window."""
-    mode_amplitude: dict[str, float]
-    """RMS of the trunk's measured modes (model units, from the hip heights) in the window."""
-    joint_amplitude: dict[str, float]
+    mode_rms: dict[str, float]
+    """RMS of the trunk's measured modes (model units, from the hip heights) in the window
+    (an RMS, not the half range a Simulation's ``mode_amplitude`` is)."""
+    joint_rms: dict[str, float]
     """RMS of the trunk joints' angles (rad) in the window."""
     gains: TrunkGains
     time_scale: float
@@ -81,6 +87,21 @@ class RobotRun:
     """The vertical force under each foot (n, 4; N) at each physics step."""
     trace_work: np.ndarray = field(repr=False)
     """The actuators' positive work (J) in each physics step."""
+    status: str = "ok"
+    """An outcome of :data:`gaitmodes.outcome.STATUSES`: ``ok``, ``fell`` or ``non-finite``."""
+    message: str = ""
+
+    @property
+    def mode_amplitude(self) -> dict[str, float]:
+        """Deprecated: ``mode_rms`` (an RMS; ``mode_amplitude`` elsewhere is half the range)."""
+        warn_deprecated("RobotRun.mode_amplitude", "RobotRun.mode_rms")
+        return self.mode_rms
+
+    @property
+    def joint_amplitude(self) -> dict[str, float]:
+        """Deprecated: ``joint_rms``."""
+        warn_deprecated("RobotRun.joint_amplitude", "RobotRun.joint_rms")
+        return self.joint_rms
 
     def speed_between(self, t0: float, t1: float) -> float:
         """Mean forward speed (m/s) between two model times."""
@@ -101,6 +122,9 @@ class RobotRun:
         g = self.gait
         out: dict[str, Any] = json_ready(
             {
+                "status": self.status,
+                "success": self.success,
+                "message": self.message,
                 "preset": self.params.label(),
                 "omega": self.omega,
                 "body": self.body,
@@ -118,8 +142,8 @@ class RobotRun:
                 "speed": self.speed,
                 "distance": self.distance,
                 "cost_of_transport": self.cost_of_transport,
-                "mode_amplitude": self.mode_amplitude,
-                "joint_amplitude": self.joint_amplitude,
+                "mode_rms": self.mode_rms,
+                "joint_rms": self.joint_rms,
                 "trunk_gains": self.gains.to_dict(),
                 "time_scale": self.time_scale,
                 "reach": self.reach,
@@ -194,6 +218,7 @@ def run(
     load_gain: float = 1.0,
     trunk: str = "compliant",
     impose: str | None = None,
+    throw: bool = False,
     **overrides: Any,
 ) -> RobotRun:
     """Run the robot for ``t_end`` model time units; analyse the last ``window``.
@@ -212,6 +237,11 @@ def run(
     feeds back as N_i; ``trunk="rigid"`` locks the trunk's joints;
     ``impose`` names a gait of :data:`~gaitmodes.gait.GAIT_PATTERNS` whose
     offsets the legs then hold at ω with no feedback.
+
+    A controller whose state goes non-finite stops the run there with
+    ``status = "non-finite"`` (``throw=True``: an
+    :class:`~gaitmodes.errors.IntegrationError`); a fall is ``status =
+    "fell"``, a result.
     """
     t_end = real("t_end", t_end, low=0, low_open=True, high=1e6, why="model time units")
     win = (
@@ -272,6 +302,7 @@ def run(
     on = robot.touch_on
     d = robot.data
     nsteps = n
+    failed_at: float | None = None
     for k in range(n):
         w = w_of((k + 1) * robot.dt)
         out, touch, power = robot.step(w)
@@ -289,10 +320,14 @@ def run(
         if progress is not None and k % 2000 == 0:
             progress(robot.t)
         if out.failed:
-            raise IntegrationError(
+            failed_at, nsteps = robot.t, k + 1
+            why = (
                 f"the controller's state went non-finite at t = {robot.t:.3f}; "
                 "a smaller time step (a larger --time-scale) may help"
             )
+            if throw:
+                raise IntegrationError(why)
+            break
         if robot.fallen():
             fell_at = robot.t
             if stop_when_fallen:
@@ -339,8 +374,8 @@ def run(
         speed=float(speed),
         distance=distance,
         cost_of_transport=float(cot),
-        mode_amplitude={m: float(v) for m, v in zip(MODES, rms, strict=True)},
-        joint_amplitude={j: float(v) for j, v in zip(TRUNK_JOINTS, jrms, strict=True)},
+        mode_rms={m: float(v) for m, v in zip(MODES, rms, strict=True)},
+        joint_rms={j: float(v) for j, v in zip(TRUNK_JOINTS, jrms, strict=True)},
         gains=robot.gains,
         time_scale=robot.time_scale,
         reach=robot.reach,
@@ -361,4 +396,10 @@ def run(
         trace_stance=stance[:nsteps],
         trace_load=loads[:nsteps],
         trace_work=work[:nsteps] * robot.timestep,
+        status="non-finite" if failed_at is not None else "fell" if fell_at is not None else "ok",
+        message=why
+        if failed_at is not None
+        else f"fell at t = {fell_at:.1f}"
+        if fell_at is not None
+        else f"ran to t = {t_end:g}",
     )
