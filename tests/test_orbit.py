@@ -18,7 +18,8 @@ import gaitmodes as gm
 import reference as ref
 from gaitmodes import _engine
 from gaitmodes.cli import main
-from gaitmodes.orbit import ConvergenceError, orbit
+from gaitmodes.gait import GAIT_PATTERNS
+from gaitmodes.orbit import SWAPS, ConvergenceError, orbit
 
 
 def numpy_jacobian(y: np.ndarray, p: dict) -> np.ndarray:
@@ -80,6 +81,33 @@ CASES = [
 @pytest.fixture(scope="module")
 def orbits() -> dict[tuple[str, float, str], gm.Orbit]:
     return {c: orbit(c[0], c[1], gait=c[2]) for c in CASES}
+
+
+def implied_symmetries(lags: tuple[float, ...]) -> set[str]:
+    """The swaps (with shift 0 or ½) a pattern of lags has: lag[σ(i)] ≡ lag[i] + s."""
+    out = set()
+    for swap, perm in SWAPS.items():
+        for shift, word in ((0.0, "no shift"), (0.5, "half period")):
+            d = [(lags[perm[i]] - lags[i] - shift) % 1.0 for i in range(4)]
+            if all(min(x, 1 - x) < 1e-6 for x in d):
+                out.add(f"{swap}, {word}")
+    return out
+
+
+def test_an_orbits_label_follows_from_its_symmetry(orbits) -> None:
+    # Each paper gait's orbit has every symmetry its pattern implies (the
+    # walk: left-right with half a period only).
+    for (_, _, gait), o in orbits.items():
+        assert implied_symmetries(GAIT_PATTERNS[gait]) <= {s.name for s in o.symmetries}, gait
+    assert implied_symmetries(GAIT_PATTERNS["walk"]) == {"left-right, half period"}
+    # An orbit with no symmetry beside the trot is not called a trot: the
+    # camel at 2.3 from the walk's guess (lags 0, 0.526, 0.553, 0.094),
+    # both pairs split with the same lead, a transverse gallop by the
+    # classifier's rules (with the simulations' tolerance 0.1 it was "trot").
+    o = orbit("camel", 2.3, gait="walk", steps=400)
+    assert o.symmetries == [] and o.gait == "transverse-gallop", o.phase_lag
+    assert gm.classify(o.phase_lag)[0] == "trot"
+    assert not {"left-right, half period", "diagonal, no shift"} & {s.name for s in o.symmetries}
 
 
 @pytest.mark.parametrize("case", CASES)
@@ -436,3 +464,30 @@ def test_an_orbit_and_a_branch_point_share_one_multipliers_value() -> None:
         assert o.leading_multiplier == o.floquet.leading
     with pytest.deprecated_call():
         assert p.leading == p.floquet.leading
+
+
+def test_an_orbits_mode_amplitude_is_half_the_range_of_its_own_samples() -> None:
+    # Against the orbit re-integrated independently (scipy's adaptive DOP853
+    # on the reference drift over one period from its state, densely
+    # sampled), not against the orbit's own arrays.
+    from scipy.integrate import solve_ivp
+
+    o = orbit("horse", 0.7, gait="walk", steps=400)
+    p = ref.params("horse")
+    sol = solve_ivp(
+        lambda t, y: ref.drift(y, 0.7, p),
+        (0.0, o.period),
+        o.state,
+        method="DOP853",
+        rtol=1e-11,
+        atol=1e-11,
+        dense_output=True,
+    )
+    mu = sol.sol(np.linspace(0.0, o.period, 20001))[4:7].T
+    want = (mu.max(axis=0) - mu.min(axis=0)) / 2
+    assert min(want) > 1e-3  # the walk moves every mode
+    np.testing.assert_allclose(o.mode_amplitude, want, rtol=2e-3)
+    # The samples span one period: the end is the start, up to the winding.
+    s = o.samples
+    np.testing.assert_allclose(s[-1, 4:], s[0, 4:], atol=1e-8)
+    np.testing.assert_allclose(s[-1, :4] - s[0, :4], 2 * np.pi * np.ones(4), atol=1e-8)

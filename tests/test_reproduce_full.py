@@ -51,7 +51,12 @@ def test_full_report_claims(full_report):
         "hysteresis": "holds",
         "walk-diagonality": "holds",
         "resonance": "holds",
-        "transitions-at-stability-loss": "holds",
+        # Tightened (issue 25): each transition within its delay, twice the
+        # seeds' spread or the windows' resolution of the predicted ω, no
+        # fixed 0.05. The horse's walk→trot comes at 1.158, 0.036 before the
+        # predicted 1.194 (the walk's end is 1.184): the noise carries it
+        # over where its leading multiplier nears 1. The other seven hold.
+        "transitions-at-stability-loss": "partly",
         # Up, the sweep keeps the middle gait where the bound's load is lower;
         # down, it takes the lower load: inside the loop it cannot hold both ways.
         "lowest-load": "partly",

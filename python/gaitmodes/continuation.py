@@ -17,6 +17,11 @@ points the code locates, by bisection along the arclength:
   −1), ``torus`` (a complex pair: Neimark–Sacker), and through +1 either a
   ``fold`` (its eigenvector keeps the orbit's symmetries) or a
   ``branch-point`` (it breaks one: a symmetry-breaking bifurcation);
+* ``pitchfork``: a fold of a branch at another branch's branch point (the
+  same parameter, period and load): the branch is that branch point's
+  symmetry-broken branch, and merges there into the symmetric one as its
+  asymmetry goes to zero (the horse's walk into the trot at ω = 1.18403).
+  ``joins`` names the symmetric branch;
 * ``end``: the branch stops, with the reason (the period grows without
   bound, Newton fails at the smallest step, or the range or point budget
   is reached).
@@ -40,6 +45,7 @@ from .gait import classify
 from .model import MODES, ConfigError, Params, as_params
 from .orbit import (
     GUESSES,
+    LAG_TOL,
     MAX_STEPS,
     ConvergenceError,
     Multipliers,
@@ -76,7 +82,7 @@ def stoppable_pool(threads: int) -> Iterator[Any]:
         STOP.clear()
 
 
-BIFURCATIONS = ("fold", "period-doubling", "torus", "branch-point", "end")
+BIFURCATIONS = ("fold", "pitchfork", "period-doubling", "torus", "branch-point", "end")
 """The bifurcation types a continuation reports."""
 LOCATE_TOL = 1e-7
 """A bifurcation is *located* when the two orbits that bracket it, one on each
@@ -214,6 +220,8 @@ class Bifurcation(Outcome):
     """The branch switched to at this branch point, if one was found."""
     switch: str | None = None
     """Why no branch was switched to at this branch point."""
+    load: float | None = None
+    """The orbit's load there (None for an end)."""
     end_status: str = "ok"
     """An end's outcome (``ok``, ``out-of-range``, ``no-convergence``, ``budget``)."""
 
@@ -467,7 +475,7 @@ def _point(fam: _Family, x: np.ndarray, lift: np.ndarray) -> Point:
     floquet = Multipliers.of(np.linalg.eigvals(f["monodromy"]))
     period = float(x[9])
     lags, _, amp, load = _measures(m.p, f["samples"], period, np.rint(lift[:4] / (2 * np.pi)))
-    gait, _ = classify(lags)
+    gait, _ = classify(lags, tol=LAG_TOL)
     return Point(float(x[10]), period, floquet.values, floquet.trivial_index, amp, load, gait, y)
 
 
@@ -540,6 +548,7 @@ class _Crossing:
                 bracket=self.bracket,
                 width=self.width,
                 located=bool(self.width <= LOCATE_TOL),
+                load=self.load,
             )
         return self.record
 
@@ -996,4 +1005,31 @@ def continuation(
         c.bifurcation(param).switches_to = into[j] = len(branches)
         label = Counter(p.gait for p in pts).most_common(1)[0][0]
         add(Branch(label, param, pts, parent=k, switched_at=c.value), bifs)
+    _pitchforks(bifurcations)
     return Continuation(param, branches, bifurcations, method, int(steps))
+
+
+PITCHFORK_TOL = 1e-6
+"""A fold is at a branch point when their parameter, period and load agree to this (relative)."""
+
+
+def _pitchforks(bifurcations: list[Bifurcation]) -> None:
+    """Call a fold that lies at another branch's branch point a pitchfork, joining that branch.
+
+    Both are located to :data:`LOCATE_TOL`, so the same point agrees to
+    about that; two distinct bifurcations of the model are far further apart.
+    """
+    points = [b for b in bifurcations if b.type == "branch-point" and b.period is not None]
+    for f in bifurcations:
+        if f.type != "fold" or f.period is None:
+            continue
+        for bp in points:
+            if bp.branch == f.branch:
+                continue
+            if f.load is None or bp.load is None:
+                continue
+            a = np.array([f.value, f.period, f.load])
+            b = np.array([bp.value, bp.period, bp.load])
+            if np.all(np.abs(a - b) <= PITCHFORK_TOL * np.maximum(np.abs(b), 1.0)):
+                f.type, f.joins = "pitchfork", bp.branch
+                break

@@ -49,7 +49,7 @@ import numpy as np
 from . import _engine
 from .checks import count, real, refuse
 from .errors import ConvergenceError, IntegrationError, warn_deprecated
-from .gait import PHASE_TOL, classify
+from .gait import classify
 from .model import LEGS, MODES, Params, as_params
 from .outcome import Outcome
 
@@ -71,6 +71,15 @@ MAX_STEPS = 100_000
 (an engine call is not interrupted inside; Ctrl-C stops between calls)."""
 MAX_SECTION_TIME = 2000.0
 """How long the search for the section waits for the front left leg to come round."""
+LAG_TOL = 1e-3
+"""The classifier's phase tolerance for an orbit (``tol`` of :func:`~gaitmodes.gait.classify`).
+
+An orbit is exact: a lag its symmetry fixes is 0 or ½ to the precision of
+the interpolated crossings (with an even number of steps, to rounding), so
+a pair within 1e-3 of in phase or alternating is, and a larger offset is a
+real asymmetry. With the simulations' tolerance (0.1) an orbit on an
+asymmetric branch near a trot, e.g. lags (0, 0.526, 0.553, 0.094), was
+labelled ``trot``; with this one its label follows from its symmetry."""
 LAG_SNAP = 1e-5
 """Lags within this of 1 are reported as 0 (the precision of the interpolated crossings)."""
 MAX_SEGMENTS = 64
@@ -852,7 +861,7 @@ def _orbit_result(
     p = m.p
     floquet = Multipliers.of(mult)
     lags, duty, amp, load = _measures(p, samples, period, winding)
-    label, seq = classify(lags, tol=PHASE_TOL)
+    label, seq = classify(lags, tol=LAG_TOL)
     if not all(k == 1 for k in winding):
         label, seq = "irregular", None
     sym = _symmetries(m, y0, samples, period, mono)

@@ -389,7 +389,8 @@ def transitions_at_stability_loss(ctx: Context, add: Add) -> None:
         "; ".join(
             f"{p} {t['direction']} {t['from']}→{t['to']}: ω = {t['mean']:.3f} observed, "
             + (
-                f"{t['predicted']:.3f} predicted (ω_c = {t['omega_c']:.3f} + delay {t['lag']:.3f})"
+                f"{t['predicted']:.3f} predicted (ω_c = {t['omega_c']:.3f} + delay {t['lag']:.3f}, "
+                f"within {t['tolerance']:.3f})"
                 if t["predicted"] is not None
                 else "no stability loss of that branch nearby"
             )

@@ -429,12 +429,18 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
                 if a:
                     lag += math.sqrt(2 * plan.sweep_rate * log_floor / a)
                 pred = omega_c + lag if up else omega_c - lag
+                # Within what was measured: the delay's own size (the
+                # prediction is ω_c plus it), twice the seeds' spread, or the
+                # windows' ω resolution. No fixed floor: 0.05 let a
+                # transition 0.036 before its branch's loss count.
+                tol = max(lag, 2 * float(t.get("sd") or 0.0), plan.sweep_rate * plan.sweep_step)
                 row.update(
                     omega_c=omega_c,
                     slope=a,
                     lag=lag,
                     predicted=pred,
-                    explained=abs(t["mean"] - pred) <= max(lag, 0.05),
+                    tolerance=tol,
+                    explained=abs(t["mean"] - pred) <= tol,
                 )
             rows.append(row)
         out["presets"][preset] = {

@@ -213,3 +213,29 @@ def test_the_cli_saves_a_state_and_goes_on_from_it(tmp_path) -> None:
     assert code == 2 and err.startswith("error: --window = 120.0: allowed 0 < window <= t_end")
     code, out, err = cli(*common, "--t-end", 10, "--save-state", tmp_path / "a.txt")
     assert code == 2 and "error: --save-state = " in err and "ending in .npz" in err
+
+
+def test_a_state_after_a_change_of_dt_saves_and_loads_equal_in_every_field(tmp_path) -> None:
+    # A run continued with another dt starts a new clock: its state's origin
+    # is not (0, 0), and every field must survive the file.
+    import dataclasses
+
+    a = gm.simulate("horse", 1.5, t_end=10.0, dt=0.01, sigma=0.02, seed=4, window=5.0)
+    b = gm.simulate("horse", 1.5, t_end=12.5, dt=0.005, window=2.0, state=a.state)
+    st = b.state
+    assert st.origin != (0, 0.0) and st.dt == 0.005
+    assert st.origin[1] + (st.step - st.origin[0]) * st.dt == pytest.approx(12.5)
+    st.save(tmp_path / "s.npz")
+    back = gm.RunState.load(tmp_path / "s.npz")
+    for f in dataclasses.fields(gm.RunState):
+        x, y = getattr(st, f.name), getattr(back, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and x.shape == y.shape, f.name
+            np.testing.assert_array_equal(x, y, err_msg=f.name)
+        else:
+            assert x == y and type(x) is type(y), f.name
+    # Going on from the loaded state gives the bits of going on from the original.
+    c1 = gm.simulate("horse", 1.5, t_end=15.0, dt=0.005, window=2.0, state=st)
+    c2 = gm.simulate("horse", 1.5, t_end=15.0, dt=0.005, window=2.0, state=back)
+    assert bits(c1.final_state) == bits(c2.final_state)
+    assert c1.to_dict() == c2.to_dict()
