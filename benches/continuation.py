@@ -25,7 +25,7 @@ from orbit import scipy_orbit
 from tables import append
 
 import gaitmodes as gm
-from gaitmodes.continuation import DEFAULT_STEPS
+from gaitmodes.branches import DEFAULT_STEPS
 
 
 def main() -> None:

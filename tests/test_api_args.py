@@ -116,7 +116,7 @@ def test_the_vocabularies_come_from_the_core():
     from gaitmodes import _engine
     from gaitmodes.model import LEGS, MODES
     from gaitmodes.result import STATUS
-    from gaitmodes.simulate import METHODS
+    from gaitmodes.simulation import METHODS
 
     assert METHODS == tuple(_engine.METHODS) == ("euler", "heun", "rk4")
     assert STATUS == dict(_engine.STATUS) == {0: "ok", 1: "non-finite"}

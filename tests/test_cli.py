@@ -15,8 +15,8 @@ from click.testing import CliRunner
 import gaitmodes as gm
 import reference as ref
 from gaitmodes.cli import main
-from gaitmodes.hysteresis import hysteresis
 from gaitmodes.jsonable import json_ready
+from gaitmodes.ramps import hysteresis
 
 EXE = Path(sys.executable).parent / "gaitmodes"
 

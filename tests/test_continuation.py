@@ -10,8 +10,8 @@ import pytest
 from click.testing import CliRunner
 
 import gaitmodes as gm
+from gaitmodes.branches import BIFURCATIONS, LOCATE_TOL, Bifurcation, continuation
 from gaitmodes.cli import main
-from gaitmodes.continuation import BIFURCATIONS, LOCATE_TOL, Bifurcation, continuation
 
 
 @pytest.fixture(scope="module")
@@ -218,7 +218,7 @@ def test_a_switch_that_falls_back_onto_its_branch_is_refused(horse) -> None:
     # report that as a new branch.
     import importlib
 
-    cm = importlib.import_module("gaitmodes.continuation")
+    cm = importlib.import_module("gaitmodes.branches")
     trot = next(b for b in horse.branches if b.gait == "trot" and b.parent is None)
     end = next(
         x
@@ -281,7 +281,7 @@ def test_a_bracket_left_wide_is_reported_as_not_located(monkeypatch) -> None:
     # A Newton correction that fails within 1e-4 of the trot's loss of
     # stability (as one may beside a singular point) stops the bisection
     # there: the edge carries its bracket and says it is not located.
-    mod = sys.modules["gaitmodes.continuation"]
+    mod = sys.modules["gaitmodes.branches"]
     first = continuation("horse", param_range=(2.2, 2.5), gaits=("trot",), switch=False)
     w_c = next(b.value for b in first.bifurcations if b.type == "branch-point")
     real = mod._correct

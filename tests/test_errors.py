@@ -23,9 +23,9 @@ def test_every_exception_of_the_package_is_defined_in_errors() -> None:
     # `except` written against them).
     from gaitmodes.checks import MissingExtra
     from gaitmodes.model import ConfigError
-    from gaitmodes.orbit import ConvergenceError
+    from gaitmodes.orbits import ConvergenceError
     from gaitmodes.result import IntegrationError
-    from gaitmodes.simulate import Interrupted
+    from gaitmodes.simulation import Interrupted
 
     assert (ConfigError, ConvergenceError, IntegrationError, Interrupted, MissingExtra) == (
         gm.ConfigError,

@@ -142,7 +142,7 @@ def test_the_ramp_draws_the_loop_that_hysteresis_finds(browser, server) -> None:
     # (60 time units) are the sweep windows of `gaitmodes hysteresis` for
     # the same seed; each of its transitions lies between the page's last
     # window of the old gait and its first of the new.
-    from gaitmodes.hysteresis import hysteresis
+    from gaitmodes.ramps import hysteresis
 
     rate, lo, hi = 2e-3, 0.35, 3.0
     state = {

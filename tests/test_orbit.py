@@ -19,7 +19,7 @@ import reference as ref
 from gaitmodes import _engine
 from gaitmodes.cli import main
 from gaitmodes.gait import GAIT_PATTERNS
-from gaitmodes.orbit import SWAPS, ConvergenceError, orbit
+from gaitmodes.orbits import SWAPS, ConvergenceError, orbit
 
 
 def numpy_jacobian(y: np.ndarray, p: dict) -> np.ndarray:
@@ -385,10 +385,10 @@ def test_a_long_orbits_small_multipliers_come_from_the_segments() -> None:
     # ~1e-56 a period, far below the rounding of the product's largest
     # multiplier. The product of all multipliers is det M, which equals the
     # product of the segments' determinants (each well-conditioned).
-    from gaitmodes.orbit import _Model
+    from gaitmodes.orbits import Flow
 
     def log_det(o, s: int) -> float:
-        m = _Model(o.params, o.omega, "rk4", o.steps // s)
+        m = Flow(o.params, o.omega, "rk4", o.steps // s)
         per = o.steps // s
         return sum(
             math.log(abs(np.linalg.det(m.flow(o.samples[j * per], o.period / s)["monodromy"])))
@@ -410,7 +410,7 @@ def test_a_long_orbits_small_multipliers_come_from_the_segments() -> None:
 
 
 def test_the_product_eigenvalues_are_the_products() -> None:
-    from gaitmodes.orbit import product_eigvals
+    from gaitmodes.orbits import product_eigvals
 
     rng = np.random.default_rng(5)
     blocks = [np.eye(6) + 0.3 * rng.standard_normal((6, 6)) for _ in range(5)]
@@ -434,7 +434,7 @@ def test_segments_are_refused_when_they_do_not_divide_the_steps() -> None:
 
 
 def test_multipliers_sort_once_and_name_the_crossing_on_synthetic_values() -> None:
-    from gaitmodes.orbit import Multipliers
+    from gaitmodes.orbits import Multipliers
 
     # Sorted by decreasing modulus, ties in their order; the trivial one nearest 1.
     m = Multipliers.of([0.2, 1.0 + 1e-9, -0.5, 0.5j])

@@ -191,7 +191,7 @@ def test_internal_errors_and_missing_extras_have_their_exit_codes(monkeypatch):
 
     from gaitmodes.checks import MissingExtra
 
-    module = sys.modules["gaitmodes.simulate"]
+    module = sys.modules["gaitmodes.simulation"]
 
     def bug(*args, **kwargs):
         raise ZeroDivisionError("a bug")
@@ -219,7 +219,7 @@ def test_a_rust_panic_is_an_internal_error_or_an_interrupt(monkeypatch):
     class PanicException(BaseException):
         pass
 
-    module = sys.modules["gaitmodes.simulate"]
+    module = sys.modules["gaitmodes.simulation"]
     for message, code in [
         ("index out of bounds: the len is 4 but the index is 4", 70),
         (

@@ -10,7 +10,7 @@ import pytest
 from click.testing import CliRunner
 
 from gaitmodes.cli import main
-from gaitmodes.hysteresis import find_transitions, hysteresis
+from gaitmodes.ramps import find_transitions, hysteresis
 from report_checks import check_fig1_gaits, check_sweeps, claim
 
 

@@ -46,7 +46,7 @@ PY_MODULES = [
     "gait.py",
     "model.py",
     "schedule.py",
-    "simulate.py",
+    "simulation.py",
     "state.py",
     "result.py",
     "sweeps/spec.py",

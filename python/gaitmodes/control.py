@@ -36,7 +36,7 @@ import numpy as np
 from . import _engine
 from .checks import count, real, refuse
 from .model import ConfigError, Params, as_params
-from .simulate import initial_state
+from .simulation import initial_state
 from .state import RunState
 
 ControllerOutput = _engine.ControllerOutput

@@ -1,6 +1,6 @@
 r"""Two-parameter continuation: where the gaits' branches lose stability, in a plane of parameters.
 
-A stability change found by :func:`gaitmodes.continuation.continuation` in
+A stability change found by :func:`gaitmodes.branches.continuation` in
 ω (a branch point, a torus or a period doubling) is a zero of the test
 function :math:`g = |\lambda_c| - 1`, :math:`\lambda_c` the critical
 Floquet multiplier (followed by continuity from point to point). In the
@@ -30,10 +30,10 @@ from typing import Any
 
 import numpy as np
 
+from .branches import DEFAULT_STEPS, PARAMS, STARTS, STOP, continuation, stoppable_pool
 from .checks import count, real, refuse, renamed_span, span
-from .continuation import DEFAULT_STEPS, PARAMS, STARTS, STOP, continuation, stoppable_pool
 from .model import ConfigError, Params, as_params
-from .orbit import GUESSES, ConvergenceError, _Model, orbit
+from .orbits import GUESSES, ConvergenceError, Flow, orbit
 from .outcome import Outcome, worst
 
 __all__ = ["PLANE_PARAMS", "Curve", "Curves", "bifurcation_curves"]
@@ -159,7 +159,7 @@ class _Plane:
             p = params_at(self.base, self.name, second)
         except (ConfigError, ValueError) as exc:
             raise ConvergenceError(str(exc)) from None
-        m = _Model(p, omega, self.method, self.steps)
+        m = Flow(p, omega, self.method, self.steps)
         x = x.copy()
         for _ in range(12):
             y = np.r_[0.0, x[:9]]
@@ -280,7 +280,7 @@ def bifurcation_curves(
 
     Started from the stability changes of a continuation in ω at the
     model's own ``param``, and from the changes along ``param`` at each
-    gait's :data:`~gaitmodes.continuation.STARTS` ω (``scan`` values from
+    gait's :data:`~gaitmodes.branches.STARTS` ω (``scan`` values from
     ``lo2`` to ``hi2``), each then followed both ways within the box
     ``omega_range × param_range`` (default (0.5, 4.5) × (−0.4, 0.4); the
     second must hold the model's own ``param``) in steps of ``step`` (a

@@ -171,7 +171,7 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
 
     Parameters
     ----------
-    sweep : gaitmodes.hysteresis.Sweep
+    sweep : gaitmodes.ramps.Ramp
         The windowed analysis of the sweep.
     sim : Simulation
         The same run with recorded states (for the strips and amplitudes).

@@ -31,7 +31,7 @@ if TYPE_CHECKING:
     import xarray as xr
 
     from .schedule import Schedule
-    from .simulate import RunSpec
+    from .simulation import RunSpec
 
 __all__ = ["LABELS", "STATUS", "Ensemble", "IntegrationError", "Simulation", "Tally"]
 

@@ -62,7 +62,7 @@ def continue_(
     plot: str | None,
 ) -> None:
     """Follow each gait's branch of orbits in --param from --from to --to."""
-    from ..continuation import continuation
+    from ..branches import continuation
 
     plot = plot_target("--plot", plot)
     over = parse_sets(sets)

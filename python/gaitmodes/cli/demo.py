@@ -18,7 +18,7 @@ from .options import REAL, _fmt
 def demo(out: str, t_end: float) -> None:
     """The horse at ω = 0.7, 1.5, 3.0: footfall diagrams and a summary."""
     from ..plot import save_footfall
-    from ..simulate import simulate as run
+    from ..simulation import simulate as run
 
     path = Path(out)
     path.mkdir(parents=True, exist_ok=True)

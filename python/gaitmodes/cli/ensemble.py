@@ -52,7 +52,7 @@ def ensemble(
     """
     from ..errors import Interrupted
     from ..result import Tally
-    from ..simulate import ensemble as run
+    from ..simulation import ensemble as run
 
     show = sys.stderr.isatty() if progress is None else progress
     try:

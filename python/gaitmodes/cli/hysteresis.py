@@ -71,7 +71,7 @@ def hysteresis(
     progress: bool | None,
 ) -> None:
     """One up-and-down ω ramp: the gait along it and where it changes."""
-    from ..hysteresis import hysteresis as run
+    from ..ramps import hysteresis as run
 
     plot = plot_target("--plot", plot)
     over = parse_sets(sets)

@@ -17,7 +17,7 @@ from ..errors import ConfigError, IntegrationError, MissingExtra
 from ..jsonable import json_ready
 from ..model import PRESETS, Params
 from ..schedule import Schedule
-from ..simulate import INITS, METHODS
+from ..simulation import INITS, METHODS
 
 REPORT = "https://github.com/gaitmodes/gaitmodes/issues"
 """Where internal errors are to be reported."""
@@ -167,7 +167,7 @@ def parse_sets(items: tuple[str, ...]) -> dict[str, Any]:
 
 
 def parse_init(text: str) -> Any:
-    """A name of :data:`~gaitmodes.simulate.INITS` or a phase in radians."""
+    """A name of :data:`~gaitmodes.simulation.INITS` or a phase in radians."""
     if text in INITS:
         return text
     try:

@@ -56,7 +56,7 @@ def orbit(
     Exit 0 with the orbit, stable or not; exit 1 when Newton's iteration
     finds none (e.g. the legs stop).
     """
-    from ..orbit import orbit as run
+    from ..orbits import orbit as run
 
     over = parse_sets(sets)
     if "n" in over:

@@ -62,7 +62,7 @@ def simulate(
     --save-state writes where the run ended; --from-state goes on from such a
     file to --t-end, with the bits one longer run would have given.
     """
-    from ..simulate import simulate as run
+    from ..simulation import simulate as run
     from ..state import RunState
 
     plot = plot_target("--plot", plot)

@@ -13,7 +13,7 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 
 from ..model import PRESETS
-from ..simulate import METHODS
+from ..simulation import METHODS
 
 __all__ = ["LIMITS", "Message", "parse"]
 

@@ -170,7 +170,7 @@ def hello(limits: Limits) -> dict[str, Any]:
     from ..gait import GAITS
     from ..model import LEGS, MODES, PRESETS, Params
     from ..plot import GAIT_COLORS
-    from ..simulate import METHODS
+    from ..simulation import METHODS
 
     return {
         "type": "hello",

@@ -24,7 +24,7 @@ import numpy as np
 from ..model import Params, as_params
 from ..result import Simulation
 from ..schedule import Schedule
-from ..simulate import simulate
+from ..simulation import simulate
 from ..state import CARRY_FIELDS, RunState
 
 __all__ = ["MAX_SEGMENTS", "Crowd", "Player", "Segment", "Session", "load", "replay"]
@@ -285,7 +285,7 @@ def _check(seg: Segment) -> None:
     A dt past a method's stability limit, noise with RK4, or ω too fast for dt.
     """
     from ..schedule import as_schedule
-    from ..simulate import run_spec
+    from ..simulation import run_spec
 
     run_spec(
         method=seg.method,
@@ -395,7 +395,7 @@ class Crowd:
         """
         from collections import Counter
 
-        from ..simulate import ensemble
+        from ..simulation import ensemble
 
         inner = session.session if isinstance(session, Player) else session
         target = session.shown if isinstance(session, Player) else session.step

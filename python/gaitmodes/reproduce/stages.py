@@ -13,7 +13,7 @@ import numpy as np
 
 from ..model import Params
 from ..result import Ensemble
-from ..simulate import ensemble
+from ..simulation import ensemble
 
 __all__ = ["CONFIGS", "Plan", "stage_gaits", "stage_sensitivity", "stage_sweeps"]
 
@@ -218,8 +218,8 @@ def stage_gaits(plan: Plan, figdir: Path) -> dict[str, Any]:
 
 def stage_sweeps(plan: Plan, figdir: Path) -> dict[str, Any]:
     """Fig. 1i–j: up-and-down sweeps from θ = 3π/2, transitions and loop widths over seeds."""
-    from ..hysteresis import hysteresis
     from ..plot import save, sweep_figure
+    from ..ramps import hysteresis
 
     common: dict[str, Any] = {
         "rate": plan.sweep_rate,
@@ -324,7 +324,7 @@ def stage_sensitivity(plan: Plan) -> dict[str, Any]:
                 }
             )
     # The sweep from equal phases needs noise; σ = 0 keeps the legs together.
-    from ..hysteresis import hysteresis
+    from ..ramps import hysteresis
 
     sweep_rows = []
     for sigma in (0.0, 0.01, 0.05):
@@ -395,7 +395,7 @@ def stage_stability(plan: Plan, figdir: Path, sweeps: dict[str, Any]) -> dict[st
     from the noise floor δ₀ ≈ σ it needs ∫ a·r·t dt = ln(1/δ₀), i.e.
     Δω = √(2 r ln(1/δ₀) / a); the windowed label adds r·W/2 (window W).
     """
-    from ..continuation import continuation
+    from ..branches import continuation
     from ..plot import bifurcation_diagram, save
 
     steps = 200  # the continuation's default: converged to 1e-5 (docs/stability.md)

@@ -53,7 +53,7 @@ from .body import (
     relative_heights,
 )
 from .contacts import DEBOUNCE, OFF_SHARE, contact_events, contact_flags, debounced, edges, switch
-from .ramp import RobotRamp, ramp, sweep
+from .ramps import RobotRamp, ramp, sweep
 from .runs import MAX_STEPS, RobotRun, footfall_figure, run
 from .trunk import TRUNK_JOINTS, TRUNK_STIFFENING, TrunkGains, trunk_gains
 from .video import VideoWriter, slow_motion, write_video

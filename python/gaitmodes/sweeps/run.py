@@ -13,7 +13,7 @@ import numpy as np
 
 from ..checks import count, max_threads, refuse
 from ..fields import EXTRA_DIMS, FIELDS
-from ..simulate import ensemble
+from ..simulation import ensemble
 from .spec import SweepSpec, load_spec
 from .store import (
     PROGRESS,

@@ -51,7 +51,7 @@ class RunSpec(_Strict):
     @field_validator("method")
     @classmethod
     def _method(cls, v: str) -> str:
-        from ..simulate import METHODS
+        from ..simulation import METHODS
 
         if v not in METHODS:
             raise ValueError(f"allowed {', '.join(map(repr, METHODS))}")

@@ -1,6 +1,6 @@
 r"""Pseudo-arclength continuation of periodic orbits in ω or any model parameter.
 
-A branch is followed from an orbit of :func:`gaitmodes.orbit.orbit`. The
+A branch is followed from an orbit of :func:`gaitmodes.orbits.orbit`. The
 unknowns are the orbit's state on the section (all but :math:`\theta_{LF}`),
 its period and the parameter; the equations are the orbit's (lifted
 periodicity) and the arclength condition
@@ -43,17 +43,17 @@ from .checks import count, real, refuse, renamed_span, span
 from .errors import warn_deprecated
 from .gait import classify
 from .model import MODES, ConfigError, Params, as_params
-from .orbit import (
+from .orbits import (
     GUESSES,
     LAG_TOL,
     MAX_STEPS,
     ConvergenceError,
+    Flow,
     Multipliers,
     Orbit,
-    _measures,
-    _Model,
-    _symmetries,
+    measures,
     orbit,
+    symmetries,
 )
 from .outcome import Outcome, worst
 
@@ -373,13 +373,13 @@ class _Family:
             return False
         return True
 
-    def model(self, value: float) -> _Model:
+    def model(self, value: float) -> Flow:
         if self.param == "omega":
             if not (math.isfinite(value) and value > 0):
                 raise ConfigError(f"omega = {value}: allowed > 0")
-            return _Model(self.p, value, self.method, self.steps)
+            return Flow(self.p, value, self.method, self.steps)
         q = self.p.replace(**{self.param: value})
-        return _Model(q, self.omega, self.method, self.steps)
+        return Flow(q, self.omega, self.method, self.steps)
 
     def residual(
         self, x: np.ndarray, lift: np.ndarray, variations: bool = True
@@ -474,7 +474,7 @@ def _point(fam: _Family, x: np.ndarray, lift: np.ndarray) -> Point:
         f = m.flow(y, x[9], sample=True)
     floquet = Multipliers.of(np.linalg.eigvals(f["monodromy"]))
     period = float(x[9])
-    lags, _, amp, load = _measures(m.p, f["samples"], period, np.rint(lift[:4] / (2 * np.pi)))
+    lags, _, amp, load = measures(m.p, f["samples"], period, np.rint(lift[:4] / (2 * np.pi)))
     gait, _ = classify(lags, tol=LAG_TOL)
     return Point(float(x[10]), period, floquet.values, floquet.trivial_index, amp, load, gait, y)
 
@@ -485,7 +485,7 @@ def _symmetries_at(fam: _Family, x: np.ndarray, lift: np.ndarray) -> tuple[Point
     m = fam.model(x[10])
     y = np.r_[0.0, x[:9]]
     f = m.flow(y, p.period, sample=True)
-    return p, _symmetries(m, y, f["samples"], p.period, f["monodromy"])
+    return p, symmetries(m, y, f["samples"], p.period, f["monodromy"])
 
 
 def _crossing_type(

@@ -11,9 +11,9 @@ import numpy as np
 from ..checks import real, refuse, renamed_span, span
 from ..errors import warn_deprecated
 from ..gait import gait_along
-from ..hysteresis import Transition, find_transitions, loop_widths
 from ..model import Params
 from ..outcome import Outcome
+from ..ramps import Transition, find_transitions, loop_widths
 from .runs import RobotRun, run
 
 
@@ -122,7 +122,7 @@ def ramp(
     larger, a ramp down and back up). ``omega_from``/``omega_to`` are the
     deprecated spelling. Windows of ``width`` every ``step`` are labelled from the
     feet's contacts, and the transitions found as :func:`gaitmodes.hysteresis`
-    finds them (:func:`~gaitmodes.hysteresis.find_transitions`).
+    finds them (:func:`~gaitmodes.ramps.find_transitions`).
     """
     omega_from, omega_to = span(
         "omega_range",

@@ -29,7 +29,7 @@ from .model import Params, as_params
 from .outcome import Outcome
 from .result import Ensemble, Simulation
 from .schedule import Schedule
-from .simulate import MAX_CAPACITY, ensemble
+from .simulation import MAX_CAPACITY, ensemble
 
 __all__ = ["Ramp", "Transition", "find_transitions", "hysteresis", "loop_widths"]
 
@@ -185,7 +185,7 @@ OMEGA_RANGE = (0.35, 3.0)
 
 def __getattr__(name: str) -> Any:
     if name == "Sweep":
-        warn_deprecated("gaitmodes.hysteresis.Sweep", "gaitmodes.hysteresis.Ramp")
+        warn_deprecated("gaitmodes.ramps.Ramp", "gaitmodes.hysteresis.Ramp")
         return Ramp
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
