@@ -18,6 +18,7 @@ from . import _engine
 from .checks import count, max_threads, real, refuse
 from .errors import ConfigError, Interrupted
 from .model import Params, as_params
+from .progress import progress_bar
 from .result import Ensemble, Simulation, Tally, concat_tallies, tally
 from .schedule import Schedule, as_schedule
 from .state import RunState
@@ -695,35 +696,8 @@ def _progress_bar(
         return lambda done, total: None if done is None else progress(int(done), total)
     if not progress:
         return lambda done, total: None
-    from rich.console import Console
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-
-    bar = Progress(
-        TextColumn("trajectories"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        transient=True,
-        console=Console(stderr=True),  # stdout carries the results (--json)
-    )
-    task = bar.add_task("run", total=total)
-    bar.start()
-
-    def update(done: float | None, total: int) -> None:
-        if done is None:
-            bar.stop()
-        else:
-            bar.update(task, completed=done)
-
-    return update
+    bar = progress_bar("trajectories", total)
+    return lambda done, total: bar(done)
 
 
 def simulate(

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -50,13 +52,22 @@ def _robot() -> Any:
 
 
 def _progress(enabled: bool, total: float) -> Any:
+    """The run's model time on the one progress bar (stopped by :func:`_stop`)."""
     if not enabled:
         return None
+    from ..progress import progress_bar
 
-    def show(t: float) -> None:
-        click.echo(f"\r  t = {t:8.1f} / {total:g}", nl=False, err=True)
+    return progress_bar("model time", total)
 
-    return show
+
+@contextlib.contextmanager
+def _bar_stopped(kw: dict[str, Any]) -> Iterator[None]:
+    """Stop the run's progress bar (if any) when the run ends, however it ends."""
+    try:
+        yield
+    finally:
+        if kw.get("progress") is not None:
+            kw["progress"](None)
 
 
 def _common(f: Any) -> Any:
@@ -226,7 +237,7 @@ def run_cmd(
         raise refuse("--video-seconds", video_seconds, "0 < seconds <= 60")
     if slow_motion is not None and not 1 <= slow_motion <= 100:
         raise refuse("--slow-motion", slow_motion, "1 <= slow-motion <= 100")
-    show, kw = _settings(
+    _, kw = _settings(
         progress,
         t_end,
         time_scale,
@@ -236,22 +247,21 @@ def run_cmd(
         reach,
         {"feedback": feedback, "load_gain": load_gain, "trunk": trunk, "impose": impose},
     )
-    r = rb.run(
-        preset,
-        omega,
-        t_end=t_end,
-        body=body,
-        seed=seed,
-        window=window,
-        video=video,
-        video_seconds=video_seconds,
-        fps=fps,
-        slow_motion=slow_motion,
-        throw=True,
-        **kw,
-    )
-    if show:
-        click.echo("", err=True)
+    with _bar_stopped(kw):
+        r = rb.run(
+            preset,
+            omega,
+            t_end=t_end,
+            body=body,
+            seed=seed,
+            window=window,
+            video=video,
+            video_seconds=video_seconds,
+            fps=fps,
+            slow_motion=slow_motion,
+            throw=True,
+            **kw,
+        )
     d = r.to_dict()
     if video is not None:
         d["video"] = video
@@ -304,7 +314,7 @@ def ramp_cmd(
     rb = _robot()
     omega_from, omega_to = omega_lo, omega_hi
     total = 2 * abs(omega_to - omega_from) / rate if rate > 0 else 0.0
-    show, kw = _settings(
+    _, kw = _settings(
         progress,
         total,
         time_scale,
@@ -314,19 +324,18 @@ def ramp_cmd(
         reach,
         {"feedback": feedback, "load_gain": load_gain, "trunk": trunk, "impose": impose},
     )
-    sw = rb.ramp(
-        preset,
-        omega_range=(omega_from, omega_to),
-        rate=rate,
-        throw=True,
-        body=body,
-        seed=seed,
-        width=width,
-        step=step,
-        **kw,
-    )
-    if show:
-        click.echo("", err=True)
+    with _bar_stopped(kw):
+        sw = rb.ramp(
+            preset,
+            omega_range=(omega_from, omega_to),
+            rate=rate,
+            throw=True,
+            body=body,
+            seed=seed,
+            width=width,
+            step=step,
+            **kw,
+        )
     if as_json:
         _emit_json({**sw.to_dict(), "rate": rate, "from": omega_from, "to": omega_to})
         return

@@ -92,22 +92,13 @@ def _stage_bar(progress: Any, stages: list[str]) -> Callable[[int], None]:
         return lambda k: progress(stages[min(k, len(stages) - 1)], k, len(stages))
     if not progress:
         return lambda k: None
-    from rich.console import Console
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+    from ..progress import progress_bar
 
-    bar = Progress(
-        TextColumn("{task.description:<14}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=Console(stderr=True),
-    )
-    task = bar.add_task(stages[0], total=len(stages))
-    bar.start()
+    bar = progress_bar(stages[0], len(stages), remaining=False, transient=False, width=14)
 
     def tick(k: int) -> None:
-        bar.update(task, completed=k, description=stages[min(k, len(stages) - 1)])
+        bar(k, describe=stages[min(k, len(stages) - 1)])
         if k >= len(stages):
-            bar.stop()
+            bar(None)
 
     return tick

@@ -26,7 +26,7 @@ resumes (``resume=True``) without recomputing what was stored.
 
 from ..fields import FIELDS
 from .run import MAX_RUNS, MAX_STORE_BYTES, SCHEDULER_TIMEOUT, plan, run_chunk, sweep
-from .spec import GRID_KEYS, Linspace, RunSpec, SweepSpec, load_spec
+from .spec import GRID_KEYS, Linspace, RunSettings, SweepSpec, load_spec
 from .store import PROGRESS, STORE, gait_fractions, open_sweep, verify
 
 __all__ = [
@@ -38,7 +38,7 @@ __all__ = [
     "SCHEDULER_TIMEOUT",
     "STORE",
     "Linspace",
-    "RunSpec",
+    "RunSettings",
     "SweepSpec",
     "gait_fractions",
     "load_spec",
@@ -48,3 +48,11 @@ __all__ = [
     "sweep",
     "verify",
 ]
+
+
+def __getattr__(name: str) -> object:
+    if name == "RunSpec":
+        from . import spec
+
+        return spec.RunSpec
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

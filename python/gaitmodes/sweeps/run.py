@@ -357,39 +357,6 @@ def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
         return lambda done: None if done is None else progress(done, total)
     if not progress:
         return lambda done: None
-    from rich.progress import (
-        BarColumn,
-        MofNCompleteColumn,
-        Progress,
-        ProgressColumn,
-        TextColumn,
-        TimeElapsedColumn,
-        TimeRemainingColumn,
-    )
-    from rich.text import Text
+    from ..progress import progress_bar
 
-    class Rate(ProgressColumn):
-        def render(self, task: Any) -> Text:
-            return Text(f"{task.speed:,.0f} runs/s" if task.speed else "")
-
-    from rich.console import Console
-
-    bar = Progress(
-        TextColumn("runs"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        Rate(),
-        TimeElapsedColumn(),
-        TimeRemainingColumn(),
-        console=Console(stderr=True),  # stdout carries the results (--json)
-    )
-    task = bar.add_task("sweep", total=total)
-    bar.start()
-
-    def tick(done: int | None) -> None:
-        if done is None:
-            bar.stop()
-        else:
-            bar.update(task, completed=done)
-
-    return tick
+    return progress_bar("runs", total, rate="runs", transient=False)

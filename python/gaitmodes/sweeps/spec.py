@@ -15,7 +15,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..model import PRESETS, ConfigError, Params
 
-__all__ = ["GRID_KEYS", "GridSpecBase", "Linspace", "RunSpec", "SweepSpec", "load_spec"]
+__all__ = ["GRID_KEYS", "GridSpecBase", "Linspace", "RunSettings", "SweepSpec", "load_spec"]
 
 GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
 
@@ -36,8 +36,13 @@ class Linspace(_Strict):
         return [float(x) for x in np.linspace(self.start, self.stop, self.num)]
 
 
-class RunSpec(_Strict):
-    """The ``[run]`` table."""
+class RunSettings(_Strict):
+    """The ``[run]`` table: the settings of every run of the sweep.
+
+    (Called ``RunSpec`` before, the name of the engine's checked run plan
+    :class:`gaitmodes.simulation.RunSpec` too; as the robot grid's
+    ``RobotRunSettings``.)
+    """
 
     seeds: int = Field(ge=1, le=1_000_000, description="random initial conditions per grid point")
     t_end: float = Field(gt=0)
@@ -87,7 +92,7 @@ class GridSpecBase(_Strict):
 class SweepSpec(GridSpecBase):
     """A validated sweep spec."""
 
-    run: RunSpec
+    run: RunSettings
 
     @field_validator("params")
     @classmethod
@@ -344,3 +349,12 @@ def load_spec(source: str | Path | dict[str, Any]) -> SweepSpec:
         return SweepSpec(**data)
     except ValidationError as exc:
         raise ConfigError(_spec_error(exc, data, text, where)) from None
+
+
+def __getattr__(name: str) -> Any:
+    if name == "RunSpec":
+        from ..errors import warn_deprecated
+
+        warn_deprecated("gaitmodes.sweeps.RunSpec", "gaitmodes.sweeps.RunSettings")
+        return RunSettings
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
