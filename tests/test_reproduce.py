@@ -159,13 +159,15 @@ def test_hysteresis_api_is_reproducible():
 
 
 def test_report_wording_contents_and_spreads():
-    from gaitmodes.reproduce.render import _contents, _pm, _slug, _spread
+    from gaitmodes.reproduce.render import _contents, _slug, format_spread, plus_minus
 
-    assert _spread({"mean": 0.694, "sd": 0.0, "min": 0.694, "max": 0.694}) == "0.694 (every run)"
-    assert _spread({"mean": 0.6, "sd": 0.01, "min": 0.58, "max": 0.61}) == (
+    assert (
+        format_spread({"mean": 0.694, "sd": 0.0, "min": 0.694, "max": 0.694}) == "0.694 (every run)"
+    )
+    assert format_spread({"mean": 0.6, "sd": 0.01, "min": 0.58, "max": 0.61}) == (
         "0.600 ± 0.010 (range 0.580–0.610)"
     )
-    assert _pm(0.3, 0.0) == "0.300" and _pm(0.3, 0.05) == "0.300 ± 0.050"
+    assert plus_minus(0.3, 0.0) == "0.300" and plus_minus(0.3, 0.05) == "0.300 ± 0.050"
     assert _slug("Fig. 1i–j: the up-and-down sweeps") == "fig-1i-j-the-up-and-down-sweeps"
     assert _contents(["# T", "## A b", "x", "## C"]) == [
         "## Contents",

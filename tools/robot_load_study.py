@@ -377,7 +377,7 @@ def main() -> None:
 
     # (B) sweeps up and down, two rates, two seeds each.
     from gaitmodes.checks import cores
-    from gaitmodes.sweeps.run import _runner
+    from gaitmodes.sweeps.run import Runner
 
     jobs = [
         (f"{p}-{rate}-{s}", ({"preset": p, "rate": rate, "seed": s, "feedback": "load"},))
@@ -399,7 +399,7 @@ def main() -> None:
     todo = [j for j in jobs if j[0] not in sweeps]
     if todo:
         t = time.perf_counter()
-        r = _runner(None, None, 1)
+        r = Runner(None, None, 1)
 
         def keep(key: str, d: dict[str, Any]) -> None:
             sweeps[key] = d
@@ -419,7 +419,7 @@ def main() -> None:
 
     res["model_hildebrand"] = {p: model_gaits(p, omegas, seeds) for p in PRESETS}
     pairs: dict[str, Any] = {}
-    r = _runner(None, None, 1)
+    r = Runner(None, None, 1)
     with r:
         r.map(
             footfall_pair,

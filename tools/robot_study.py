@@ -451,9 +451,9 @@ def main() -> None:
         ]
     # 5. Figures: footfalls from physics beside the model's, and the GIF.
     from gaitmodes import robot
-    from gaitmodes.plot import _pyplot
+    from gaitmodes.plot import load_pyplot
 
-    plt = _pyplot()
+    plt = load_pyplot()
     figs = []
     for p, w in (("horse", 1.5), ("camel", 1.5), ("horse", 3.0), ("horse", 0.7)):
         for b in ("model", "physics"):

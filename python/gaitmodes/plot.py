@@ -24,7 +24,7 @@ __all__ = ["footfall", "save_footfall"]
 MODE_COLORS = {"P": "tab:blue", "T": "tab:green", "B": "tab:red"}
 
 
-def _pyplot() -> Any:
+def load_pyplot() -> Any:
     import matplotlib
 
     matplotlib.use("Agg", force=False)
@@ -79,7 +79,7 @@ def footfall(
     title : str, optional
         Figure title (default: the gait label, duty factors and lags).
     """
-    plt = _pyplot()
+    plt = load_pyplot()
     t = sim.t
     if len(t) < 2:
         raise ValueError("footfall needs recorded states: run with record='window' or 'all'")
@@ -121,7 +121,7 @@ def footfall(
 
 def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
     """Draw :func:`footfall` and save it (format from the suffix: .png, .svg, .pdf)."""
-    plt = _pyplot()
+    plt = load_pyplot()
     fig = footfall(sim, **kwargs)
     fig.savefig(path, dpi=150)
     plt.close(fig)
@@ -176,7 +176,7 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
     sim : Simulation
         The same run with recorded states (for the strips and amplitudes).
     """
-    plt = _pyplot()
+    plt = load_pyplot()
     t, stance = sim.t, sim.stance
     omega = sim.schedule(t)
     # Colour of each sample: the label of the analysis window around it.
@@ -257,7 +257,7 @@ def save(fig: Figure, stem: str, formats: tuple[str, ...] = (".png", ".svg")) ->
     paths = [stem + ext for ext in formats]
     for path in paths:
         fig.savefig(path, dpi=130)
-    _pyplot().close(fig)
+    load_pyplot().close(fig)
     return paths
 
 
@@ -266,7 +266,7 @@ def save_figure(fig: Figure, path: str) -> str:
     try:
         fig.savefig(path, dpi=130)
     finally:
-        _pyplot().close(fig)
+        load_pyplot().close(fig)
     return path
 
 
@@ -287,7 +287,7 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
     """Fraction of starts ending in each gait against ``x``, one panel per other grid value."""
     from .sweeps import gait_fractions
 
-    plt = _pyplot()
+    plt = load_pyplot()
     frac = gait_fractions(ds)
     others = [d for d in frac.dims if d not in ("gait", x)]
     stacked = frac.stack(panel=others) if others else frac.expand_dims(panel=[0])
@@ -332,7 +332,7 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
 
     from .sweeps import gait_fractions
 
-    plt = _pyplot()
+    plt = load_pyplot()
     frac = gait_fractions(ds)
     others = [d for d in frac.dims if d not in ("gait", x, y)]
     if others:
@@ -371,7 +371,7 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
 
 def hildebrand(ds: Any) -> Figure:
     """Hildebrand's plot: mean duty factor against limb phase, one dot per run."""
-    plt = _pyplot()
+    plt = load_pyplot()
     code = ds["gait"].values.ravel()
     duty = ds["duty_factor"].mean("leg").values.ravel()
     limb = ds["limb_phase"].values.ravel()
@@ -401,7 +401,7 @@ def bifurcation_diagram(
     ``transitions`` ``(direction, omega, from, to)`` of sweeps are overlaid as
     vertical lines (▲ up, ▼ down).
     """
-    plt = _pyplot()
+    plt = load_pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     markers = {"fold": "o", "period-doubling": "s", "torus": "D", "branch-point": "^"}
     for k, b in enumerate(cont.branches):
@@ -472,7 +472,7 @@ def plane_diagram(
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    plt = _pyplot()
+    plt = load_pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
     colors = _gait_colors()
     handles: list[Any] = []

@@ -9,13 +9,13 @@ from typing import Any
 import click
 
 from ..checks import show
-from .options import REPORT, _Command, _fail
+from .options import REPORT, Command, fail_with
 
 
 class _Main(click.Group):
     """The command group: usage errors in one line, internal errors as exit 70."""
 
-    command_class = _Command
+    command_class = Command
 
     def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
@@ -24,14 +24,14 @@ class _Main(click.Group):
         except click.exceptions.BadParameter as exc:
             name = exc.param.opts[0] if isinstance(exc.param, click.Option) else exc.param_hint
             name = name or (exc.param.name if exc.param else "value")
-            _fail(2, f"error: {name} = {exc.message}")
+            fail_with(2, f"error: {name} = {exc.message}")
         except click.exceptions.UsageError as exc:
             cmd = exc.ctx.command_path if exc.ctx else "gaitmodes"
-            _fail(2, f"error: {exc.format_message()} (see '{cmd} --help')")
+            fail_with(2, f"error: {exc.format_message()} (see '{cmd} --help')")
         except (KeyboardInterrupt, click.exceptions.Abort):
-            _fail(130, "interrupted")
+            fail_with(130, "interrupted")
         except click.exceptions.ClickException as exc:
-            _fail(exc.exit_code, f"error: {exc.format_message()}")
+            fail_with(exc.exit_code, f"error: {exc.format_message()}")
         except Exception as exc:
             _internal(exc)
         except BaseException as exc:
@@ -41,7 +41,7 @@ class _Main(click.Group):
             if type(exc).__name__ != "PanicException":
                 raise
             if "KeyboardInterrupt" in str(exc):
-                _fail(130, "interrupted")
+                fail_with(130, "interrupted")
             _internal(exc)
         sys.exit(rv if isinstance(rv, int) else 0)
 
@@ -50,7 +50,7 @@ def _internal(exc: BaseException) -> None:
     """Exit 70 with one line that says how to report it."""
     if os.environ.get("GAITMODES_TRACEBACK"):
         raise exc
-    _fail(
+    fail_with(
         70,
         f"internal error: {type(exc).__name__}: {show(str(exc))}; please report it at "
         f"{REPORT} with the command line (GAITMODES_TRACEBACK=1 shows the traceback)",

@@ -9,12 +9,12 @@ from .options import (
     COUNT,
     PRESET_CHOICE,
     REAL,
-    _Choice,
-    _emit_json,
-    _write_figure,
+    Choice,
     echo_written,
+    emit_json,
     parse_sets,
     plot_target,
+    write_figure,
 )
 
 
@@ -22,7 +22,7 @@ from .options import (
 @click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
 @click.option(
     "--param",
-    type=_Choice(["omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B"]),
+    type=Choice(["omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B"]),
     default="omega",
     show_default=True,
 )
@@ -32,7 +32,7 @@ from .options import (
 @click.option(
     "--omega", type=REAL, default=1.5, show_default=True, help="when --param is not omega"
 )
-@click.option("--method", type=_Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
+@click.option("--method", type=Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
 @click.option("--steps", type=COUNT, default=200, show_default=True, help="steps per period")
 @click.option("--threads", type=COUNT, default=2, show_default=True)
 @click.option(
@@ -86,14 +86,12 @@ def continue_(
 
         d["plot"] = plot
         if as_json:
-            _emit_json(d)
-        _write_figure(
-            "--plot", plot, lambda p: save_figure(bifurcation_diagram(c, title=preset), p)
-        )
+            emit_json(d)
+        write_figure("--plot", plot, lambda p: save_figure(bifurcation_diagram(c, title=preset), p))
         if as_json:
             return
     if as_json:
-        _emit_json(d)
+        emit_json(d)
         return
     from rich.console import Console
 

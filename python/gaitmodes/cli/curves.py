@@ -9,11 +9,11 @@ from .options import (
     COUNT,
     PRESET_CHOICE,
     REAL,
-    _Choice,
-    _emit_json,
-    _write_figure,
+    Choice,
     echo_written,
+    emit_json,
     plot_target,
+    write_figure,
 )
 
 
@@ -21,7 +21,7 @@ from .options import (
 @click.option("--preset", type=PRESET_CHOICE, default="horse", show_default=True)
 @click.option(
     "--param",
-    type=_Choice(["delta_gamma", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B"]),
+    type=Choice(["delta_gamma", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B"]),
     default="delta_gamma",
     show_default=True,
     help="the second parameter (delta_gamma: gamma_P - gamma_T at their sum)",
@@ -65,13 +65,13 @@ def curves(
         from ..plot import plane_diagram, save_figure
 
         d["plot"] = plot
-        _write_figure(
+        write_figure(
             "--plot",
             plot,
             lambda p: save_figure(plane_diagram(c, rows=[(preset, c.base)], title=preset), p),
         )
     if as_json:
-        _emit_json(d)
+        emit_json(d)
         return
     from rich.console import Console
 

@@ -9,7 +9,7 @@ import click
 
 from ..jsonable import json_ready
 from .app import main
-from .options import REAL, _fmt
+from .options import REAL, fmt
 
 
 @main.command()
@@ -31,8 +31,8 @@ def demo(out: str, t_end: float) -> None:
         d = sim.to_dict()
         summary.append(d)
         click.echo(
-            f"horse ω = {omega}: {d['gait']}  duty factor {_fmt(sim.gait.duty_factor)}  "
-            f"lag {_fmt(sim.gait.phase_lag)}  -> {stem}.png"
+            f"horse ω = {omega}: {d['gait']}  duty factor {fmt(sim.gait.duty_factor)}  "
+            f"lag {fmt(sim.gait.phase_lag)}  -> {stem}.png"
         )
     (path / "summary.json").write_text(json.dumps(json_ready(summary), indent=2))
     click.echo(f"wrote {path / 'summary.json'}")

@@ -9,10 +9,10 @@ import click
 from .app import main
 from .options import (
     COUNT,
-    _emit_json,
-    _fmt,
-    _overrides,
     common_options,
+    emit_json,
+    fmt,
+    model_overrides,
     parse_init,
     parse_omega,
 )
@@ -72,7 +72,7 @@ def ensemble(
             # (memory bounded whatever n). With --partial, chunks of 256.
             keep="summary",
             chunk=min(n, 256) if partial or show else None,
-            **_overrides(sigma, sets),
+            **model_overrides(sigma, sets),
         )
     except Interrupted as exc:
         done = len(exc.partial) if exc.partial is not None else 0
@@ -84,7 +84,7 @@ def ensemble(
     summary = ens.summary()
     out = ens.to_dict()
     if as_json:
-        _emit_json(out)
+        emit_json(out)
         if interrupted:
             sys.exit(130)
         return
@@ -102,8 +102,8 @@ def ensemble(
             gait,
             f"{v['fraction']:.3f}",
             str(v["count"]),
-            _fmt(v["duty_factor"]),
-            _fmt([v["stride_period"]], 3),
+            fmt(v["duty_factor"]),
+            fmt([v["stride_period"]], 3),
         )
     console.print(table)
     if interrupted:

@@ -12,12 +12,12 @@ from .options import (
     METHOD_CHOICE,
     PRESET_CHOICE,
     REAL,
-    _emit_json,
-    _write_figure,
     echo_transitions,
+    emit_json,
     parse_init,
     parse_sets,
     plot_target,
+    write_figure,
 )
 
 
@@ -97,13 +97,11 @@ def hysteresis(
     if plot:
         d["plot"] = plot
     if as_json:
-        _emit_json(d)
+        emit_json(d)
     if plot:
         from ..plot import save_figure, sweep_figure
 
-        _write_figure(
-            "--plot", plot, lambda p: save_figure(sweep_figure(sweep, sweep.result[0]), p)
-        )
+        write_figure("--plot", plot, lambda p: save_figure(sweep_figure(sweep, sweep.result[0]), p))
     if as_json:
         return
     click.echo(

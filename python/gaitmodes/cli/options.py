@@ -30,10 +30,11 @@ MAX_SET_CHARS = 10_000
 PLOT_FORMATS = (".png", ".svg", ".pdf")
 
 
-class _Choice(click.Choice[str]):
+class Choice(click.Choice[str]):
     """A choice whose refusal reads ``VALUE: allowed A, B, C``."""
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        """The value if it is a choice, else the one-line refusal."""
         if value in self.choices:
             return value
         self.fail(f"{show(value)}: allowed {', '.join(map(repr, self.choices))}", param, ctx)
@@ -47,6 +48,7 @@ class _Number(click.ParamType[Any]):
         self.name = "float" if kind is float else "integer"
 
     def convert(self, value: Any, param: click.Parameter | None, ctx: click.Context | None) -> Any:
+        """The value if it is a choice, else the one-line refusal."""
         if isinstance(value, self.kind) and not isinstance(value, bool):
             return value
         try:
@@ -63,10 +65,10 @@ REAL = _Number(float)
 COUNT = _Number(int)
 
 
-METHOD_CHOICE = _Choice(list(METHODS))
+METHOD_CHOICE = Choice(list(METHODS))
 
 
-PRESET_CHOICE = _Choice(sorted(PRESETS))
+PRESET_CHOICE = Choice(sorted(PRESETS))
 
 
 _API_ALIASES = {"state": "from_state"}
@@ -94,23 +96,25 @@ def _cli_name(message: str, ctx: click.Context) -> str:
     return message
 
 
-def _fail(code: int, message: str) -> None:
+def fail_with(code: int, message: str) -> None:
+    """Print ``message`` on one line to stderr and exit with ``code``."""
     click.echo(" ".join(message.split("\n")), err=True)
     sys.exit(code)
 
 
-class _Command(click.Command):
+class Command(click.Command):
     """Maps the package's errors to one line and the brief's exit codes."""
 
     def invoke(self, ctx: click.Context) -> Any:
+        """Run the command; the package's errors become one line and an exit code."""
         try:
             return super().invoke(ctx)
         except ConfigError as exc:
-            _fail(2, f"error: {_cli_name(str(exc), ctx)}")
+            fail_with(2, f"error: {_cli_name(str(exc), ctx)}")
         except IntegrationError as exc:
-            _fail(1, f"error: {exc}")
+            fail_with(1, f"error: {exc}")
         except MissingExtra as exc:
-            _fail(3, f"error: {exc}")
+            fail_with(3, f"error: {exc}")
 
 
 def echo_transitions(transitions: Sequence[Any], widths: Sequence[dict[str, Any]]) -> None:
@@ -207,7 +211,7 @@ def out_target(option: str, path: str | None, suffixes: Sequence[str]) -> str | 
     return str(target)
 
 
-def _write_figure(option: str, path: str, draw: Any) -> None:
+def write_figure(option: str, path: str, draw: Any) -> None:
     """Draw and save a figure; a failure to write names the option."""
     try:
         draw(path)
@@ -215,7 +219,8 @@ def _write_figure(option: str, path: str, draw: Any) -> None:
         raise refuse(option, path, f"a path that can be written ({exc.strerror or exc})") from None
 
 
-def _size(n: float) -> str:
+def format_size(n: float) -> str:
+    """Bytes as ``12.3 MB``."""
     for unit in ("B", "kB", "MB", "GB", "TB"):
         if n < 1000 or unit == "TB":
             return f"{n:.3g} {unit}"
@@ -223,7 +228,8 @@ def _size(n: float) -> str:
     return f"{n:.3g} TB"  # pragma: no cover
 
 
-def _duration(s: float) -> str:
+def format_duration(s: float) -> str:
+    """Seconds as ``42 s``, ``3 min`` or ``1.2 h``."""
     if s < 60:
         return f"{max(s, 1):.0f} s"
     if s < 3600:
@@ -231,11 +237,13 @@ def _duration(s: float) -> str:
     return f"{s / 3600:.1f} h"
 
 
-def _emit_json(obj: dict[str, Any]) -> None:
+def emit_json(obj: dict[str, Any]) -> None:
+    """Print one JSON object on stdout (NaN as null)."""
     click.echo(json.dumps(json_ready(obj), allow_nan=False))
 
 
-def _fmt(xs: Any, nd: int = 2) -> str:
+def fmt(xs: Any, nd: int = 2) -> str:
+    """Numbers with ``nd`` decimals, two spaces apart (— for a missing one)."""
     return "  ".join("—" if x is None or not math.isfinite(x) else f"{x:.{nd}f}" for x in xs)
 
 
@@ -277,7 +285,8 @@ def common_options(f: Any) -> Any:
     return f
 
 
-def _overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
+def model_overrides(sigma: float | None, sets: tuple[str, ...]) -> dict[str, Any]:
+    """The model overrides of ``--set`` with ``--sigma`` (which wins)."""
     over = parse_sets(sets)
     if sigma is not None:
         over["sigma"] = sigma

@@ -5,7 +5,7 @@ from __future__ import annotations
 import click
 
 from .app import main
-from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _emit_json, _fmt, parse_sets
+from .options import COUNT, PRESET_CHOICE, REAL, Choice, emit_json, fmt, parse_sets
 
 
 @main.command()
@@ -13,7 +13,7 @@ from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _emit_json, _fmt, pars
 @click.option("--omega", type=REAL, default=1.5, show_default=True)
 @click.option(
     "--gait",
-    type=_Choice(
+    type=Choice(
         [
             "walk",
             "trot",
@@ -28,7 +28,7 @@ from .options import COUNT, PRESET_CHOICE, REAL, _Choice, _emit_json, _fmt, pars
     default=None,
     help="start from this gait's symmetric guess [default: a settled random start]",
 )
-@click.option("--method", type=_Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
+@click.option("--method", type=Choice(["rk4", "heun", "euler"]), default="rk4", show_default=True)
 @click.option("--steps", type=COUNT, default=1000, show_default=True, help="steps per period")
 @click.option(
     "--segments",
@@ -73,7 +73,7 @@ def orbit(
         **over,
     )
     if as_json:
-        _emit_json(o.to_dict())
+        emit_json(o.to_dict())
         return
     from rich.console import Console
 
@@ -89,8 +89,8 @@ def orbit(
         f"trivial multiplier error {o.trivial_multiplier_error:.2e}, "
         f"decay rate {o.decay_rate:.4g}"
     )
-    console.print(f"phase lag {_fmt(o.phase_lag)}   duty factor {_fmt(o.duty_factor)}")
-    console.print(f"amplitude P T B {_fmt(o.mode_amplitude, 3)}   load {o.load:.6g}")
+    console.print(f"phase lag {fmt(o.phase_lag)}   duty factor {fmt(o.duty_factor)}")
+    console.print(f"amplitude P T B {fmt(o.mode_amplitude, 3)}   load {o.load:.6g}")
     for s in o.symmetries:
         console.print(
             f"symmetry {s.name}: keeps {len(s.keeps)} multipliers, breaks {len(s.breaks)} "

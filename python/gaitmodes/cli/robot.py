@@ -17,10 +17,10 @@ from .options import (
     COUNT,
     PRESET_CHOICE,
     REAL,
-    _Choice,
-    _Command,
-    _emit_json,
+    Choice,
+    Command,
     echo_transitions,
+    emit_json,
     out_target,
     parse_sets,
 )
@@ -35,10 +35,10 @@ def _vocab() -> tuple[list[str], list[str], list[str], list[str]]:
 
 
 _BODIES, _FEEDBACKS, _TRUNKS, _PATTERNS = _vocab()
-BODY_CHOICE = _Choice(_BODIES)
-FEEDBACK_CHOICE = _Choice(_FEEDBACKS)
-TRUNK_CHOICE = _Choice(_TRUNKS)
-IMPOSE_CHOICE = _Choice(_PATTERNS)
+BODY_CHOICE = Choice(_BODIES)
+FEEDBACK_CHOICE = Choice(_FEEDBACKS)
+TRUNK_CHOICE = Choice(_TRUNKS)
+IMPOSE_CHOICE = Choice(_PATTERNS)
 
 
 def _robot() -> Any:
@@ -181,7 +181,7 @@ def _describe(r: Any) -> str:
 
 
 class _Group(click.Group):
-    command_class = _Command
+    command_class = Command
 
 
 @main.group(cls=_Group)
@@ -266,7 +266,7 @@ def run_cmd(
     if video is not None:
         d["video"] = video
     if as_json:
-        _emit_json(d)
+        emit_json(d)
         return
     click.echo(
         f"{r.params.label()} robot, {_describe(r)}, ω = {omega:g}, seed {seed}: "
@@ -337,7 +337,7 @@ def ramp_cmd(
             **kw,
         )
     if as_json:
-        _emit_json({**sw.to_dict(), "rate": rate, "from": omega_from, "to": omega_to})
+        emit_json({**sw.to_dict(), "rate": rate, "from": omega_from, "to": omega_to})
         return
     click.echo(
         f"{sw.run.params.label()} robot, {_describe(sw.run)}: ω {omega_from:g} → {omega_to:g} → "
@@ -401,7 +401,7 @@ def grid_cmd(
     )
     rows = summary(ds)
     if as_json:
-        _emit_json(
+        emit_json(
             {
                 "out": out,
                 "store": str(Path(out) / "robot.zarr"),

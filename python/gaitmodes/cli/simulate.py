@@ -11,16 +11,16 @@ from ..model import LEGS
 from .app import main
 from .options import (
     REAL,
-    _emit_json,
-    _fmt,
-    _overrides,
-    _write_figure,
     common_options,
     echo_written,
+    emit_json,
+    fmt,
+    model_overrides,
     out_target,
     parse_init,
     parse_omega,
     plot_target,
+    write_figure,
 )
 
 
@@ -83,7 +83,7 @@ def simulate(
         progress=sys.stderr.isatty() if progress is None else progress,
         state=state,
         throw=True,
-        **_overrides(sigma, sets),
+        **model_overrides(sigma, sets),
     )
     d = sim.to_dict()
     if save_state:
@@ -100,11 +100,11 @@ def simulate(
         t1 = sim.spec.t_end
         span = (t1 - min(plot_span, sim.spec.window), t1)
         if as_json:  # the results first: a figure that fails never loses them
-            _emit_json({**d, "plot": plot})
-        _write_figure("--plot", plot, lambda p: save_footfall(sim, p, window=span))
+            emit_json({**d, "plot": plot})
+        write_figure("--plot", plot, lambda p: save_footfall(sim, p, window=span))
     if as_json:
         if not plot:
-            _emit_json(d)
+            emit_json(d)
         return
     g = sim.gait
     from rich.console import Console
@@ -117,15 +117,15 @@ def simulate(
         f"{method}, dt = {dt}, t = [{g.window[0]:g}, {g.window[1]:g}]"
     )
     table = Table("", *LEGS)
-    table.add_row("duty factor", *_fmt(g.duty_factor).split("  "))
-    table.add_row("lag behind LF", *_fmt(g.phase_lag).split("  "))
-    table.add_row("lock", *_fmt(g.lock, 3).split("  "))
-    table.add_row("stride period", *_fmt(g.stride_periods, 3).split("  "))
+    table.add_row("duty factor", *fmt(g.duty_factor).split("  "))
+    table.add_row("lag behind LF", *fmt(g.phase_lag).split("  "))
+    table.add_row("lock", *fmt(g.lock, 3).split("  "))
+    table.add_row("stride period", *fmt(g.stride_periods, 3).split("  "))
     console.print(table)
     amp = d["mode_amplitude"]
     console.print(
-        f"stride period {_fmt([g.stride_period], 3)}   limb phase {_fmt([g.limb_phase], 3)}   "
-        f"mode amplitude P {_fmt([amp['P']], 3)}  T {_fmt([amp['T']], 3)}  B {_fmt([amp['B']], 3)}"
+        f"stride period {fmt([g.stride_period], 3)}   limb phase {fmt([g.limb_phase], 3)}   "
+        f"mode amplitude P {fmt([amp['P']], 3)}  T {fmt([amp['T']], 3)}  B {fmt([amp['B']], 3)}"
     )
     if plot:
         echo_written(console, "footfall diagram", plot)

@@ -11,7 +11,15 @@ import click
 
 from ..checks import refuse
 from .app import main
-from .options import COUNT, _Choice, _duration, _emit_json, _size, _write_figure, plot_target
+from .options import (
+    COUNT,
+    Choice,
+    emit_json,
+    format_duration,
+    format_size,
+    plot_target,
+    write_figure,
+)
 
 
 @main.command()
@@ -37,7 +45,7 @@ from .options import COUNT, _Choice, _duration, _emit_json, _size, _write_figure
 @click.option(
     "--format",
     "fmt",
-    type=_Choice(["zarr", "netcdf"]),
+    type=Choice(["zarr", "netcdf"]),
     default="zarr",
     show_default=True,
     help="netcdf: also write OUT/sweep.nc when done",
@@ -73,7 +81,7 @@ def sweep(
     if verify_dir is not None:
         report = verify(verify_dir)
         if as_json:
-            _emit_json(report)
+            emit_json(report)
         else:
             click.echo(
                 f"{report['out']}: {report['ok']} of {report['done']} stored chunks intact, "
@@ -100,7 +108,7 @@ def sweep(
     if show or not as_json:
         click.echo(
             f"{cost['n_runs']} runs in {cost['n_chunks']} chunks, a store of about "
-            f"{_size(cost['store_bytes'])}, about {_duration(cost['estimated_s'])} on "
+            f"{format_size(cost['store_bytes'])}, about {format_duration(cost['estimated_s'])} on "
             f"{threads or os.cpu_count()} cores",
             err=True,
         )
@@ -141,7 +149,7 @@ def sweep(
     if hildebrand:
         summary["hildebrand"] = hildebrand
     if as_json:
-        _emit_json(summary)
+        emit_json(summary)
     if plot:
         from ..plot import gait_map_1d, gait_map_2d, save_figure
 
@@ -152,12 +160,12 @@ def sweep(
             fig = gait_map_2d(ds, axes[0], axes[1]) if len(axes) >= 2 else gait_map_1d(ds, axes[0])
             save_figure(fig, path)
 
-        _write_figure("--plot", plot, draw_map)
+        write_figure("--plot", plot, draw_map)
     if hildebrand:
         from ..plot import hildebrand as hildebrand_plot
         from ..plot import save_figure
 
-        _write_figure("--hildebrand", hildebrand, lambda p: save_figure(hildebrand_plot(ds), p))
+        write_figure("--hildebrand", hildebrand, lambda p: save_figure(hildebrand_plot(ds), p))
     if as_json:
         return
     click.echo(f"{summary['n_runs']} runs -> {summary['out']}")

@@ -15,15 +15,15 @@ from typing import Any, Protocol
 import numpy as np
 
 from ..model import Params
-from .render import _fmt_count, _fmt_frac, _pm, _spread
+from .render import format_counts, format_fractions, format_spread, plus_minus
 from .stages import (
     DIAGONALITY_TOL,
     DUTY_TOL,
     PAPER_DIAGONALITY,
     PAPER_DUTY,
     Plan,
-    _fractions,
-    _grid,
+    grid_ensemble,
+    label_fractions,
 )
 
 __all__ = ["CLAIMS", "Context", "stage_claims"]
@@ -99,7 +99,7 @@ def paper_gaits(ctx: Context, add: Add) -> None:
     cases, n = ctx.cases, ctx.n
     for (preset, omega), c in cases.items():
         frac = c["fraction_expected"]
-        got = ", ".join(f"{k} {v:.0%}" for k, v in _fractions(c["labels"]).items())
+        got = ", ".join(f"{k} {v:.0%}" for k, v in label_fractions(c["labels"]).items())
         add(
             f"gait-{preset}-{omega:g}",
             f"Fig. {c['panel']}: the {preset} at ω = {omega:g} {c['paper_gait']}s",
@@ -120,7 +120,7 @@ def duty_factors(ctx: Context, add: Add) -> None:
             f"duty-{gait}",
             f"duty factor of the {gait} (horse, ω = {omega:g})",
             f"{PAPER_DUTY[gait]:.2f}",
-            _spread(d),
+            format_spread(d),
             d["n"],
             ok,
             tolerance=DUTY_TOL,
@@ -131,7 +131,7 @@ def duty_factors(ctx: Context, add: Add) -> None:
 def stand_at_omega0(ctx: Context, add: Add) -> None:
     plan, n = ctx.plan, ctx.n
     # Standing at ω = 0: the legs settle; which posture they take.
-    ens, _ = _grid(
+    ens, _ = grid_ensemble(
         plan,
         [(Params.preset("horse"), 0.0), (Params.preset("camel"), 0.0)],
         n,
@@ -149,7 +149,7 @@ def stand_at_omega0(ctx: Context, add: Add) -> None:
         "stand-omega0",
         "with ω = 0 every leg settles into stance at θ = 3π/2",
         "θ_i → 3π/2",
-        f"all runs stand still ({_fmt_count(Counter(ens.labels))}); all four legs at 3π/2 in "
+        f"all runs stand still ({format_counts(Counter(ens.labels))}); all four legs at 3π/2 in "
         f"{all_stance} of {len(final)} random starts; the others hold "
         + (
             ", ".join(f"{k} leg(s) lifted at θ = π/2 ({v} runs)" for k, v in sorted(lifted.items()))
@@ -177,11 +177,15 @@ def stop_at_small_omega(ctx: Context, add: Add) -> None:
     # Small ω: the legs stop. Scan to find where they start to move.
     scan = [0.1, 0.2, 0.3, 0.35, 0.4, 0.5]
     cases_s = [(Params.preset(p), w) for p in ("horse", "camel") for w in scan]
-    ens, groups = _grid(plan, cases_s, n, t_end=plan.scan_t_end)
+    ens, groups = grid_ensemble(plan, cases_s, n, t_end=plan.scan_t_end)
     rows: list[dict[str, Any]] = []
     for (p, w), g in zip(cases_s, groups, strict=True):
         rows.append(
-            {"preset": p.label(), "omega": w, "fractions": _fractions([ens.labels[j] for j in g])}
+            {
+                "preset": p.label(),
+                "omega": w,
+                "fractions": label_fractions([ens.labels[j] for j in g]),
+            }
         )
     stop_max = {
         preset: max(
@@ -205,7 +209,7 @@ def stop_at_small_omega(ctx: Context, add: Add) -> None:
         )
         + "; "
         + "; ".join(
-            f"{r['preset']} ω={r['omega']:g}: {_fmt_frac(r['fractions'])}"
+            f"{r['preset']} ω={r['omega']:g}: {format_fractions(r['fractions'])}"
             for r in rows
             if r["omega"] in (0.3, 0.35, 0.4)
         ),
@@ -221,14 +225,14 @@ def no_gait_at_large_omega(ctx: Context, add: Add) -> None:
     # Large ω: no stable gait.
     big = [5.0, 8.0, 12.0]
     cases_b = [(Params.preset("horse", sigma=0.01), w) for w in big]
-    ens, groups = _grid(plan, cases_b, n, t_end=plan.scan_t_end)
+    ens, groups = grid_ensemble(plan, cases_b, n, t_end=plan.scan_t_end)
     rows: list[dict[str, Any]] = []
     for (_, w), g in zip(cases_b, groups, strict=True):
         gs = [ens.gaits[j] for j in g]
         rows.append(
             {
                 "omega": w,
-                "fractions": _fractions([x.gait for x in gs]),
+                "fractions": label_fractions([x.gait for x in gs]),
                 "min_lock": float(min(min(x.lock) if x.gait != "stand" else 0 for x in gs)),
             }
         )
@@ -238,7 +242,7 @@ def no_gait_at_large_omega(ctx: Context, add: Add) -> None:
         "for very large ω no stable gait forms",
         "no stable gait",
         "; ".join(
-            f"ω={r['omega']:g}: {_fmt_frac(r['fractions'])} (min lock {r['min_lock']:.3f})"
+            f"ω={r['omega']:g}: {format_fractions(r['fractions'])} (min lock {r['min_lock']:.3f})"
             for r in rows
         )
         + " (horse, σ = 0.01)",
@@ -260,9 +264,9 @@ def no_walk_without_gravity(ctx: Context, add: Add) -> None:
     # g = 0: walking is not stable.
     walk_omegas = [0.5, 0.7, 1.0]
     cases_g = [(Params.preset(p, g=0.0), w) for p in ("horse", "camel") for w in walk_omegas]
-    ens, groups = _grid(plan, cases_g, n)
+    ens, groups = grid_ensemble(plan, cases_g, n)
     rows: list[dict[str, Any]] = [
-        {"preset": p.label(), "omega": w, "fractions": _fractions([ens.labels[j] for j in g])}
+        {"preset": p.label(), "omega": w, "fractions": label_fractions([ens.labels[j] for j in g])}
         for (p, w), g in zip(cases_g, groups, strict=True)
     ]
     walks = sum(r["fractions"].get("walk", 0) for r in rows)
@@ -271,7 +275,7 @@ def no_walk_without_gravity(ctx: Context, add: Add) -> None:
         "with g = 0 walking is not stable",
         "no walk",
         "; ".join(
-            f"{r['preset'].split(' ')[0]} ω={r['omega']:g}: {_fmt_frac(r['fractions'])}"
+            f"{r['preset'].split(' ')[0]} ω={r['omega']:g}: {format_fractions(r['fractions'])}"
             for r in rows
         ),
         n,
@@ -286,7 +290,7 @@ def horse_never_paces(ctx: Context, add: Add) -> None:
     # The horse never paces; the camel does.
     omegas = [round(x, 2) for x in np.linspace(0.4, 3.2, 8 if plan.quick else 15)]
     cases_h = [(Params.preset(p), w) for p in ("horse", "camel") for w in omegas]
-    ens, groups = _grid(plan, cases_h, n, t_end=plan.scan_t_end)
+    ens, groups = grid_ensemble(plan, cases_h, n, t_end=plan.scan_t_end)
     per: dict[str, Counter[str]] = {"horse": Counter(), "camel": Counter()}
     for (p, _), g in zip(cases_h, groups, strict=True):
         per[p.label()].update(ens.labels[j] for j in g)
@@ -294,8 +298,8 @@ def horse_never_paces(ctx: Context, add: Add) -> None:
         "horse-never-paces",
         "the horse never paces (the camel does)",
         "no pace",
-        f"horse over ω ∈ [0.4, 3.2] ({len(omegas)} values): {_fmt_count(per['horse'])}; "
-        f"camel: {_fmt_count(per['camel'])}",
+        f"horse over ω ∈ [0.4, 3.2] ({len(omegas)} values): {format_counts(per['horse'])}; "
+        f"camel: {format_counts(per['camel'])}",
         n,
         per["horse"]["pace"] == 0 and per["camel"]["pace"] > 0,
         omegas=omegas,
@@ -319,7 +323,7 @@ def hysteresis(ctx: Context, add: Add) -> None:
         "hysteresis",
         "gait transitions along the up-and-down sweep show hysteresis",
         "hysteresis",
-        "; ".join(f"{p} {k}: width {_pm(v['mean'], v['sd'])} in ω" for p, k, v in loops)
+        "; ".join(f"{p} {k}: width {plus_minus(v['mean'], v['sd'])} in ω" for p, k, v in loops)
         + f" (σ = {sweeps['sigma']:g}, rate {sweeps['rate']:g})",
         sweeps["presets"]["horse"]["n_sweeps"],
         ok,
@@ -338,7 +342,7 @@ def walk_diagonality(ctx: Context, add: Add) -> None:
         "the walk's diagonality (fore–hind phase lag) is about 0.2",
         "≈ 0.2",
         "; ".join(
-            f"{p}: {_pm(d['mean'], d['sd'])}"
+            f"{p}: {plus_minus(d['mean'], d['sd'])}"
             for p, d in zip(("horse", "camel"), diag, strict=True)
             if d["mean"] is not None
         )

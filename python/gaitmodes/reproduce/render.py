@@ -9,21 +9,21 @@ from collections import Counter
 from pathlib import Path
 from typing import Any
 
-from .stages import _fractions
+from .stages import label_fractions
 
 __all__ = ["render_html", "render_markdown"]
 
 
-def _pm(mean: float, sd: float) -> str:
+def plus_minus(mean: float, sd: float) -> str:
     """``mean ± sd``, or the mean alone where every run gave the same number."""
     return f"{mean:.3f}" if sd == 0 else f"{mean:.3f} ± {sd:.3f}"
 
 
-def _spread(d: dict[str, Any]) -> str:
+def format_spread(d: dict[str, Any]) -> str:
     """Mean, spread and range of a statistic; one number where there is no spread."""
     if d["min"] == d["max"]:
         return f"{d['mean']:.3f} (every run)"
-    return f"{_pm(d['mean'], d['sd'])} (range {d['min']:.3f}–{d['max']:.3f})"
+    return f"{plus_minus(d['mean'], d['sd'])} (range {d['min']:.3f}–{d['max']:.3f})"
 
 
 def _slug(title: str) -> str:
@@ -37,11 +37,11 @@ def _contents(parts: list[str]) -> list[str]:
     return ["## Contents", "", *(f"- [{h}](#{_slug(h)})" for h in heads), ""]
 
 
-def _fmt_frac(f: dict[str, float]) -> str:
+def format_fractions(f: dict[str, float]) -> str:
     return ", ".join(f"{k} {v:.0%}" for k, v in f.items())
 
 
-def _fmt_count(c: Counter[str]) -> str:
+def format_counts(c: Counter[str]) -> str:
     total = sum(c.values())
     return ", ".join(f"{k} {v / total:.0%}" for k, v in c.most_common())
 
@@ -146,7 +146,7 @@ def render_markdown(d: dict[str, Any]) -> str:
                     c["preset"],
                     f"{c['omega']:g}",
                     c["paper_gait"],
-                    _fmt_frac(_fractions(c["labels"])),
+                    format_fractions(label_fractions(c["labels"])),
                     f"{_num(c['duty_factor']['mean'])} ± {_num(c['duty_factor']['sd'])}",
                     _num(c["stride_period"]["mean"]),
                     " ".join(_num(x, 2) for x in c["shown"]["phase_lag"]),
@@ -359,7 +359,7 @@ def render_markdown(d: dict[str, Any]) -> str:
                     r["variant"],
                     f"{r['preset']} ω={r['omega']:g}",
                     r["paper_gait"],
-                    _fmt_frac(r["fractions"]),
+                    format_fractions(r["fractions"]),
                     _num(r["duty_factor"]["mean"]),
                     _num(r["stride_period"]["mean"]),
                 ]

@@ -133,9 +133,9 @@ def _mean(x: Any) -> float | None:
 
 def _cot_figure(fixed: Any, imposed: Any, figdir: Path) -> dict[str, Any]:
     """Cost of transport against speed: the horse's emergent runs and each imposed gait."""
-    from ..plot import GAIT_COLORS, _pyplot
+    from ..plot import GAIT_COLORS, load_pyplot
 
-    plt = _pyplot()
+    plt = load_pyplot()
     fig, ax = plt.subplots(figsize=(7.5, 4.2))
     points: dict[str, list[list[float]]] = {}
     for g in IMPOSED:
@@ -177,13 +177,13 @@ def _moving(ds: Any) -> list[list[float]]:
 def _footfall_pair(plan: RobotPlan, figdir: Path) -> dict[str, Any]:
     """The horse robot's contacts beside the model's footfalls at the same ω."""
     from .. import simulate
-    from ..plot import _pyplot, footfall_axes, save
+    from ..plot import footfall_axes, load_pyplot, save
     from ..robot import run
 
     w = plan.footfall_omega
     r = run("horse", w, t_end=plan.t_end, settle=plan.settle, feedback="load")
     sim = simulate("horse", omega=w, t_end=2000.0, window=60.0, seed=1, throw=True)
-    plt = _pyplot()
+    plt = load_pyplot()
     fig, axes = plt.subplots(2, 1, figsize=(9, 3.8), sharex=False)
     t = r.trace_t
     sel = t >= t[-1] - 30.0

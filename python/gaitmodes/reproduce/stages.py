@@ -100,7 +100,7 @@ class Plan:
         )
 
 
-def _grid(
+def grid_ensemble(
     plan: Plan,
     cases: list[tuple[Params, float]],
     seeds: int,
@@ -143,7 +143,7 @@ def _stats(x: list[float] | np.ndarray) -> dict[str, float | None]:
     }
 
 
-def _fractions(labels: list[str]) -> dict[str, float]:
+def label_fractions(labels: list[str]) -> dict[str, float]:
     c = Counter(labels)
     return {k: v / len(labels) for k, v in sorted(c.items(), key=lambda kv: -kv[1])}
 
@@ -157,9 +157,9 @@ def stage_gaits(plan: Plan, figdir: Path) -> dict[str, Any]:
     from ..plot import footfall, save
 
     cases = [(Params.preset(p), w) for p, w, _, _ in CONFIGS]
-    ens, groups = _grid(plan, cases, plan.seeds)
+    ens, groups = grid_ensemble(plan, cases, plan.seeds)
     # The drawn run is seed 0 of each case again, recording the last plot_span.
-    shown, _ = _grid(plan, cases, 1, record=plan.plot_span)
+    shown, _ = grid_ensemble(plan, cases, 1, record=plan.plot_span)
     out = []
     for c, (preset, omega, expected, panel) in enumerate(CONFIGS):
         gs = [ens.gaits[j] for j in groups[c]]
@@ -304,7 +304,7 @@ def stage_sensitivity(plan: Plan) -> dict[str, Any]:
         v = dict(v)
         sigma = v.pop("sigma", 0.0)
         sub = Plan(**{**asdict(plan), **v})
-        ens, groups = _grid(
+        ens, groups = grid_ensemble(
             sub,
             [(p.replace(sigma=sigma), w) for p, w in cases],
             plan.sens_seeds,
@@ -318,7 +318,7 @@ def stage_sensitivity(plan: Plan) -> dict[str, Any]:
                     "preset": preset,
                     "omega": omega,
                     "paper_gait": expected,
-                    "fractions": _fractions([x.gait for x in gs]),
+                    "fractions": label_fractions([x.gait for x in gs]),
                     "duty_factor": _stats([float(np.mean(x.duty_factor)) for x in gs]),
                     "stride_period": _stats([x.stride_period for x in gs]),
                 }
@@ -483,7 +483,7 @@ def stability_plane(plan: Plan, figdir: Path, steps: int) -> dict[str, Any]:
     horse = Params.preset("horse")
     cases = [(params_at(horse, "delta_gamma", d), w) for d in seconds for w in omegas]
     seeds = 4
-    ens, groups = _grid(plan, cases, seeds, t_end=plan.scan_t_end)
+    ens, groups = grid_ensemble(plan, cases, seeds, t_end=plan.scan_t_end)
     labels = [Counter(str(ens.labels[j]) for j in g).most_common(1)[0][0] for g in groups]
     grid = [labels[j * len(omegas) : (j + 1) * len(omegas)] for j in range(len(seconds))]
     fig = plane_diagram(
@@ -544,7 +544,7 @@ def basins(plan: Plan, preset: str) -> dict[str, Any]:
     omegas = [round(float(w), 2) for w in np.arange(0.4, 3.21, 0.2)]
     n = 16 if plan.quick else 64
     cases = [(Params.preset(preset), w) for w in omegas]
-    ens, groups = _grid(plan, cases, n, t_end=plan.scan_t_end)
+    ens, groups = grid_ensemble(plan, cases, n, t_end=plan.scan_t_end)
     rows = []
     for w, g in zip(omegas, groups, strict=True):
         c = Counter(str(ens.labels[j]) for j in g)

@@ -418,7 +418,7 @@ def grid(
     ``scheduler``: a running Dask scheduler's address. ``resume``: go on
     with a grid that was stopped (the store must be of the same spec).
     """
-    from ..sweeps.run import SCHEDULER_ADDRESS, _bar, _runner
+    from ..sweeps.run import SCHEDULER_ADDRESS, Runner, sweep_bar
 
     spec = load_grid_spec(spec)
     processes = count("processes", processes, low=0, high=max_threads())
@@ -452,7 +452,7 @@ def grid(
     mujoco_module()  # the extra is there before any work
     import zarr
 
-    runner = _runner(scheduler, workers, 1)
+    runner = Runner(scheduler, workers, 1)
     with runner:  # connected before anything is written
         out.mkdir(parents=True, exist_ok=True)
         if not store.exists():
@@ -462,7 +462,7 @@ def grid(
         done = np.asarray(arrays["done"][...]).reshape(-1)
         n_seeds = spec.run.seeds
         todo = [j for j in range(done.size) if not done[j]]
-        tick = _bar(progress, spec.n_runs)
+        tick = sweep_bar(progress, spec.n_runs)
         finished = done.size - len(todo)
         tick(finished)
         spec_json = spec.model_dump_json()

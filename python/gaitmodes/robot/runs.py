@@ -170,9 +170,9 @@ def footfall_figure(r: RobotRun, span: float = 30.0) -> Any:
 
     The feet's contacts (MuJoCo) above, the controller's phases below.
     """
-    from ..plot import _pyplot, footfall_axes
+    from ..plot import footfall_axes, load_pyplot
 
-    plt = _pyplot()
+    plt = load_pyplot()
     t = r.trace_t
     sel = t >= t[-1] - span
     step = max(1, int(sel.sum() // 2000))

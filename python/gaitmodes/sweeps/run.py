@@ -18,14 +18,14 @@ from .spec import SweepSpec, load_spec
 from .store import (
     PROGRESS,
     STORE,
-    _create_store,
-    _damaged,
-    _open,
-    _read_progress,
-    _stored_spec,
-    _write_chunk,
-    _write_progress,
     chunk_digest,
+    create_store,
+    damaged_chunks,
+    open_store,
+    read_progress,
+    stored_spec,
+    write_chunk,
+    write_progress,
 )
 
 __all__ = ["MAX_RUNS", "MAX_STORE_BYTES", "plan", "run_chunk", "sweep"]
@@ -182,7 +182,7 @@ def sweep(
         if not (store.exists() or (out / f".{STORE}.partial").exists()):
             raise refuse("out", str(out), "a folder that holds a sweep to resume (none is here)")
         if store.exists():
-            have = _stored_spec(out).digest()
+            have = stored_spec(out).digest()
             if have != spec.digest():
                 raise refuse(
                     "out",
@@ -194,28 +194,28 @@ def sweep(
         raise refuse(
             "out", str(out), "a new or empty folder (or --resume to finish the sweep there)"
         )
-    with _runner(scheduler, workers, threads) as run:  # connected before anything is written
+    with Runner(scheduler, workers, threads) as run:  # connected before anything is written
         out.mkdir(parents=True, exist_ok=True)
         if not store.exists():
-            _create_store(out, spec)
+            create_store(out, spec)
             if (out / PROGRESS).exists():
                 (out / PROGRESS).unlink()  # from a store that never was whole
-        prog = _read_progress(out)
-        damaged = set(_damaged(store, spec, prog)) if prog["done"] else set()
+        prog = read_progress(out)
+        damaged = set(damaged_chunks(store, spec, prog)) if prog["done"] else set()
         prog = {"digest": spec.digest(), **prog}
         prog["done"] = [e for e in prog["done"] if (e[0], e[1]) not in damaged]
         done = {(a, b) for a, b, _ in prog["done"]}
         todo = [c for c in spec.chunks() if c not in done]
         total = spec.n_runs
         finished = sum((b - a) * spec.run.seeds for a, b in done)
-        tick = _bar(progress, total)
+        tick = sweep_bar(progress, total)
         tick(finished)
 
         def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
             nonlocal finished
-            _write_chunk(store, spec, a, b, res)
+            write_chunk(store, spec, a, b, res)
             prog["done"].append([a, b, chunk_digest(res)])
-            _write_progress(out, prog)  # after the data: a chunk marked done is stored
+            write_progress(out, prog)  # after the data: a chunk marked done is stored
             finished += (b - a) * spec.run.seeds
             tick(finished)
 
@@ -223,13 +223,13 @@ def sweep(
             run(spec, todo, record)
         finally:
             tick(None)
-    ds = _open(store).load()
+    ds = open_store(store).load()
     if format == "netcdf":
         ds.to_netcdf(out / "sweep.nc", engine="scipy")
     return ds
 
 
-class _runner:
+class Runner:
     """Runs chunks locally or on Dask; the connection is made on entry."""
 
     def __init__(self, scheduler: str | None, workers: int | None, threads: int) -> None:
@@ -352,7 +352,7 @@ def _span(key: str) -> tuple[int, int]:
     return int(a), int(b)
 
 
-def _bar(progress: Any, total: int) -> Callable[[int | None], None]:
+def sweep_bar(progress: Any, total: int) -> Callable[[int | None], None]:
     if callable(progress):
         return lambda done: None if done is None else progress(done, total)
     if not progress:

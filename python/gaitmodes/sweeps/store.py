@@ -55,7 +55,7 @@ def new_store_aside(out: Path, name: str, spec: Any, attrs: dict[str, Any]) -> t
     return tmp, root
 
 
-def _create_store(out: Path, spec: SweepSpec) -> None:
+def create_store(out: Path, spec: SweepSpec) -> None:
     """Create the empty store: metadata only, built aside and renamed into place.
 
     Nothing is allocated per run (unwritten chunks read as the fill values),
@@ -123,7 +123,7 @@ def chunk_digest(res: dict[str, np.ndarray]) -> str:
     return h.hexdigest()[:32]
 
 
-def _write_chunk(store: Path, spec: SweepSpec, a: int, b: int, res: dict[str, np.ndarray]) -> None:
+def write_chunk(store: Path, spec: SweepSpec, a: int, b: int, res: dict[str, np.ndarray]) -> None:
     import zarr
 
     root = zarr.open_group(str(store), mode="r+", zarr_format=2)
@@ -159,7 +159,7 @@ def _read_chunk(store: Path, spec: SweepSpec, a: int, b: int) -> dict[str, np.nd
         return None
 
 
-def _read_progress(out: Path) -> dict[str, Any]:
+def read_progress(out: Path) -> dict[str, Any]:
     p = out / PROGRESS
     if not p.exists():
         return {"done": []}
@@ -179,7 +179,7 @@ def _read_progress(out: Path) -> dict[str, Any]:
         ) from None
 
 
-def _write_progress(out: Path, progress: dict[str, Any]) -> None:
+def write_progress(out: Path, progress: dict[str, Any]) -> None:
     tmp = out / (PROGRESS + ".tmp")
     tmp.write_text(json.dumps(progress))
     os.replace(tmp, out / PROGRESS)
@@ -194,9 +194,9 @@ def verify(out: str | Path) -> dict[str, Any]:
     recomputes both.
     """
     out = Path(out)
-    spec = _stored_spec(out)
-    prog = _read_progress(out)
-    damaged = _damaged(out / STORE, spec, prog)
+    spec = stored_spec(out)
+    prog = read_progress(out)
+    damaged = damaged_chunks(out / STORE, spec, prog)
     done = {(a, b) for a, b, _ in prog["done"]}
     missing = [list(c) for c in spec.chunks() if c not in done]
     return {
@@ -209,7 +209,7 @@ def verify(out: str | Path) -> dict[str, Any]:
     }
 
 
-def _damaged(store: Path, spec: SweepSpec, prog: dict[str, Any]) -> list[tuple[int, int]]:
+def damaged_chunks(store: Path, spec: SweepSpec, prog: dict[str, Any]) -> list[tuple[int, int]]:
     bad = []
     for a, b, digest in prog["done"]:
         res = _read_chunk(store, spec, a, b)
@@ -218,7 +218,7 @@ def _damaged(store: Path, spec: SweepSpec, prog: dict[str, Any]) -> list[tuple[i
     return bad
 
 
-def _stored_spec(out: Path) -> SweepSpec:
+def stored_spec(out: Path) -> SweepSpec:
     """The spec a stored sweep was written with; one clear line if it cannot be read."""
     meta = out / STORE / ".zmetadata"
     if not (out / STORE).is_dir():
@@ -233,7 +233,7 @@ def _stored_spec(out: Path) -> SweepSpec:
         ) from None
 
 
-def _open(store: Path) -> Any:
+def open_store(store: Path) -> Any:
     # Without dask (its task graph cost 4× the reading itself), and without
     # CF masking, so that codes stay integers (−1: missing).
     import xarray as xr
