@@ -436,6 +436,51 @@ pub struct JointMap {
     pub torque_limit: f64,
 }
 
+/// The joint map's numeric settings, named once: [`JointMap::SETTINGS`]
+/// (in the docs' order), [`JointMap::setting_mut`] and [`JointMap::values`]
+/// all come from this list.
+macro_rules! joint_settings {
+    ($($field:ident),* $(,)?) => {
+        impl JointMap {
+            /// The numeric settings by name, in the docs' order (`mode` is
+            /// the one setting that is not a number).
+            pub const SETTINGS: &'static [&'static str] = &[$(stringify!($field)),*];
+
+            /// The setting called `name`, to change (None: not a setting).
+            pub fn setting_mut(&mut self, name: &str) -> Option<&mut f64> {
+                match name {
+                    $(stringify!($field) => Some(&mut self.$field),)*
+                    _ => None,
+                }
+            }
+
+            /// Every numeric setting's value, in the order of [`JointMap::SETTINGS`].
+            pub fn values(&self) -> Vec<f64> {
+                vec![$(self.$field),*]
+            }
+        }
+    };
+}
+
+joint_settings!(
+    hip_amplitude,
+    hip_offset,
+    knee_lift,
+    knee_offset,
+    step_length,
+    clearance,
+    lift_power,
+    stance_height,
+    press,
+    thigh,
+    shin,
+    fore_knee,
+    hind_knee,
+    kp,
+    kd,
+    torque_limit,
+);
+
 impl Default for JointMap {
     fn default() -> Self {
         Self {
@@ -649,6 +694,30 @@ impl JointMap {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_joint_setting_is_named_once_and_validated_on_its_own() {
+        assert_eq!(JointMap::SETTINGS.len(), 16);
+        for (k, name) in JointMap::SETTINGS.iter().enumerate() {
+            // The setter reaches the field `values` reads at the same place.
+            let mut m = JointMap::default();
+            let x = 1000.0 + k as f64;
+            *m.setting_mut(name).unwrap() = x;
+            let v = m.values();
+            assert_eq!(v[k], x, "{name}");
+            let d = JointMap::default().values();
+            assert!((0..v.len()).all(|j| j == k || v[j] == d[j]), "{name}");
+            // A non-finite value of this setting alone is refused, by its name.
+            let mut bad = JointMap::default();
+            *bad.setting_mut(name).unwrap() = f64::NAN;
+            match bad.validate() {
+                Err(ModelError::Param { name: got, .. }) => assert_eq!(&got, name),
+                other => panic!("{name} = NaN: {other:?}"),
+            }
+        }
+        assert!(JointMap::default().setting_mut("mode").is_none());
+        assert!(JointMap::default().validate().is_ok());
+    }
 
     #[test]
     fn inverse_kinematics_inverts_forward_kinematics() {
