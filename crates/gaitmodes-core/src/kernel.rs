@@ -22,7 +22,6 @@ mod events;
 mod step;
 use draws::*;
 use events::*;
-pub(crate) use step::drift_one;
 use step::*;
 
 type Lanes<const L: usize> = [f64; L];

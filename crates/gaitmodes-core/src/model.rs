@@ -11,6 +11,8 @@
 
 use std::fmt;
 
+pub mod drift;
+
 /// Number of legs.
 pub const LEGS: usize = 4;
 /// Number of body modes.
@@ -114,10 +116,10 @@ impl Params {
     }
 
     /// The drift `f(y)` of the model at frequency `omega`, written into `dy`:
-    /// the kernel's own right-hand side, on one trajectory.
+    /// the kernel's own right-hand side ([`drift`]), on one trajectory.
     #[inline(always)]
     pub fn drift(&self, omega: f64, y: &[f64; DIM], dy: &mut [f64; DIM]) {
-        *dy = crate::kernel::drift_one(self, omega, y);
+        *dy = drift::drift_one(self, omega, y);
     }
 }
 

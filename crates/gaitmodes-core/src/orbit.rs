@@ -13,39 +13,10 @@
 use std::f64::consts::TAU;
 
 use crate::integrate::Method;
-use crate::kernel::drift_one;
-use crate::model::{ModelError, Params, DIM, LEGS, MODES};
+use crate::model::drift::{drift_one, jacobian};
+use crate::model::{ModelError, Params, DIM};
 
-/// A `DIM × DIM` matrix, row-major.
-pub type Matrix = [[f64; DIM]; DIM];
-
-/// The Jacobian `∂f/∂y` of the drift at `y` (analytic).
-///
-/// With `N_i = −g + Σ_X n_iX μ_X`: `∂θ̇_i/∂θ_i = −N_i sin θ_i`,
-/// `∂θ̇_i/∂μ_X = n_iX cos θ_i`, `∂μ̇_X/∂v_X = 1`,
-/// `∂v̇_X/∂θ_i = n_iX cos θ_i`, `∂v̇_X/∂μ_X = −k_X`, `∂v̇_X/∂v_X = −γ_X`.
-#[inline(always)]
-pub fn jacobian(p: &Params, y: &[f64; DIM]) -> Matrix {
-    let mut j = [[0.0; DIM]; DIM];
-    for i in 0..LEGS {
-        let (s, c) = crate::vmath::sin_cos(y[i]);
-        let mut normal = -p.g;
-        for x in 0..MODES {
-            normal += p.n[i][x] * y[LEGS + x];
-        }
-        j[i][i] = -normal * s;
-        for x in 0..MODES {
-            j[i][LEGS + x] = p.n[i][x] * c;
-            j[LEGS + MODES + x][i] = p.n[i][x] * c;
-        }
-    }
-    for x in 0..MODES {
-        j[LEGS + x][LEGS + MODES + x] = 1.0;
-        j[LEGS + MODES + x][LEGS + x] = -p.k[x];
-        j[LEGS + MODES + x][LEGS + MODES + x] = -p.gamma[x];
-    }
-    j
-}
+pub use crate::model::drift::Matrix;
 
 /// The end of a flow with its derivatives.
 #[derive(Clone, Debug)]
@@ -359,6 +330,7 @@ fn section_in(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::model::LEGS;
 
     fn state(seed: u64) -> [f64; DIM] {
         let mut y = [0.0; DIM];

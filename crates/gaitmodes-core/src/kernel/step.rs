@@ -2,6 +2,7 @@
 //! the tests that send lanes to the rare path.
 
 use super::*;
+use crate::model::drift::{drift, VecParams};
 
 /// Parameters of the lanes of a block.
 pub(super) struct LaneParams<const L: usize> {
@@ -36,15 +37,6 @@ impl<const L: usize> LaneParams<L> {
     }
 }
 
-/// Parameters of the lanes of one vector.
-pub(super) struct VecParams<V> {
-    pub(super) g: V,
-    pub(super) gamma: [V; MODES],
-    pub(super) k: [V; MODES],
-    pub(super) n: [[V; MODES]; LEGS],
-    pub(super) noise: V,
-}
-
 impl<const L: usize> LaneParams<L> {
     /// The parameters of lanes `at..at + V::W`.
     #[inline(always)]
@@ -66,56 +58,6 @@ impl<const L: usize> LaneParams<L> {
         }
         out
     }
-}
-
-/// The drift of the model on the lanes of one vector.
-#[inline(always)]
-pub(super) fn drift<V: Vector>(p: &VecParams<V>, omega: V, y: &[V; DIM], held: bool) -> [V; DIM] {
-    // Written out: a loop this large would not be unrolled, and its arrays
-    // would stay in memory.
-    let sc = [
-        crate::vmath::sin_cos(y[0]),
-        crate::vmath::sin_cos(y[1]),
-        crate::vmath::sin_cos(y[2]),
-        crate::vmath::sin_cos(y[3]),
-    ];
-    let mut dy = [V::splat(0.0); DIM];
-    for i in 0..LEGS {
-        let n = &p.n[i];
-        // N_i = −g + Σ_X n_iX μ_X
-        let normal = n[0].mul_add(y[4], n[1].mul_add(y[5], n[2].mul_add(y[6], -p.g)));
-        dy[i] = normal.mul_add(sc[i].1, omega);
-    }
-    for x in 0..MODES {
-        let mut force = p.n[0][x] * sc[0].0;
-        for i in 1..LEGS {
-            force = p.n[i][x].mul_add(sc[i].0, force);
-        }
-        let v = y[LEGS + MODES + x];
-        dy[LEGS + x] = v;
-        dy[LEGS + MODES + x] = (-p.gamma[x]).mul_add(v, (-p.k[x]).mul_add(y[LEGS + x], force));
-    }
-    if held {
-        // A constant at each call site: the engine's own steps never test it.
-        for d in &mut dy[LEGS..] {
-            *d = V::splat(0.0);
-        }
-    }
-    dy
-}
-
-/// The drift of one trajectory: [`drift`] on `f64`, the model's one
-/// right-hand side (behind [`Params::drift`](crate::model::Params::drift)).
-#[inline(always)]
-pub(crate) fn drift_one(p: &crate::model::Params, omega: f64, y: &[f64; DIM]) -> [f64; DIM] {
-    let vp = VecParams::<f64> {
-        g: p.g,
-        gamma: p.gamma,
-        k: p.k,
-        n: p.n,
-        noise: 0.0,
-    };
-    drift::<f64>(&vp, omega, y, false)
 }
 
 /// `y + h·k`.
