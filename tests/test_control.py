@@ -271,3 +271,40 @@ def test_a_step_costs_microseconds() -> None:
         step(0.01)
     per_call = (time.process_time() - t0) / 20_000
     assert per_call < 50e-6, per_call
+
+
+def test_a_heights_fed_controller_is_the_modes_fed_one_in_every_output_and_its_state() -> None:
+    # Fed the heights of a moving body, the controller recovers the modes
+    # (to rounding) and so gives the modes-fed controller's whole output at
+    # every step, events and stance included, and the same carried state.
+    rng = np.random.default_rng(4)
+    init = [1.0, 2.0, 4.0, 5.0]
+    a = GaitController("horse", omega=1.3, init=init, seed=2)
+    b = GaitController("horse", omega=1.3, init=init, seed=2)
+    assert b.takes_heights
+    fields = ("t", "omega", "phase", "phase_unwrapped", "touchdown", "liftoff", "mu", "dmu")
+    events = 0
+    for k in range(600):
+        mu = 0.2 * np.sin(0.02 * k + np.array([0.0, 1.0, 2.0])) + 0.01 * rng.standard_normal(3)
+        oa, ob = a.step(0.01, body=mu), b.step(0.01, body=ref.COUPLING @ mu)
+        for f in fields:
+            x, y = np.asarray(getattr(oa, f), float), np.asarray(getattr(ob, f), float)
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-11, err_msg=f"{f} at step {k}")
+            assert np.array_equal(np.isnan(x), np.isnan(y)), (f, k)
+        assert np.array_equal(oa.stance, ob.stance), k
+        np.testing.assert_allclose(oa.joints, ob.joints, rtol=0, atol=1e-10)
+        events += int(np.isfinite(oa.touchdown).sum())
+    assert events >= 4  # the legs went round: the events were compared, not only NaNs
+    sa, sb = a.state, b.state
+    assert (sa.step, sa.dt, sa.origin, sa.method, sa.seed) == (
+        sb.step,
+        sb.dt,
+        sb.origin,
+        sb.method,
+        sb.seed,
+    )
+    np.testing.assert_array_equal(sa.ids, sb.ids)
+    for name in ("carry", "touchdown", "liftoff"):
+        x, y = getattr(sa, name), getattr(sb, name)
+        assert x.shape == y.shape and np.array_equal(np.isnan(x), np.isnan(y)), name
+        np.testing.assert_allclose(x, y, rtol=0, atol=1e-10, err_msg=name)

@@ -442,3 +442,108 @@ def test_a_control_the_engine_would_refuse_is_refused_when_set(client) -> None:
         ws.send_json({"type": "export", "id": 7})
         got = ws.receive_json()
         assert got["id"] == 7 and got["run"]["segments"][-1]["params"]["sigma"] == 0.0
+
+
+def _y(state) -> np.ndarray:
+    """The ten state values of a one-trajectory RunState, phases wrapped to [0, 2π)."""
+    from gaitmodes.state import CARRY_FIELDS
+
+    y = np.array(state.carry[0, CARRY_FIELDS["y"]], dtype=float)
+    y[:4] = np.mod(y[:4], 2 * np.pi)
+    return y
+
+
+def test_a_reset_with_init_is_the_run_a_separate_simulate_gives() -> None:
+    # Not the session's own replay: a plain simulate of the same run, started
+    # at the reset's step from every phase at the init, with the reset's seed.
+    import gaitmodes as gm
+
+    s = Session(seed=1)
+    s.advance(10.0)
+    s.change(reset=5, init=1.0, omega=1.5)
+    s.advance(7.0)
+    sim = gm.simulate(
+        "horse", 1.5, t_end=17.0, dt=0.01, method="rk4", init=1.0, seed=5, step0=1000, window=7.0
+    )
+    np.testing.assert_array_equal(_y(s.state), _y(sim.state))
+    assert s.step == sim.state.step == 1700
+
+
+def test_a_kick_that_wraps_a_phase_is_the_run_a_separate_simulate_gives() -> None:
+    # A kick of more than a cycle forward on one leg and back on another:
+    # the session's run against a plain simulate continued from the kicked
+    # state written out by hand (θ + kick, wrapped), within rounding.
+    import gaitmodes as gm
+
+    s = Session(seed=2)
+    s.change(omega=1.5)
+    s.advance(10.0)
+    before = _y(s.state)
+    kick = np.array([7.0, -7.0, 0.0, 0.1])
+    s.change(kick=list(kick))
+    s.advance(5.0)
+    start = before.copy()
+    start[:4] = np.mod(before[:4] + kick, 2 * np.pi)
+    assert (before[0] + kick[0] > 2 * np.pi) and (before[1] + kick[1] < 0)  # both wrap
+    sim = gm.simulate(
+        "horse", 1.5, t_end=15.0, dt=0.01, method="rk4", init=start, step0=1000, window=5.0
+    )
+    np.testing.assert_allclose(_y(s.state), _y(sim.state), rtol=0, atol=1e-9)
+    assert s.step == sim.state.step
+
+
+def test_limits_lowered_from_the_cli_are_the_servers(monkeypatch) -> None:
+    # Each limit at a setting other than its default: the CLI's values reach
+    # the server, and a message over each lowered limit is refused while one
+    # within it is answered.
+    import uvicorn
+    from click.testing import CliRunner
+
+    import gaitmodes.explore.server as server
+    from gaitmodes.cli import main
+
+    made = {}
+    real = server.make_app
+
+    def capture(limits: Limits):
+        made["limits"] = limits
+        made["app"] = real(limits)
+        return made["app"]
+
+    monkeypatch.setattr(server, "make_app", capture)
+    monkeypatch.setattr(uvicorn.Server, "run", lambda self: None)  # serve nothing
+    args = ["--max-connections", "2", "--max-message", "512", "--max-rate", "50"]
+    args += ["--max-n", "8", "--max-span", "3"]
+    r = CliRunner().invoke(main, ["explore", "--no-browser", "--port", "8799", *args])
+    assert r.exit_code == 130, r.output  # the stand-in server returned: as a Ctrl-C
+    assert made["limits"] == Limits(connections=2, message_bytes=512, rate=50.0, n=8, span=3.0)
+    with TestClient(made["app"]) as c:
+        with c.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+            hello(ws)
+            ws.send_json({"type": "advance", "span": 3.5})
+            assert ws.receive_json() == {
+                "type": "error",
+                "error": "advance.span = 3.5: allowed <= 3",
+            }
+            ws.send_json({"type": "advance", "span": 2.5})
+            assert ws.receive_json()["type"] == "frame"
+            ws.send_json({"type": "ensemble", "n": 9})
+            assert ws.receive_json()["error"] == "ensemble.n = 9: allowed <= 8"
+            ws.send_json({"type": "ensemble", "n": 8})
+            assert ws.receive_json()["type"] == "ok"
+            ws.send_text(json.dumps({"type": "advance", "span": 1.0, "pad": "x" * 600}))
+            assert ws.receive_json() == {"type": "error", "error": "message over 512 bytes"}
+        # Two connections at once, not three.
+        from starlette.websockets import WebSocketDisconnect
+
+        h = {"origin": "http://testserver"}
+        with (
+            c.websocket_connect("/ws", headers=h) as a,
+            c.websocket_connect("/ws", headers=h) as b,
+        ):
+            hello(a)
+            hello(b)
+            with pytest.raises(WebSocketDisconnect) as e:
+                with c.websocket_connect("/ws", headers=h) as third:
+                    third.receive_json()
+            assert e.value.code == 1013

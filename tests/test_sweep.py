@@ -348,8 +348,21 @@ def test_store_schema_and_an_interrupted_sweep(tmp_path):
     [[a, b, digest]] = json.loads((tmp_path / "s" / "progress.json").read_text())["done"]
     assert (a, b) == (0, 1) and len(digest) == 32
     assert (ds["status"].values[0] == 0).all() and (ds["status"].values[1:] == -1).all()
-    assert (ds["gait"].values[1:] == -1).all()
-    assert np.isnan(ds["duty_factor"].values[1:]).all() and np.isnan(ds["stride_period"][1:]).all()
+    # Every stored field, from the one table of fields: its type, its fill
+    # value in the chunks never run, and no fill in the run one's status.
+    from gaitmodes.fields import FIELDS
+
+    assert set(FIELDS) <= set(ds.data_vars)
+    for name, (extra, dtype, fill, _, _) in FIELDS.items():
+        v = ds[name].values
+        assert v.dtype == np.dtype(dtype), name
+        assert v.shape[1] == 2 and v.shape[2:] == tuple(ds.sizes[d] for d in extra), name
+        unrun = v[1:]
+        if isinstance(fill, float) and np.isnan(fill):
+            assert np.isnan(unrun).all(), name
+        else:
+            assert (unrun == fill).all(), name
+    assert (ds["gait"].values[0] >= 0).all() and np.isfinite(ds["stride_period"].values[0]).all()
     spec = load_spec(text)
     assert ds.attrs == {
         "title": "gaitmodes sweep",
