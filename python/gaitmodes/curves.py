@@ -132,6 +132,31 @@ class Curves(Outcome):
         bad = [c for c in self.curves if not c.success]
         return f"{head}; the {bad[0].gait} {bad[0].kind}: {bad[0].message}" if bad else head
 
+    def to_xarray(self) -> Any:
+        """Every point of every curve (``point``) and each curve's gait, type, outcome (``curve``).
+
+        The variable ``curve`` of a point is the index of its curve.
+        """
+        import xarray as xr
+
+        idx = [k for k, c in enumerate(self.curves) for _ in c.omega]
+
+        def cat(name: str) -> np.ndarray:
+            return np.array([x for c in self.curves for x in getattr(c, name)], dtype=float)
+
+        return xr.Dataset(
+            {
+                "curve": (("point",), np.array(idx, dtype=np.int32)),
+                "omega": (("point",), cat("omega")),
+                self.param: (("point",), cat("second")),
+                "period": (("point",), cat("period")),
+                "gait": (("curve",), np.array([c.gait for c in self.curves], dtype=str)),
+                "type": (("curve",), np.array([c.kind for c in self.curves], dtype=str)),
+                "status": (("curve",), np.array([c.status for c in self.curves], dtype=str)),
+            },
+            attrs={"param": self.param, "base": self.base, "status": self.status},
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the second parameter's name, the preset's value and each curve."""
         return {

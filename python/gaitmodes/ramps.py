@@ -102,6 +102,43 @@ class Ramp(Outcome):
         """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
         return loop_widths(self.transitions)
 
+    def to_xarray(self) -> Any:
+        """The windows along the ramp (``window``) and its transitions (``transition``)."""
+        import xarray as xr
+
+        from .model import MODES
+
+        tr = self.transitions
+        return xr.Dataset(
+            {
+                "omega": (("window",), self.omega_mid, {"long_name": "ω at the window's middle"}),
+                "direction": (("window",), np.asarray(self.direction, dtype=str)),
+                "gait": (("window",), np.asarray(self.labels, dtype=str)),
+                "mode_amplitude": (
+                    ("window", "mode"),
+                    self.mode_amplitude,
+                    {"long_name": "half the range of each body mode in the window"},
+                ),
+                "transition_direction": (("transition",), np.array([x.direction for x in tr], str)),
+                "transition_omega": (("transition",), np.array([x.omega for x in tr], float)),
+                "transition_from": (("transition",), np.array([x.from_gait for x in tr], str)),
+                "transition_to": (("transition",), np.array([x.to_gait for x in tr], str)),
+            },
+            coords={
+                "t": (("window",), self.t_mid, {"units": "model time"}),
+                "mode": list(MODES),
+            },
+            attrs={
+                "title": "gaitmodes hysteresis ramp",
+                "status": self.status,
+                "preset": self.params.label(),
+                "sigma": self.sigma,
+                "seed": self.seed,
+                "trajectory_id": self.trajectory_id,
+                "t_turn": self.t_turn,
+            },
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: transitions, windowed labels, loop widths."""
         return {

@@ -23,6 +23,7 @@ from .gait import (
     mean_stride_period,
     summarise,
 )
+from .jsonable import json_ready
 from .model import LEGS, MODES, Params
 from .outcome import Outcome, worst
 from .state import RunState
@@ -428,6 +429,39 @@ class Tally(Outcome):
         if self.n_failed:
             return f"{self.n_failed} of {len(self)} trajectories went non-finite"
         return f"{len(self)} trajectories integrated to t = {self.spec.t_end:g}"
+
+    def to_xarray(self) -> xr.Dataset:
+        """Per trajectory: the gait code, the duty factors and the stride period.
+
+        The gait is a code of :data:`~gaitmodes.gait.GAITS` (−1: failed), as a
+        sweep stores it.
+        """
+        import xarray as xr
+
+        failed = self.codes == len(LABELS) - 1
+        gait = np.where(failed, -1, self.codes).astype(np.int8)
+        return xr.Dataset(
+            {
+                "gait": (("trajectory",), gait, field_attrs("gait")),
+                "duty_factor": (
+                    ("trajectory", "leg"),
+                    self.duty_factor,
+                    field_attrs("duty_factor"),
+                ),
+                "stride_period": (
+                    ("trajectory",),
+                    self.stride_period,
+                    field_attrs("stride_period"),
+                ),
+            },
+            coords={"trajectory": np.arange(len(self)), "leg": list(LEGS)},
+            attrs={
+                "title": "gaitmodes ensemble (summary)",
+                "status": self.status,
+                "message": self.message,
+                "run": json.dumps(json_ready(self.run_info())),
+            },
+        )
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the summary, the call's settings and the outcome (``ensemble --json``)."""

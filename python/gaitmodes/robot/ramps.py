@@ -52,6 +52,29 @@ class RobotRamp(Outcome):
         """Hysteresis loops: an up transition A→B paired with a down transition B→A."""
         return loop_widths(self.transitions)
 
+    def to_xarray(self) -> Any:
+        """The windows along the ramp (dimension ``window``): ω, direction, the gaits, speed."""
+        import xarray as xr
+
+        up = self.t_mid <= self.t_turn
+        return xr.Dataset(
+            {
+                "omega": (("window",), self.omega_mid),
+                "direction": (("window",), np.where(up, "up", "down")),
+                "gait": (("window",), np.asarray(self.labels, dtype=str)),
+                "phase_gait": (("window",), np.asarray(self.phase_labels, dtype=str)),
+                "speed": (("window",), self.speed, {"units": "m/s"}),
+            },
+            coords={"t": (("window",), self.t_mid, {"units": "model time"})},
+            attrs={
+                "title": "gaitmodes robot ramp",
+                "status": self.status,
+                "preset": self.run.params.label(),
+                "body": self.run.body,
+                "t_turn": self.t_turn,
+            },
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``gaitmodes robot ramp --json`` (keys as ``gaitmodes hysteresis``)."""
         r = self.run

@@ -117,6 +117,34 @@ class RobotRun(Outcome):
         """The Froude number v² / (g·L) of the window's mean speed, L the standing hip height."""
         return self.speed**2 / (GRAVITY * self.hip_height)
 
+    def to_xarray(self) -> Any:
+        """The physics steps' traces (dimension ``time``, model units) and the run's measures."""
+        import json
+
+        import xarray as xr
+
+        from ..model import LEGS
+
+        n = len(self.trace_t)
+        return xr.Dataset(
+            {
+                "omega": (("time",), self.trace_omega[:n]),
+                "x": (("time",), self.trace_x[:n], {"units": "m", "long_name": "trunk position"}),
+                "contact": (("time", "leg"), self.trace_contact[:n]),
+                "stance": (("time", "leg"), self.trace_stance[:n]),
+                "load": (("time", "leg"), self.trace_load[:n], {"units": "N"}),
+                "work": (("time",), self.trace_work[:n], {"units": "J"}),
+            },
+            coords={"time": ("time", self.trace_t[:n], {"units": "model time"}), "leg": list(LEGS)},
+            attrs={
+                "title": "gaitmodes robot run",
+                "status": self.status,
+                "gait": self.gait.gait,
+                "phase_gait": self.phase_gait.gait,
+                "summary": json.dumps(self.to_dict()),
+            },
+        )
+
     def to_dict(self) -> dict[str, Any]:
         """The JSON of ``gaitmodes robot run --json``."""
         g = self.gait
