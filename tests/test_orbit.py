@@ -491,3 +491,23 @@ def test_an_orbits_mode_amplitude_is_half_the_range_of_its_own_samples() -> None
     s = o.samples
     np.testing.assert_allclose(s[-1, 4:], s[0, 4:], atol=1e-8)
     np.testing.assert_allclose(s[-1, :4] - s[0, :4], 2 * np.pi * np.ones(4), atol=1e-8)
+
+
+def test_the_torus_comes_in_two_mirror_forms() -> None:
+    # Fore pair in phase with the hind pair alternating, and its fore-hind
+    # mirror image: both among random starts at ω = 2.1, with reciprocal
+    # rotation numbers (docs/stability.md).
+    ens = gm.ensemble("horse", 2.1, n=64, t_end=2000, window=200, method="rk4", seed=3)
+    rho: dict[str, list[float]] = {"fore": [], "hind": []}
+    for g in ens.gaits:
+        if g.gait != "fore-hind-unlocked":
+            continue
+        fore, hind = g.pairs["fore"]["lag"] % 1.0, g.pairs["hind"]["lag"] % 1.0
+        in_phase = "fore" if min(fore, 1 - fore) < 0.05 else "hind"
+        other = hind if in_phase == "fore" else fore
+        assert abs(other - 0.5) < 0.05  # the other pair alternates
+        sp = g.stride_periods
+        rho[in_phase].append((sp[0] + sp[1]) / (sp[2] + sp[3]))
+    assert rho["fore"] and rho["hind"], rho
+    a, b = np.mean(rho["fore"]), np.mean(rho["hind"])
+    assert 0.74 < a < 0.78 and abs(a * b - 1.0) < 2e-3, (a, b)
