@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Literal, overload
 
 import numpy as np
@@ -519,28 +519,12 @@ def ensemble(
     -------
     Ensemble, or Tally with ``keep="summary"``
     """
-    if state is not None:
-        if not isinstance(state, RunState):
-            raise refuse("state", state, "a RunState (a result's .state)")
-        if n is not None and n != len(state):
-            raise refuse("n", n, f"the state's {len(state)} trajectories (or leave n out)")
-        if first_id is not None:
-            raise refuse("first_id", first_id, "left out: a continued run keeps the state's ids")
-        if not isinstance(init, str) or init != "random":
-            raise refuse("init", init, "left out: a continued run starts from the state")
-        n = len(state)
-    n = count("n", 64 if n is None else n, low=1, high=MAX_TRAJECTORIES, high_text="2**32")
+    n = _count_of(state, n, first_id, init)
     first_id = count(
         "first_id", 0 if first_id is None else first_id, low=0, high=MAX_TRAJECTORIES - n
     )
     threads = count("threads", threads, low=0, high=max_threads())
-    n = int(n)
-    if isinstance(model, (list, tuple)):
-        params = _broadcast(list(model), n, "model", lambda m: as_params(m, overrides))
-    elif isinstance(model, (Params, str)):
-        params = [as_params(model, overrides)]
-    else:
-        raise refuse("model", model, "a preset name, a Params, or a list of them")
+    params = _models(model, overrides, n)
     schedules = _broadcast(omega, n, "omega", as_schedule)
     spec = run_spec(
         method=method,
@@ -561,77 +545,145 @@ def ensemble(
         raise refuse("keep", keep, "'all' or 'summary'")
     streamed = keep == "summary"
     _check_memory(spec, n, streamed)
-    ids = np.arange(first_id, first_id + n, dtype=np.uint64)
-    if state is not None:
-        ids = np.asarray(state.ids, dtype=np.uint64)
-        y0 = state.y
-    elif streamed:
-        # Checked before any work (a shared init on no rows, per-trajectory
-        # rows whole), then built chunk by chunk.
-        rows = _rows(init, n)
-        if rows is None:
-            initial_state(init, 0, spec.seed, ids[:0])
-        else:
-            initial_state(rows, n, spec.seed, ids)
-        y0 = None
-    else:
-        y0 = initial_state(init, n, spec.seed, ids)
+    ids, y0 = _starts(state, init, n, first_id, spec.seed, streamed)
     if chunk is None:
         chunk = STREAM_CHUNK if streamed else n if not progress else max(1, min(n, 256))
         chunk = min(n, chunk)
     chunk = count("chunk", chunk, low=1)
-    parts: list[dict[str, np.ndarray]] = []
-    tallies: list[Tally] = []
-    bar = _progress_bar(progress, n)
-    done = 0
-    try:
-        for a in range(0, n, int(chunk)):
-            b = min(n, a + int(chunk))
-            sl = slice(a, b)
-
-            def within(steps: int, a: int = a, b: int = b) -> None:
-                # Trajectories done, counting the running chunk's steps.
-                bar(a + min(b - a, steps / spec.steps), n)
-
-            p_sl = params if len(params) == 1 else params[sl]
-            s_sl = schedules if len(schedules) == 1 else schedules[sl]
-            y_sl = y0[sl] if y0 is not None else _chunk_state(init, n, spec.seed, ids, sl)
-            raw = _engine_call(
-                p_sl,
-                s_sl,
-                y_sl,
-                ids[sl],
-                spec,
-                threads,
-                within if progress is True else None,  # a callable sees chunks only
-                state[sl] if state is not None else None,
-            )
-            if streamed:
-                part = _assemble([raw], p_sl, s_sl, spec, ids[sl], y_sl, threads)
-                if throw:
-                    part.raise_on_failure()
-                tallies.append(tally(part))
-            else:
-                parts.append(raw)
-            done = b
-            bar(b, n)
-    except KeyboardInterrupt:
-        partial: Ensemble | Tally | None = None
-        if done and streamed:
-            partial = _whole_tally(tallies, params, schedules, spec)
-        elif done and y0 is not None:
-            partial = _assemble(parts, params, schedules, spec, ids[:done], y0[:done], threads)
-        if partial is not None:
-            partial.requested = n
-        raise Interrupted(partial) from None
-    finally:
-        bar(None, n)
+    run = _Chunks(params, schedules, spec, ids, y0, init, state, threads, streamed, throw)
+    run.all(int(chunk), progress)
     if streamed or y0 is None:
-        return _whole_tally(tallies, params, schedules, spec)
-    result = _assemble(parts, params, schedules, spec, ids, y0, threads)
+        return _whole_tally(run.tallies, params, schedules, spec)
+    result = _assemble(run.parts, params, schedules, spec, ids, y0, threads)
     if throw:
         result.raise_on_failure()
     return result
+
+
+def _count_of(state: RunState | None, n: int | None, first_id: int | None, init: Any) -> int:
+    """The trajectory count: ``n`` (default 64), or a continued state's (with its checks)."""
+    if state is not None:
+        if not isinstance(state, RunState):
+            raise refuse("state", state, "a RunState (a result's .state)")
+        if n is not None and n != len(state):
+            raise refuse("n", n, f"the state's {len(state)} trajectories (or leave n out)")
+        if first_id is not None:
+            raise refuse("first_id", first_id, "left out: a continued run keeps the state's ids")
+        if not isinstance(init, str) or init != "random":
+            raise refuse("init", init, "left out: a continued run starts from the state")
+        n = len(state)
+    return int(count("n", 64 if n is None else n, low=1, high=MAX_TRAJECTORIES, high_text="2**32"))
+
+
+def _models(model: Any, overrides: dict[str, Any], n: int) -> list[Params]:
+    """One Params for all trajectories, or one each."""
+    if isinstance(model, (list, tuple)):
+        return _broadcast(list(model), n, "model", lambda m: as_params(m, overrides))
+    if isinstance(model, (Params, str)):
+        return [as_params(model, overrides)]
+    raise refuse("model", model, "a preset name, a Params, or a list of them")
+
+
+def _starts(
+    state: RunState | None, init: Any, n: int, first_id: int, seed: int, streamed: bool
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The trajectory ids and the initial states (None: built chunk by chunk, streamed)."""
+    ids = np.arange(first_id, first_id + n, dtype=np.uint64)
+    if state is not None:
+        return np.asarray(state.ids, dtype=np.uint64), state.y
+    if not streamed:
+        return ids, initial_state(init, n, seed, ids)
+    # Checked before any work (a shared init on no rows, per-trajectory rows
+    # whole), then built chunk by chunk.
+    rows = _rows(init, n)
+    if rows is None:
+        initial_state(init, 0, seed, ids[:0])
+    else:
+        initial_state(rows, n, seed, ids)
+    return ids, None
+
+
+@dataclass
+class _Chunks:
+    """An ensemble's engine calls, one chunk of trajectories each, and what they gave."""
+
+    params: list[Params]
+    schedules: list[Schedule]
+    spec: RunSpec
+    ids: np.ndarray
+    y0: np.ndarray | None
+    init: Any
+    state: RunState | None
+    threads: int
+    streamed: bool
+    throw: bool
+    parts: list[dict[str, np.ndarray]] = field(default_factory=list)
+    """The engine's raw output of each chunk (``keep="all"``)."""
+    tallies: list[Tally] = field(default_factory=list)
+    """Each chunk's tally (streamed)."""
+    done: int = 0
+    """Trajectories finished."""
+
+    def all(self, chunk: int, progress: bool | Callable[[int, int], None]) -> None:
+        """Every chunk in turn; on Ctrl-C, :class:`Interrupted` with what finished."""
+        n = len(self.ids)
+        bar = _progress_bar(progress, n)
+        try:
+            for a in range(0, n, chunk):
+                b = min(n, a + chunk)
+
+                def within(steps: int, a: int = a, b: int = b) -> None:
+                    # Trajectories done, counting the running chunk's steps.
+                    bar(a + min(b - a, steps / self.spec.steps), n)
+
+                # A callable progress sees whole chunks only.
+                self.one(slice(a, b), within if progress is True else None)
+                self.done = b
+                bar(b, n)
+        except KeyboardInterrupt:
+            raise Interrupted(self.partial()) from None
+        finally:
+            bar(None, n)
+
+    def one(self, sl: slice, within: Callable[[int], None] | None) -> None:
+        """The chunk ``sl``: its engine call, kept raw or as a tally."""
+        p_sl = self.params if len(self.params) == 1 else self.params[sl]
+        s_sl = self.schedules if len(self.schedules) == 1 else self.schedules[sl]
+        n = len(self.ids)
+        y_sl = (
+            self.y0[sl]
+            if self.y0 is not None
+            else _chunk_state(self.init, n, self.spec.seed, self.ids, sl)
+        )
+        state = self.state[sl] if self.state is not None else None
+        raw = _engine_call(p_sl, s_sl, y_sl, self.ids[sl], self.spec, self.threads, within, state)
+        if not self.streamed:
+            self.parts.append(raw)
+            return
+        part = _assemble([raw], p_sl, s_sl, self.spec, self.ids[sl], y_sl, self.threads)
+        if self.throw:
+            part.raise_on_failure()
+        self.tallies.append(tally(part))
+
+    def partial(self) -> Ensemble | Tally | None:
+        """What finished before an interruption (None: nothing)."""
+        partial: Ensemble | Tally | None = None
+        if self.done and self.streamed:
+            partial = _whole_tally(self.tallies, self.params, self.schedules, self.spec)
+        elif self.done and self.y0 is not None:
+            d = self.done
+            partial = _assemble(
+                self.parts,
+                self.params,
+                self.schedules,
+                self.spec,
+                self.ids[:d],
+                self.y0[:d],
+                self.threads,
+            )
+        if partial is not None:
+            partial.requested = len(self.ids)
+        return partial
 
 
 STREAM_CHUNK = 4096
