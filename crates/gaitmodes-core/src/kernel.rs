@@ -88,7 +88,269 @@ pub(crate) struct From {
     pub held_body: bool,
 }
 
+/// Each lane's bookkeeping beside its state: whole cycles, the highest
+/// half-cycle reached, the window's events, stance and mode statistics, and
+/// failure.
+struct Book<const L: usize> {
+    cycles: [Lanes<L>; LEGS],
+    h_max: [Lanes<L>; LEGS],
+    n_td: [[u64; L]; LEGS],
+    n_lo: [[u64; L]; LEGS],
+    in_stance: [[bool; L]; LEGS],
+    stance_since: [Lanes<L>; LEGS],
+    stance_time: [Lanes<L>; LEGS],
+    modes: ModeStats<L>,
+    failed: [bool; L],
+    fail_time: Lanes<L>,
+}
+
+impl<const L: usize> Book<L> {
+    /// The lanes' start: their state into `y`, their bookkeeping from the
+    /// carried state (the window's statistics too when they go on).
+    fn start(input: &BlockIn<'_, L>, carried: bool, y: &mut State<L>) -> Self {
+        let mut b = Self {
+            cycles: [[0.0; L]; LEGS],
+            h_max: [[0.0; L]; LEGS],
+            n_td: [[0u64; L]; LEGS],
+            n_lo: [[0u64; L]; LEGS],
+            in_stance: [[false; L]; LEGS],
+            stance_since: [[0.0; L]; LEGS],
+            stance_time: [[0.0; L]; LEGS],
+            modes: ModeStats::<L>::new(),
+            failed: [false; L],
+            fail_time: [f64::NAN; L],
+        };
+        for (l, c) in input.start.iter().enumerate() {
+            for j in 0..DIM {
+                y[j][l] = c.y[j];
+            }
+            for i in 0..LEGS {
+                b.cycles[i][l] = c.cycles[i];
+                b.h_max[i][l] = c.h_max[i];
+            }
+            b.failed[l] = c.failed;
+            b.fail_time[l] = c.fail_time;
+            if carried {
+                for i in 0..LEGS {
+                    b.n_td[i][l] = c.n_touchdown[i];
+                    b.n_lo[i][l] = c.n_liftoff[i];
+                    b.in_stance[i][l] = c.in_stance[i];
+                    b.stance_since[i][l] = c.stance_since[i];
+                    b.stance_time[i][l] = c.stance_time[i];
+                }
+                for x in 0..MODES {
+                    b.modes.min[x][l] = c.mode_min[x];
+                    b.modes.max[x][l] = c.mode_max[x];
+                    b.modes.sq[x][l] = c.mode_sq[x];
+                }
+            }
+        }
+        if carried {
+            b.modes.samples = input.start[0].samples;
+        }
+        b
+    }
+
+    /// The analysis window opens at `t`: each leg's stance is where it is,
+    /// not where it last went forward to.
+    fn open_window(&mut self, y: &State<L>, t: f64) {
+        for i in 0..LEGS {
+            for l in 0..L {
+                self.in_stance[i][l] = y[i][l] >= PI;
+                self.stance_since[i][l] = t;
+            }
+        }
+    }
+
+    /// Marks the lanes whose state is no longer finite as failed at `t_fail`.
+    fn check_finite(&mut self, y: &State<L>, t_fail: f64) {
+        for l in 0..L {
+            if !self.failed[l] && !(0..DIM).all(|j| y[j][l].is_finite()) {
+                self.failed[l] = true;
+                self.fail_time[l] = t_fail;
+            }
+        }
+    }
+
+    /// The rare path of step `n` (from `t` to `t + dt`) for the due lanes of
+    /// each leg, lowest first (the order of a scan): the half-cycles crossed
+    /// (touchdowns and lift-offs in the window), the wrap of the phase by a
+    /// cycle, and stance changes without an event.
+    #[allow(clippy::too_many_arguments)]
+    fn crossings(
+        &mut self,
+        due: [u64; LEGS],
+        y: &mut State<L>,
+        old: &[Lanes<L>; LEGS],
+        thr: &mut Bounds<L>,
+        (n, w0, t, dt): (u64, u64, f64, f64),
+        td: &mut ArrayViewMut3<f64>,
+        lo: &mut ArrayViewMut3<f64>,
+        cap: u64,
+    ) {
+        for i in 0..LEGS {
+            let mut due = due[i];
+            while due != 0 {
+                let l = due.trailing_zeros() as usize;
+                due &= due - 1;
+                if self.failed[l] {
+                    continue;
+                }
+                let raw = y[i][l];
+                if !raw.is_finite() {
+                    self.failed[l] = true;
+                    self.fail_time[l] = t + dt;
+                    continue;
+                }
+                let (prev, frame) = (old[i][l], self.cycles[i][l]);
+                let h_new = 2.0 * frame + (raw / PI).floor();
+                if h_new - self.h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {
+                    // A phase that jumps hundreds of cycles in one step is not a
+                    // solution of anything; stop counting it like a non-finite one.
+                    self.failed[l] = true;
+                    self.fail_time[l] = t + dt;
+                    continue;
+                }
+                while h_new > self.h_max[i][l] {
+                    self.h_max[i][l] += 1.0;
+                    if n < w0 {
+                        continue;
+                    }
+                    let level = (self.h_max[i][l] - 2.0 * frame) * PI;
+                    let frac = ((level - prev) / (raw - prev)).clamp(0.0, 1.0);
+                    let te = t + frac * dt;
+                    if odd(self.h_max[i][l]) {
+                        push(td, l, i, cap, &mut self.n_td[i][l], te);
+                        self.in_stance[i][l] = true;
+                        self.stance_since[i][l] = te;
+                    } else {
+                        push(lo, l, i, cap, &mut self.n_lo[i][l], te);
+                        if self.in_stance[i][l] {
+                            self.stance_time[i][l] += te - self.stance_since[i][l];
+                        }
+                        self.in_stance[i][l] = false;
+                    }
+                }
+                // A step moves a phase by far less than 2π, so the wrap is by at
+                // most one cycle; a phase beyond [−2π, 4π) is still exact
+                // (y + 2π·cycles) and is brought back one cycle per step.
+                let m = if raw >= TAU {
+                    1.0
+                } else if raw < 0.0 {
+                    -1.0
+                } else {
+                    0.0
+                };
+                y[i][l] = raw - m * TAU;
+                self.cycles[i][l] = frame + m;
+                thr.set(i, l, y[i][l]);
+                // Stance is where the leg is (sin θ ≤ 0): a leg that slid back
+                // across a bound, or came forward again below its highest
+                // half-cycle, changes stance here without an event.
+                let now = y[i][l] >= PI;
+                if n >= w0 && now != self.in_stance[i][l] {
+                    let level = if raw > prev {
+                        (raw / PI).floor() * PI
+                    } else {
+                        (raw / PI).ceil() * PI
+                    };
+                    let te = t + ((level - prev) / (raw - prev)).clamp(0.0, 1.0) * dt;
+                    if now {
+                        self.stance_since[i][l] = te;
+                    } else {
+                        self.stance_time[i][l] += te - self.stance_since[i][l];
+                    }
+                    self.in_stance[i][l] = now;
+                }
+            }
+        }
+    }
+
+    /// What a continued run starts from: the loop's state, before the end of
+    /// the run adds its last sample and closes the open stances.
+    fn carry(&self, y: &State<L>, window_start: Option<u64>) -> [Carry; L] {
+        std::array::from_fn(|l| Carry {
+            y: std::array::from_fn(|c| y[c][l]),
+            cycles: std::array::from_fn(|i| self.cycles[i][l]),
+            h_max: std::array::from_fn(|i| self.h_max[i][l]),
+            failed: self.failed[l],
+            fail_time: self.fail_time[l],
+            window_start,
+            in_stance: std::array::from_fn(|i| self.in_stance[i][l]),
+            stance_since: std::array::from_fn(|i| self.stance_since[i][l]),
+            stance_time: std::array::from_fn(|i| self.stance_time[i][l]),
+            n_touchdown: std::array::from_fn(|i| self.n_td[i][l]),
+            n_liftoff: std::array::from_fn(|i| self.n_lo[i][l]),
+            mode_min: std::array::from_fn(|x| self.modes.min[x][l]),
+            mode_max: std::array::from_fn(|x| self.modes.max[x][l]),
+            mode_sq: std::array::from_fn(|x| self.modes.sq[x][l]),
+            samples: self.modes.samples,
+        })
+    }
+
+    /// The window's end at `t_end`: the last sample of the modes, and the
+    /// stances still open closed there.
+    fn close_window(&mut self, y: &State<L>, t_end: f64) {
+        for l in 0..L {
+            self.modes
+                .add::<f64>(l, &std::array::from_fn::<_, MODES, _>(|x| y[LEGS + x][l]));
+        }
+        self.modes.samples += 1;
+        for i in 0..LEGS {
+            for l in 0..L {
+                if self.in_stance[i][l] {
+                    self.stance_time[i][l] += t_end - self.stance_since[i][l];
+                }
+            }
+        }
+    }
+
+    /// Each lane's summary, its event rings put oldest first.
+    fn summaries(
+        &self,
+        carry: [Carry; L],
+        td: &mut ArrayViewMut3<f64>,
+        lo: &mut ArrayViewMut3<f64>,
+    ) -> [Summary; L] {
+        std::array::from_fn(|l| {
+            for i in 0..LEGS {
+                rotate(td, l, i, self.n_td[i][l]);
+                rotate(lo, l, i, self.n_lo[i][l]);
+            }
+            let mut s = Summary {
+                status: if self.failed[l] {
+                    status::NON_FINITE
+                } else {
+                    status::OK
+                },
+                fail_time: self.fail_time[l],
+                state: carry[l].state(),
+                n_touchdown: std::array::from_fn(|i| self.n_td[i][l]),
+                n_liftoff: std::array::from_fn(|i| self.n_lo[i][l]),
+                stance_time: std::array::from_fn(|i| self.stance_time[i][l]),
+                mode_min: [f64::NAN; MODES],
+                mode_max: [f64::NAN; MODES],
+                mode_rms: [f64::NAN; MODES],
+                carry: carry[l],
+            };
+            if self.modes.samples > 0 {
+                for x in 0..MODES {
+                    s.mode_min[x] = self.modes.min[x][l];
+                    s.mode_max[x] = self.modes.max[x][l];
+                    s.mode_rms[x] = (self.modes.sq[x][l] / self.modes.samples as f64).sqrt();
+                }
+            }
+            s
+        })
+    }
+}
+
 /// Integrate one block; `rec` is `(L, R, DIM)`, `td`/`lo` are `(L, LEGS, K)`.
+///
+/// Each step: record, open the window, draw the noise, look at the
+/// interrupt flag, one vectorised step of the method ([`step`]), then the
+/// rare path of the lanes it flagged ([`Book::crossings`]). Then the run's
+/// end: the carried state, the window closed, the summaries.
 #[inline(always)]
 pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     input: &BlockIn<'_, L>,
@@ -106,49 +368,12 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
 
     // State in SoA form; phases wrapped to [0, 2π) with whole cycles apart.
     let mut y: State<L> = [[0.0; L]; DIM];
-    let mut cycles = [[0.0; L]; LEGS];
-    let mut h_max = [[0.0; L]; LEGS];
     let w0 = cfg.stats.map(|s| s.start).unwrap_or(u64::MAX);
     // Statistics gathered before this run's first step go on (the engine
     // checked that they belong to this window); otherwise they begin at w0.
     let carried = w0 < from.step;
     let cap = td.shape()[2] as u64;
-    let mut n_td = [[0u64; L]; LEGS];
-    let mut n_lo = [[0u64; L]; LEGS];
-    let mut in_stance = [[false; L]; LEGS];
-    let mut stance_since = [[0.0; L]; LEGS];
-    let mut stance_time = [[0.0; L]; LEGS];
-    let mut modes = ModeStats::<L>::new();
-    let mut failed = [false; L];
-    let mut fail_time = [f64::NAN; L];
-    for (l, c) in input.start.iter().enumerate() {
-        for j in 0..DIM {
-            y[j][l] = c.y[j];
-        }
-        for i in 0..LEGS {
-            cycles[i][l] = c.cycles[i];
-            h_max[i][l] = c.h_max[i];
-        }
-        failed[l] = c.failed;
-        fail_time[l] = c.fail_time;
-        if carried {
-            for i in 0..LEGS {
-                n_td[i][l] = c.n_touchdown[i];
-                n_lo[i][l] = c.n_liftoff[i];
-                in_stance[i][l] = c.in_stance[i];
-                stance_since[i][l] = c.stance_since[i];
-                stance_time[i][l] = c.stance_time[i];
-            }
-            for x in 0..MODES {
-                modes.min[x][l] = c.mode_min[x];
-                modes.max[x][l] = c.mode_max[x];
-                modes.sq[x][l] = c.mode_sq[x];
-            }
-        }
-    }
-    if carried {
-        modes.samples = input.start[0].samples;
-    }
+    let mut book = Book::start(input, carried, &mut y);
     let (rec_start, rec_every) = cfg
         .record
         .map(|r| (r.start, r.every))
@@ -187,19 +412,13 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
     let time = |n: u64| from.origin.at(n, dt);
     for n in from.step..cfg.n_steps {
         let t = time(n);
-        record(&mut rec, n, &y, &cycles);
+        record(&mut rec, n, &y, &book.cycles);
         let sample = n >= w0;
         if n == w0 {
-            for i in 0..LEGS {
-                for l in 0..L {
-                    // Where the leg is, not where it last went forward to.
-                    in_stance[i][l] = y[i][l] >= PI;
-                    stance_since[i][l] = t;
-                }
-            }
+            book.open_window(&y, t);
         }
         if sample {
-            modes.samples += 1;
+            book.modes.samples += 1;
         }
         let nz = if !noisy {
             Noise::Off
@@ -221,7 +440,7 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
                 break; // the engine discards this block's results
             }
         }
-        let (y_ref, o_ref, m_ref) = (&mut y, &mut old, &mut modes);
+        let (y_ref, o_ref, m_ref) = (&mut y, &mut old, &mut book.modes);
         let w = match cfg.method {
             Method::Euler => [omega.at(t), [0.0; L], [0.0; L]],
             Method::Heun => {
@@ -249,155 +468,25 @@ pub(crate) fn run_block<V: Vector, N: Vector, const L: usize>(
             (Method::Rk4, true) => step_with!(RK4 | HELD),
         };
         if flags.bad {
-            for l in 0..L {
-                if !failed[l] && !(0..DIM).all(|j| y[j][l].is_finite()) {
-                    failed[l] = true;
-                    fail_time[l] = t + dt;
-                }
-            }
+            book.check_finite(&y, t + dt);
         }
-        for i in 0..LEGS {
-            // Only the due lanes, lowest first (the same order as a scan).
-            let mut due = flags.due[i];
-            while due != 0 {
-                let l = due.trailing_zeros() as usize;
-                due &= due - 1;
-                if failed[l] {
-                    continue;
-                }
-                let raw = y[i][l];
-                if !raw.is_finite() {
-                    failed[l] = true;
-                    fail_time[l] = t + dt;
-                    continue;
-                }
-                let (prev, frame) = (old[i][l], cycles[i][l]);
-                let h_new = 2.0 * frame + (raw / PI).floor();
-                if h_new - h_max[i][l] > MAX_HALF_CYCLES_PER_STEP {
-                    // A phase that jumps hundreds of cycles in one step is not a
-                    // solution of anything; stop counting it like a non-finite one.
-                    failed[l] = true;
-                    fail_time[l] = t + dt;
-                    continue;
-                }
-                while h_new > h_max[i][l] {
-                    h_max[i][l] += 1.0;
-                    if n < w0 {
-                        continue;
-                    }
-                    let level = (h_max[i][l] - 2.0 * frame) * PI;
-                    let frac = ((level - prev) / (raw - prev)).clamp(0.0, 1.0);
-                    let te = t + frac * dt;
-                    if odd(h_max[i][l]) {
-                        push(&mut td, l, i, cap, &mut n_td[i][l], te);
-                        in_stance[i][l] = true;
-                        stance_since[i][l] = te;
-                    } else {
-                        push(&mut lo, l, i, cap, &mut n_lo[i][l], te);
-                        if in_stance[i][l] {
-                            stance_time[i][l] += te - stance_since[i][l];
-                        }
-                        in_stance[i][l] = false;
-                    }
-                }
-                // A step moves a phase by far less than 2π, so the wrap is by at
-                // most one cycle; a phase beyond [−2π, 4π) is still exact
-                // (y + 2π·cycles) and is brought back one cycle per step.
-                let m = if raw >= TAU {
-                    1.0
-                } else if raw < 0.0 {
-                    -1.0
-                } else {
-                    0.0
-                };
-                y[i][l] = raw - m * TAU;
-                cycles[i][l] = frame + m;
-                thr.set(i, l, y[i][l]);
-                // Stance is where the leg is (sin θ ≤ 0): a leg that slid back
-                // across a bound, or came forward again below its highest
-                // half-cycle, changes stance here without an event.
-                let now = y[i][l] >= PI;
-                if n >= w0 && now != in_stance[i][l] {
-                    let level = if raw > prev {
-                        (raw / PI).floor() * PI
-                    } else {
-                        (raw / PI).ceil() * PI
-                    };
-                    let te = t + ((level - prev) / (raw - prev)).clamp(0.0, 1.0) * dt;
-                    if now {
-                        stance_since[i][l] = te;
-                    } else {
-                        stance_time[i][l] += te - stance_since[i][l];
-                    }
-                    in_stance[i][l] = now;
-                }
-            }
-        }
+        book.crossings(
+            flags.due,
+            &mut y,
+            &old,
+            &mut thr,
+            (n, w0, t, dt),
+            &mut td,
+            &mut lo,
+            cap,
+        );
     }
-    record(&mut rec, cfg.n_steps, &y, &cycles);
-    // What a continued run starts from: the loop's state, before the end of
-    // the run adds its last sample and closes the open stances.
-    let carry: [Carry; L] = std::array::from_fn(|l| Carry {
-        y: std::array::from_fn(|c| y[c][l]),
-        cycles: std::array::from_fn(|i| cycles[i][l]),
-        h_max: std::array::from_fn(|i| h_max[i][l]),
-        failed: failed[l],
-        fail_time: fail_time[l],
-        window_start: (w0 < cfg.n_steps).then_some(w0),
-        in_stance: std::array::from_fn(|i| in_stance[i][l]),
-        stance_since: std::array::from_fn(|i| stance_since[i][l]),
-        stance_time: std::array::from_fn(|i| stance_time[i][l]),
-        n_touchdown: std::array::from_fn(|i| n_td[i][l]),
-        n_liftoff: std::array::from_fn(|i| n_lo[i][l]),
-        mode_min: std::array::from_fn(|x| modes.min[x][l]),
-        mode_max: std::array::from_fn(|x| modes.max[x][l]),
-        mode_sq: std::array::from_fn(|x| modes.sq[x][l]),
-        samples: modes.samples,
-    });
-    let t_end = time(cfg.n_steps);
+    record(&mut rec, cfg.n_steps, &y, &book.cycles);
+    let carry = book.carry(&y, (w0 < cfg.n_steps).then_some(w0));
     if cfg.n_steps >= w0 {
-        for l in 0..L {
-            modes.add::<f64>(l, &std::array::from_fn::<_, MODES, _>(|x| y[LEGS + x][l]));
-        }
-        modes.samples += 1;
-        for i in 0..LEGS {
-            for l in 0..L {
-                if in_stance[i][l] {
-                    stance_time[i][l] += t_end - stance_since[i][l];
-                }
-            }
-        }
+        book.close_window(&y, time(cfg.n_steps));
     }
-    std::array::from_fn(|l| {
-        for i in 0..LEGS {
-            rotate(&mut td, l, i, n_td[i][l]);
-            rotate(&mut lo, l, i, n_lo[i][l]);
-        }
-        let mut s = Summary {
-            status: if failed[l] {
-                status::NON_FINITE
-            } else {
-                status::OK
-            },
-            fail_time: fail_time[l],
-            state: carry[l].state(),
-            n_touchdown: std::array::from_fn(|i| n_td[i][l]),
-            n_liftoff: std::array::from_fn(|i| n_lo[i][l]),
-            stance_time: std::array::from_fn(|i| stance_time[i][l]),
-            mode_min: [f64::NAN; MODES],
-            mode_max: [f64::NAN; MODES],
-            mode_rms: [f64::NAN; MODES],
-            carry: carry[l],
-        };
-        if modes.samples > 0 {
-            for x in 0..MODES {
-                s.mode_min[x] = modes.min[x][l];
-                s.mode_max[x] = modes.max[x][l];
-                s.mode_rms[x] = (modes.sq[x][l] / modes.samples as f64).sqrt();
-            }
-        }
-        s
-    })
+    book.summaries(carry, &mut td, &mut lo)
 }
 
 #[cfg(test)]
