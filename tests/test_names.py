@@ -77,3 +77,19 @@ def test_the_old_module_paths_import_with_a_warning_and_keep_the_functions() -> 
         and gm.orbit is importlib.import_module("gaitmodes.orbits").orbit
     )
     assert isinstance(gm.simulate, types.FunctionType)
+
+
+MODEL_FUNCTIONS = ["simulate", "ensemble", "orbit", "continuation", "bifurcation_curves"]
+
+
+def test_every_model_function_takes_the_model_first_and_overrides() -> None:
+    import inspect
+
+    for name in [*MODEL_FUNCTIONS, "hysteresis", "GaitController"]:
+        ps = list(inspect.signature(getattr(gm, name)).parameters.values())
+        assert ps[0].name == "model", name
+        assert ps[-1].kind is inspect.Parameter.VAR_KEYWORD, name
+    # bifurcation_curves' overrides reach the model (they were not taken):
+    # a bad one is refused by the model's own check, before any work.
+    with pytest.raises(gm.ConfigError, match="k_B"):
+        gm.bifurcation_curves("horse", k_B=-1.0)
