@@ -17,6 +17,68 @@ pub enum Method {
     Rk4,
 }
 
+/// Where in a step a stage evaluates the drift (its time, for a schedule of ω).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Node {
+    /// `t`.
+    Start,
+    /// `t + h/2`.
+    Half,
+    /// `t + h`.
+    End,
+}
+
+/// A state the methods step, with the three element-wise operations their
+/// stages need. Each is one IEEE operation an element (`axpy` and
+/// `twice_plus` one fused multiply-add), so a lane of a SIMD state and a
+/// scalar state give the same bits.
+pub trait Stages: Sized {
+    /// `self + h·k`.
+    fn axpy(&self, h: f64, k: &Self) -> Self;
+    /// `2·self + b`.
+    fn twice_plus(&self, b: &Self) -> Self;
+    /// `self + b`.
+    fn plus(&self, b: &Self) -> Self;
+}
+
+/// The drift a method's stages evaluate: at a node of the step, and what a
+/// step adds to Heun's predictor (the noise increment; nothing by default).
+///
+/// A trait, not closures: the kernel calls [`step`] from functions compiled
+/// for an instruction set, and a closure would be compiled without it.
+pub trait StageDrift<S> {
+    /// The drift at `node` in the state `s`.
+    fn at(&mut self, node: Node, s: &S) -> S;
+    /// Heun's predictor with the step's additions.
+    #[inline(always)]
+    fn predict(&self, s: S) -> S {
+        s
+    }
+}
+
+/// One step `h` of `method` from `s`: the stages of Euler, Heun and RK4 and
+/// their weights, written once (the kernel's SIMD lanes and the orbit's
+/// variational system both step through here).
+#[inline(always)]
+pub fn step<S: Stages, D: StageDrift<S>>(method: Method, s: &S, h: f64, f: &mut D) -> S {
+    match method {
+        Method::Euler => s.axpy(h, &f.at(Node::Start, s)),
+        Method::Heun => {
+            let k1 = f.at(Node::Start, s);
+            let pred = f.predict(s.axpy(h, &k1));
+            let k2 = f.at(Node::End, &pred);
+            s.axpy(0.5 * h, &k1.plus(&k2))
+        }
+        Method::Rk4 => {
+            let k1 = f.at(Node::Start, s);
+            let k2 = f.at(Node::Half, &s.axpy(0.5 * h, &k1));
+            let k3 = f.at(Node::Half, &s.axpy(0.5 * h, &k2));
+            let k4 = f.at(Node::End, &s.axpy(h, &k3));
+            s.axpy(h / 6.0, &k2.twice_plus(&k1).plus(&k3.twice_plus(&k4)))
+        }
+    }
+}
+
 impl Method {
     /// Every method, in the order users see them (the first is the default).
     pub const ALL: [Method; 3] = [Method::Euler, Method::Heun, Method::Rk4];

@@ -12,7 +12,7 @@
 
 use std::f64::consts::TAU;
 
-use crate::integrate::Method;
+use crate::integrate::{Method, Node, StageDrift, Stages};
 use crate::model::drift::{drift_one, jacobian};
 use crate::model::{ModelError, Params, DIM};
 
@@ -39,15 +39,35 @@ struct Aug {
     z: [f64; DIM],
 }
 
-impl Aug {
+/// The augmented state steps through [`crate::integrate::step`], as the
+/// kernel's does: the same stages and weights.
+impl Stages for Aug {
     #[inline(always)]
     fn axpy(&self, h: f64, k: &Aug) -> Aug {
+        self.zip(k, |a, b| h.mul_add(b, a))
+    }
+
+    #[inline(always)]
+    fn twice_plus(&self, b: &Aug) -> Aug {
+        self.zip(b, |a, b| a.mul_add(2.0, b))
+    }
+
+    #[inline(always)]
+    fn plus(&self, b: &Aug) -> Aug {
+        self.zip(b, |a, b| a + b)
+    }
+}
+
+impl Aug {
+    /// `op` element by element.
+    #[inline(always)]
+    fn zip(&self, k: &Aug, op: impl Fn(f64, f64) -> f64) -> Aug {
         let mut out = *self;
         for a in 0..DIM {
-            out.y[a] += h * k.y[a];
-            out.z[a] += h * k.z[a];
+            out.y[a] = op(self.y[a], k.y[a]);
+            out.z[a] = op(self.z[a], k.z[a]);
             for b in 0..DIM {
-                out.phi[a][b] += h * k.phi[a][b];
+                out.phi[a][b] = op(self.phi[a][b], k.phi[a][b]);
             }
         }
         out
@@ -107,22 +127,31 @@ fn rhs(p: &Params, omega: f64, period: f64, s: &Aug, variations: bool) -> Aug {
 /// One step `h` (in τ) of `method` on the augmented system.
 #[inline(always)]
 fn step(p: &Params, omega: f64, period: f64, s: &Aug, h: f64, m: Method, var: bool) -> Aug {
-    let k1 = rhs(p, omega, period, s, var);
-    match m {
-        Method::Euler => s.axpy(h, &k1),
-        Method::Heun => {
-            let k2 = rhs(p, omega, period, &s.axpy(h, &k1), var);
-            s.axpy(0.5 * h, &k1).axpy(0.5 * h, &k2)
-        }
-        Method::Rk4 => {
-            let k2 = rhs(p, omega, period, &s.axpy(0.5 * h, &k1), var);
-            let k3 = rhs(p, omega, period, &s.axpy(0.5 * h, &k2), var);
-            let k4 = rhs(p, omega, period, &s.axpy(h, &k3), var);
-            s.axpy(h / 6.0, &k1)
-                .axpy(h / 3.0, &k2)
-                .axpy(h / 3.0, &k3)
-                .axpy(h / 6.0, &k4)
-        }
+    crate::integrate::step(
+        m,
+        s,
+        h,
+        &mut Rhs {
+            p,
+            omega,
+            period,
+            var,
+        },
+    )
+}
+
+/// The augmented system's right-hand side; ω is constant, so every node's is the same.
+struct Rhs<'a> {
+    p: &'a Params,
+    omega: f64,
+    period: f64,
+    var: bool,
+}
+
+impl StageDrift<Aug> for Rhs<'_> {
+    #[inline(always)]
+    fn at(&mut self, _node: Node, s: &Aug) -> Aug {
+        rhs(self.p, self.omega, self.period, s, self.var)
     }
 }
 

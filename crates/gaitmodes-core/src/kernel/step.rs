@@ -2,6 +2,7 @@
 //! the tests that send lanes to the rare path.
 
 use super::*;
+use crate::integrate::{Node, StageDrift, Stages};
 use crate::model::drift::{drift, VecParams};
 
 /// Parameters of the lanes of a block.
@@ -60,14 +61,66 @@ impl<const L: usize> LaneParams<L> {
     }
 }
 
-/// `y + h·k`.
-#[inline(always)]
-pub(super) fn axpy<V: Vector>(y: &[V; DIM], h: f64, k: &[V; DIM]) -> [V; DIM] {
-    let mut out = *y;
-    for j in 0..DIM {
-        out[j] = V::splat(h).mul_add(k[j], y[j]);
+/// The drift of one vector's lanes at a step's nodes (ω at the start, the
+/// middle and the end), with the noise increment in Heun's predictor.
+struct LaneDrift<'a, V> {
+    p: &'a VecParams<V>,
+    w: [V; 3],
+    held: bool,
+    dw: Option<[V; LEGS]>,
+}
+
+impl<V: Vector> StageDrift<[V; DIM]> for LaneDrift<'_, V> {
+    #[inline(always)]
+    fn at(&mut self, node: Node, s: &[V; DIM]) -> [V; DIM] {
+        let w = match node {
+            Node::Start => self.w[0],
+            Node::Half => self.w[1],
+            Node::End => self.w[2],
+        };
+        drift(self.p, w, s, self.held)
     }
-    out
+
+    #[inline(always)]
+    fn predict(&self, mut s: [V; DIM]) -> [V; DIM] {
+        if let Some(dw) = self.dw {
+            for i in 0..LEGS {
+                s[i] = s[i] + dw[i];
+            }
+        }
+        s
+    }
+}
+
+/// The kernel's state of one vector's lanes steps through
+/// [`crate::integrate::step`].
+impl<V: Vector> Stages for [V; DIM] {
+    #[inline(always)]
+    fn axpy(&self, h: f64, k: &Self) -> Self {
+        let mut out = *self;
+        for j in 0..DIM {
+            out[j] = V::splat(h).mul_add(k[j], self[j]);
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn twice_plus(&self, b: &Self) -> Self {
+        let mut out = *self;
+        for j in 0..DIM {
+            out[j] = self[j].mul_add(V::splat(2.0), b[j]);
+        }
+        out
+    }
+
+    #[inline(always)]
+    fn plus(&self, b: &Self) -> Self {
+        let mut out = *self;
+        for j in 0..DIM {
+            out[j] = self[j] + b[j];
+        }
+        out
+    }
 }
 
 /// Method codes for the const parameter of [`step`].
@@ -143,37 +196,22 @@ pub(super) fn step<V: Vector, const L: usize, const M: u8>(
         for i in 0..LEGS {
             s[i].store(&mut old[i][at..]);
         }
-        let w0 = V::load(&w[0][at..]);
-        match M & !HELD {
-            EULER => {
-                let k1 = drift(&pv, w0, &s, held);
-                s = axpy(&s, dt, &k1);
-            }
-            HEUN => {
-                let k1 = drift(&pv, w0, &s, held);
-                let mut pred = axpy(&s, dt, &k1);
-                if let Some(dw) = dw {
-                    for i in 0..LEGS {
-                        pred[i] = pred[i] + dw[i];
-                    }
-                }
-                let k2 = drift(&pv, V::load(&w[2][at..]), &pred, held);
-                for j in 0..DIM {
-                    s[j] = splat(0.5 * dt).mul_add(k1[j] + k2[j], s[j]);
-                }
-            }
-            _ => {
-                let w1 = V::load(&w[1][at..]);
-                let k1 = drift(&pv, w0, &s, held);
-                let k2 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k1), held);
-                let k3 = drift(&pv, w1, &axpy(&s, 0.5 * dt, &k2), held);
-                let k4 = drift(&pv, V::load(&w[2][at..]), &axpy(&s, dt, &k3), held);
-                for j in 0..DIM {
-                    let sum = k2[j].mul_add(splat(2.0), k1[j]) + k3[j].mul_add(splat(2.0), k4[j]);
-                    s[j] = splat(dt / 6.0).mul_add(sum, s[j]);
-                }
-            }
-        }
+        let method = match M & !HELD {
+            EULER => Method::Euler,
+            HEUN => Method::Heun,
+            _ => Method::Rk4,
+        };
+        let mut lanes = LaneDrift {
+            p: &pv,
+            w: [
+                V::load(&w[0][at..]),
+                V::load(&w[1][at..]),
+                V::load(&w[2][at..]),
+            ],
+            held,
+            dw,
+        };
+        s = crate::integrate::step(method, &s, dt, &mut lanes);
         if let Some(dw) = dw {
             for i in 0..LEGS {
                 s[i] = s[i] + dw[i];
