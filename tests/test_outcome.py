@@ -92,3 +92,13 @@ def test_the_robots_results_have_the_same_shape() -> None:
         assert r.mode_amplitude == r.mode_rms
     ramp = robot.ramp("horse", omega_range=(1.5, 2.0), rate=0.1, width=4.0, step=2.0, body="model")
     assert shape_of_result(ramp, xarray=True)["status"] == ramp.run.status
+
+
+def test_throw_is_a_bool() -> None:
+    for call in (
+        lambda: gm.orbit("horse", 1.5, throw="yes"),
+        lambda: gm.simulate("horse", 1.5, t_end=1.0, throw=1),
+        lambda: gm.ensemble("horse", 1.5, n=2, t_end=1.0, throw=None),
+    ):
+        with pytest.raises(gm.ConfigError, match=r"^throw = .*: allowed True or False$"):
+            call()

@@ -519,6 +519,8 @@ def ensemble(
     -------
     Ensemble, or Tally with ``keep="summary"``
     """
+    if not isinstance(throw, bool):
+        raise refuse("throw", throw, "True or False")
     n = _count_of(state, n, first_id, init)
     first_id = count(
         "first_id", 0 if first_id is None else first_id, low=0, high=MAX_TRAJECTORIES - n

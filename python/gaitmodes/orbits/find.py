@@ -379,6 +379,8 @@ def orbit(
     and a ``message`` (``success`` False); bad input raises
     :class:`~gaitmodes.errors.ConfigError`.
     """
+    if not isinstance(throw, bool):
+        raise refuse("throw", throw, "True or False")
     if not isinstance(method, str) or method not in ORBIT_METHODS:
         raise refuse("method", method, ", ".join(map(repr, ORBIT_METHODS)))
     if gait is not None and gait not in GUESSES:

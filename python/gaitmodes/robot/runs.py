@@ -271,6 +271,8 @@ def run(
     :class:`~gaitmodes.errors.IntegrationError`); a fall is ``status =
     "fell"``, a result.
     """
+    if not isinstance(throw, bool):
+        raise refuse("throw", throw, "True or False")
     t_end = real("t_end", t_end, low=0, low_open=True, high=1e6, why="model time units")
     win = (
         0.5 * t_end
