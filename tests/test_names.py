@@ -93,3 +93,26 @@ def test_every_model_function_takes_the_model_first_and_overrides() -> None:
     # a bad one is refused by the model's own check, before any work.
     with pytest.raises(gm.ConfigError, match="k_B"):
         gm.bifurcation_curves("horse", k_B=-1.0)
+
+
+def test_modules_import_only_each_others_public_names() -> None:
+    # No `from .x import _private` across the package's modules (the
+    # engine's `_engine` is the binding itself).
+    import ast
+    from pathlib import Path
+
+    root = Path(gm.__file__).parent
+    found = []
+    for f in root.rglob("*.py"):
+        for node in ast.walk(ast.parse(f.read_text())):
+            if isinstance(node, ast.ImportFrom) and (
+                node.level or "gaitmodes" in (node.module or "")
+            ):
+                for a in node.names:
+                    if (
+                        a.name.startswith("_")
+                        and not a.name.startswith("__")
+                        and a.name != "_engine"
+                    ):
+                        found.append(f"{f.relative_to(root)}: {a.name}")
+    assert not found, found
