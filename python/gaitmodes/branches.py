@@ -165,9 +165,7 @@ class Branch(Outcome):
         """JSON-ready: the gait, the outcome and every point."""
         return {
             "gait": self.gait,
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "parent": self.parent,
             "switched_at": self.switched_at,
             "points": [
@@ -312,9 +310,7 @@ class Continuation(Outcome):
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the fields of ``gaitmodes continue --json``."""
         return {
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "param": self.param,
             "method": self.method,
             "steps": self.steps,

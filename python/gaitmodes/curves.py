@@ -101,9 +101,7 @@ class Curve(Outcome):
         return {
             "gait": self.gait,
             "type": self.kind,
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "omega": self.omega,
             self.param: self.second,
             "period": self.period,
@@ -160,9 +158,7 @@ class Curves(Outcome):
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready: the second parameter's name, the preset's value and each curve."""
         return {
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "param": self.param,
             "base": self.base,
             "curves": [c.to_dict() for c in self.curves],

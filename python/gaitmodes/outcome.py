@@ -20,6 +20,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import Any
 
 __all__ = ["STATUSES", "Outcome", "check_status", "worst"]
 
@@ -92,3 +93,7 @@ class Outcome:
     def success(self) -> bool:
         """Whether the outcome is a result to use (see :data:`STATUSES`)."""
         return STATUSES[self.status].success
+
+    def outcome(self) -> dict[str, Any]:
+        """``status``, ``success`` and ``message``: the head of every ``to_dict()``."""
+        return {"status": self.status, "success": self.success, "message": self.message}

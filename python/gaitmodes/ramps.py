@@ -142,9 +142,7 @@ class Ramp(Outcome):
     def to_dict(self) -> dict[str, Any]:
         """JSON-ready summary: transitions, windowed labels, loop widths."""
         return {
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "preset": self.params.label(),
             "params": self.params.as_dict(),
             "omega": self.schedule.to_json(),

@@ -468,9 +468,7 @@ class Tally(Outcome):
         out = {
             **self.summary(),
             **self.run_info(),
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "complete": len(self) == self.requested,
         }
         if len(self) < self.requested:
@@ -643,9 +641,7 @@ class Simulation(Outcome):
         return {
             **d,
             "legs": list(LEGS),
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "mode_amplitude": {
                 m: (float(a) if np.isfinite(a) else None) for m, a in zip(MODES, amp, strict=True)
             },

@@ -145,7 +145,7 @@ class Orbit(Outcome):
         def pair(z: complex) -> list[float]:
             return [float(z.real), float(z.imag)]
 
-        head = {"status": self.status, "success": self.success, "message": self.message}
+        head = self.outcome()
         setting = {
             "omega": self.omega,
             "method": self.method,

@@ -79,9 +79,7 @@ class RobotRamp(Outcome):
         """The JSON of ``gaitmodes robot ramp --json`` (keys as ``gaitmodes hysteresis``)."""
         r = self.run
         return {
-            "status": self.status,
-            "success": self.success,
-            "message": self.message,
+            **self.outcome(),
             "preset": r.params.label(),
             "body": r.body,
             "seed": r.seed,

@@ -150,9 +150,7 @@ class RobotRun(Outcome):
         g = self.gait
         out: dict[str, Any] = json_ready(
             {
-                "status": self.status,
-                "success": self.success,
-                "message": self.message,
+                **self.outcome(),
                 "preset": self.params.label(),
                 "omega": self.omega,
                 "body": self.body,
