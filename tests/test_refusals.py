@@ -173,17 +173,23 @@ def test_a_plot_without_a_suffix_is_a_png_and_named_so(tmp_path):
     assert (d / "g.png").exists() and not (d / "g").exists()
 
 
-def test_a_failed_plot_keeps_the_json(tmp_path, monkeypatch):
-    import gaitmodes.plot
+def test_a_failed_plot_keeps_the_json_and_leaves_no_partial_file(tmp_path, monkeypatch):
+    from matplotlib.figure import Figure
 
-    def disk_full(*args, **kwargs):
+    def disk_full(self, fname, *args, **kwargs):
+        with open(fname, "wb") as f:
+            f.write(b"half a figure")
         raise OSError(28, "No space left on device")
 
-    monkeypatch.setattr(gaitmodes.plot, "save_footfall", disk_full)
+    monkeypatch.setattr(Figure, "savefig", disk_full)
     r = cli("simulate", "--t-end", 100, "--window", 50, "--plot", tmp_path / "f.png", "--json")
-    assert r.exit_code == 2
+    # A fault of the machine while writing: exit 74 naming the path, nothing partial.
+    assert r.exit_code == 74, r.stderr
     assert json.loads(r.stdout)["gait"] == "trot"
-    assert "error: --plot = " in r.stderr and "No space left on device" in r.stderr
+    assert (
+        r.stderr == f"error: could not write {str(tmp_path / 'f.png')!r}: No space left on device\n"
+    )
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_internal_errors_and_missing_extras_have_their_exit_codes(monkeypatch):

@@ -3,6 +3,7 @@
 Bad input is a :class:`ConfigError` (exit 2 from the CLI); a numerical
 failure an :class:`IntegrationError` or its :class:`ConvergenceError` (exit
 1); something the environment lacks a :class:`MissingExtra` (exit 3); an
+output the system would not let be written an :class:`OutputError` (exit 74); an
 interrupted ensemble an :class:`Interrupted` (exit 130), holding what
 finished.
 """
@@ -14,7 +15,15 @@ from typing import TYPE_CHECKING
 if TYPE_CHECKING:
     from .result import Ensemble, Tally
 
-__all__ = ["ConfigError", "ConvergenceError", "IntegrationError", "Interrupted", "MissingExtra"]
+__all__ = [
+    "ConfigError",
+    "ConvergenceError",
+    "IntegrationError",
+    "Interrupted",
+    "MissingExtra",
+    "ModelChangeWarning",
+    "OutputError",
+]
 
 
 def warn_deprecated(old: str, new: str) -> None:
@@ -38,6 +47,17 @@ class ConvergenceError(IntegrationError):
 
 class MissingExtra(RuntimeError):
     """Something the environment lacks (an extra, a browser); the message says how to add it."""
+
+
+class OutputError(RuntimeError):
+    """An output could not be written (no space, an I/O error); the message names the path.
+
+    Nothing partial is left under the path (see :mod:`gaitmodes.files`).
+    """
+
+
+class ModelChangeWarning(UserWarning):
+    """A run continued from a :class:`~gaitmodes.RunState` with another model than the state's."""
 
 
 class Interrupted(KeyboardInterrupt):

@@ -5,6 +5,7 @@ matplotlib is imported only when a plot is drawn.
 
 from __future__ import annotations
 
+import os
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -123,8 +124,10 @@ def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
     """Draw :func:`footfall` and save it (format from the suffix: .png, .svg, .pdf)."""
     plt = load_pyplot()
     fig = footfall(sim, **kwargs)
-    fig.savefig(path, dpi=150)
-    plt.close(fig)
+    try:
+        write(fig, path, dpi=150)
+    finally:
+        plt.close(fig)
 
 
 LEG_COLORS: dict[str, tuple[float, float, float]] = {
@@ -255,19 +258,36 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
 def save(fig: Figure, stem: str, formats: tuple[str, ...] = (".png", ".svg")) -> list[str]:
     """Save a figure in several formats and close it; returns the paths."""
     paths = [stem + ext for ext in formats]
-    for path in paths:
-        fig.savefig(path, dpi=130)
-    load_pyplot().close(fig)
+    try:
+        for path in paths:
+            write(fig, path)
+    finally:
+        load_pyplot().close(fig)
     return paths
 
 
 def save_figure(fig: Figure, path: str) -> str:
     """Save a figure to ``path`` (format from the suffix) and close it."""
     try:
-        fig.savefig(path, dpi=130)
+        write(fig, path)
     finally:
         load_pyplot().close(fig)
     return path
+
+
+def write(fig: Figure, path: str, dpi: int = 130) -> None:
+    """``fig.savefig`` into a file aside, renamed to ``path`` when whole.
+
+    (:func:`~gaitmodes.files.atomic`.)
+
+    The format is ``path``'s suffix; a fault of the write raises
+    :class:`~gaitmodes.errors.OutputError` and leaves nothing partial.
+    """
+    from .files import atomic
+
+    fmt = os.path.splitext(path)[1].lstrip(".").lower() or None
+    with atomic(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format=fmt)
 
 
 def _gait_colors() -> dict[str, Any]:

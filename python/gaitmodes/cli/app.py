@@ -9,6 +9,9 @@ from typing import Any
 import click
 
 from ..checks import show
+from ..errors import OutputError
+from ..files import WRITE_ERRNOS
+from . import terminal
 from .options import REPORT, Command, fail_with
 
 
@@ -19,6 +22,7 @@ class _Main(click.Group):
 
     def main(self, *args: Any, **kwargs: Any) -> Any:
         kwargs["standalone_mode"] = False
+        terminal.setup()
         try:
             rv = super().main(*args, **kwargs)
         except click.exceptions.BadParameter as exc:
@@ -29,9 +33,24 @@ class _Main(click.Group):
             cmd = exc.ctx.command_path if exc.ctx else "gaitmodes"
             fail_with(2, f"error: {exc.format_message()} (see '{cmd} --help')")
         except (KeyboardInterrupt, click.exceptions.Abort):
-            fail_with(130, "interrupted")
+            fail_with(terminal.interrupt_code(), terminal.interrupted_line())
         except click.exceptions.ClickException as exc:
             fail_with(exc.exit_code, f"error: {exc.format_message()}")
+        except BrokenPipeError:
+            terminal.closed_pipe()
+        except OutputError as exc:
+            fail_with(74, f"error: {exc}")
+        except OSError as exc:
+            if exc.errno in WRITE_ERRNOS:
+                where = f" {str(exc.filename)!r}" if exc.filename else " an output"
+                fail_with(74, f"error: could not write{where}: {exc.strerror or exc}")
+            _internal(exc)
+        except MemoryError:
+            fail_with(3, f"error: {OUT_OF_MEMORY}")
+        except ImportError as exc:
+            if _mapping_failed(exc):
+                fail_with(3, f"error: {OUT_OF_MEMORY}")
+            _internal(exc)
         except Exception as exc:
             _internal(exc)
         except BaseException as exc:
@@ -41,9 +60,22 @@ class _Main(click.Group):
             if type(exc).__name__ != "PanicException":
                 raise
             if "KeyboardInterrupt" in str(exc):
-                fail_with(130, "interrupted")
+                fail_with(terminal.interrupt_code(), terminal.interrupted_line())
             _internal(exc)
         sys.exit(rv if isinstance(rv, int) else 0)
+
+
+OUT_OF_MEMORY = (
+    "out of memory: the run needs more than this process may have (ulimit -v, a container's "
+    "limit); give it more, or ask for less (fewer trajectories, a shorter record, --threads)"
+)
+"""The line of a run that ran out of memory (exit 3: the environment lacks it)."""
+
+
+def _mapping_failed(exc: ImportError) -> bool:
+    """An import that failed for want of memory (a shared library that could not be mapped)."""
+    text = str(exc).lower()
+    return "cannot allocate memory" in text or "failed to map segment" in text
 
 
 def _internal(exc: BaseException) -> None:

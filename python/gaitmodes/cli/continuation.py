@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from . import terminal
 from .app import main
 from .options import (
     COUNT,
@@ -93,9 +94,8 @@ def continue_(
     if as_json:
         emit_json(d)
         return
-    from rich.console import Console
 
-    console = Console()
+    console = terminal.console()
     for k, b in enumerate(c.branches):
         stable = [p.value for p in b.points if p.stable]
         span = (

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from . import terminal
 from .app import main
 from .options import (
     COUNT,
@@ -73,9 +74,8 @@ def curves(
     if as_json:
         emit_json(d)
         return
-    from rich.console import Console
 
-    console = Console()
+    console = terminal.console()
     for k in c.curves:
         console.print(
             f"[bold]{k.gait}[/bold] {k.kind}: {len(k.omega)} points, omega "

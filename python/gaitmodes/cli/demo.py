@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import click
 
@@ -17,10 +16,11 @@ from .options import REAL, fmt
 @click.option("--t-end", type=REAL, default=10_000.0, show_default=True)
 def demo(out: str, t_end: float) -> None:
     """The horse at ω = 0.7, 1.5, 3.0: footfall diagrams and a summary."""
+    from ..files import check_folder, write_text
     from ..plot import save_footfall
     from ..simulation import simulate as run
 
-    path = Path(out)
+    path = check_folder("--out", out, create=True)
     path.mkdir(parents=True, exist_ok=True)
     summary = []
     for omega in (0.7, 1.5, 3.0):
@@ -34,5 +34,5 @@ def demo(out: str, t_end: float) -> None:
             f"horse ω = {omega}: {d['gait']}  duty factor {fmt(sim.gait.duty_factor)}  "
             f"lag {fmt(sim.gait.phase_lag)}  -> {stem}.png"
         )
-    (path / "summary.json").write_text(json.dumps(json_ready(summary), indent=2))
+    write_text(path / "summary.json", json.dumps(json_ready(summary), indent=2))
     click.echo(f"wrote {path / 'summary.json'}")

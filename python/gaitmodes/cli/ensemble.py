@@ -3,19 +3,24 @@
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import click
 
+from . import terminal
 from .app import main
 from .options import (
     COUNT,
+    REAL,
     common_options,
     emit_json,
+    fail_with,
     fmt,
     model_overrides,
     parse_init,
     parse_omega,
 )
+from .terminal import interrupt_code, interrupted_line
 
 
 @main.command()
@@ -27,6 +32,13 @@ from .options import (
     "--partial",
     is_flag=True,
     help="on Ctrl-C, print the trajectories that finished (the exit code stays 130)",
+)
+@click.option(
+    "--fail-at",
+    type=REAL,
+    default=1.0,
+    show_default=True,
+    help="exit 1 when at least this share of the runs went non-finite (1: every run)",
 )
 def ensemble(
     preset: str,
@@ -44,12 +56,18 @@ def ensemble(
     threads: int,
     progress: bool | None,
     partial: bool,
+    fail_at: float,
 ) -> None:
     """Integrate N runs from random starts; report the fraction in each gait.
 
     Ctrl-C stops within one chunk of trajectories and exits 130, printing
-    nothing unless --partial asks for what finished.
+    nothing unless --partial asks for what finished. When at least --fail-at
+    of the runs went non-finite (by default all of them), the results are
+    printed and the exit code is 1.
     """
+    from ..checks import real
+
+    fail_at = real("--fail-at", fail_at, low=0, low_open=True, high=1, why="a share of the runs")
     from ..errors import Interrupted
     from ..result import Tally
     from ..simulation import ensemble as run
@@ -76,9 +94,9 @@ def ensemble(
         )
     except Interrupted as exc:
         done = len(exc.partial) if exc.partial is not None else 0
-        click.echo(f"interrupted after {done} of {n} trajectories", err=True)
+        click.echo(f"{interrupted_line()} after {done} of {n} trajectories", err=True)
         if not isinstance(exc.partial, Tally) or not partial:
-            sys.exit(130)
+            sys.exit(interrupt_code())
         ens = exc.partial
     interrupted = len(ens) < n
     summary = ens.summary()
@@ -86,12 +104,12 @@ def ensemble(
     if as_json:
         emit_json(out)
         if interrupted:
-            sys.exit(130)
+            sys.exit(interrupt_code())
+        _fail_above(summary, fail_at)
         return
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = terminal.console()
     console.print(
         f"{summary['n']} trajectories, {ens.params[0].label()}, ω = {out.get('omega')}, "
         f"{method}, dt = {dt}, failed {summary['n_failed']}"
@@ -108,4 +126,16 @@ def ensemble(
     console.print(table)
     if interrupted:
         console.print(f"partial: {len(ens)} of {n} trajectories (interrupted)")
-        sys.exit(130)
+        sys.exit(interrupt_code())
+    _fail_above(summary, fail_at)
+
+
+def _fail_above(summary: dict[str, Any], fail_at: float) -> None:
+    """Exit 1 (a numerical failure) when at least ``fail_at`` of the runs failed."""
+    n, bad = summary["n"], summary["n_failed"]
+    if n and bad / n >= fail_at:
+        fail_with(
+            1,
+            f"error: {bad} of {n} runs went non-finite ({bad / n:.0%}; --fail-at = {fail_at:g}); "
+            "lower --dt or check the parameters",
+        )

@@ -4,10 +4,8 @@ from __future__ import annotations
 
 import json
 import math
-import os
 import sys
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import click
@@ -189,34 +187,23 @@ def plot_target(option: str, path: str | None) -> str | None:
 
 
 def out_target(option: str, path: str | None, suffixes: Sequence[str]) -> str | None:
-    """Check an output file's path before any work: its folder and its suffix.
+    """Check an output file's path before any work (:func:`gaitmodes.files.check_target`).
 
     A path without a suffix gets the first of ``suffixes``; the path returned
     is the file written.
     """
-    if path is None:
-        return None
-    target = Path(path)
-    if target.suffix == "":
-        target = target.with_name(target.name + suffixes[0])
-    if target.suffix.lower() not in suffixes:
-        raise refuse(option, path, f"a file ending in {', '.join(suffixes)}")
-    folder = target.parent
-    if not folder.is_dir():
-        raise refuse(option, path, f"a file in an existing folder ({show(str(folder))} is not one)")
-    if not os.access(folder, os.W_OK):
-        raise refuse(option, path, f"a file in a folder you can write ({show(str(folder))})")
-    if target.is_dir():
-        raise refuse(option, path, "a file name (this is a folder)")
-    return str(target)
+    from ..files import check_target
+
+    return None if path is None else str(check_target(option, path, suffixes))
 
 
 def write_figure(option: str, path: str, draw: Any) -> None:
-    """Draw and save a figure; a failure to write names the option."""
-    try:
-        draw(path)
-    except OSError as exc:
-        raise refuse(option, path, f"a path that can be written ({exc.strerror or exc})") from None
+    """Draw and save a figure (written aside and renamed: :func:`gaitmodes.plot.write`).
+
+    A fault of the write is an :class:`~gaitmodes.errors.OutputError` naming
+    the path (exit 74); nothing partial is left.
+    """
+    draw(path)
 
 
 def format_size(n: float) -> str:

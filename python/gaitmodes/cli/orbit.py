@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import click
 
+from . import terminal
 from .app import main
 from .options import COUNT, PRESET_CHOICE, REAL, Choice, emit_json, fmt, parse_sets
 
@@ -75,9 +76,8 @@ def orbit(
     if as_json:
         emit_json(o.to_dict())
         return
-    from rich.console import Console
 
-    console = Console()
+    console = terminal.console()
     seq = f" ({o.sequence} sequence)" if o.sequence else ""
     console.print(
         f"[bold]{o.gait}{seq}[/bold]   {o.params.label()}, ω = {o.omega:g}, period "

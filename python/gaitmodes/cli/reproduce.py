@@ -16,8 +16,10 @@ from .app import main
 @click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
 def reproduce(out: str, quick: bool, progress: bool | None) -> None:
     """Reproduce the paper claim by claim: HTML, Markdown, JSON and figures in OUT."""
+    from ..files import check_folder
     from ..reproduce import reproduce as run
 
+    check_folder("--out", out, create=True)
     show = sys.stderr.isatty() if progress is None else progress
     data = run(out, quick=quick, progress=show)
     for c in data["claims"]:

@@ -20,6 +20,7 @@ from .options import (
     plot_target,
     write_figure,
 )
+from .terminal import interrupt_code, interrupted_line
 
 
 @main.command()
@@ -126,11 +127,11 @@ def sweep(
         )
     except KeyboardInterrupt:
         click.echo(
-            f"interrupted: the finished chunks are stored in {out}; "
+            f"{interrupted_line()}: the finished chunks are stored in {out}; "
             f"'gaitmodes sweep {spec_file} --out {out} --resume' finishes the sweep",
             err=True,
         )
-        sys.exit(130)
+        sys.exit(interrupt_code())
     status = ds["status"].values.ravel()
     codes = Counter(int(c) for c in ds["gait"].values.ravel()[status == 0])
     summary: dict[str, Any] = {

@@ -15,6 +15,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
+from ..files import write_text
 from ..jsonable import json_ready
 from ..model import PRESETS, Params
 from .claims import CLAIMS, stage_claims
@@ -80,9 +81,9 @@ def reproduce(
     }
     data["elapsed_s"] = round(time.perf_counter() - t0, 1)
     md = render_markdown(data)
-    (out / "report.md").write_text(md)
-    (out / "index.html").write_text(render_html(md, out))
-    (out / "report.json").write_text(json.dumps(json_ready(data), indent=1, allow_nan=False))
+    write_text(out / "report.md", md)
+    write_text(out / "index.html", render_html(md, out))
+    write_text(out / "report.json", json.dumps(json_ready(data), indent=1, allow_nan=False))
     tick(7)
     return data
 

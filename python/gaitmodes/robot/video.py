@@ -225,20 +225,22 @@ def write_video(frames: list[np.ndarray], path: str, fps: int) -> None:
 
     A failed write leaves no partial file under ``path``.
     """
-    import os
-    from pathlib import Path
+    from ..files import atomic
 
     if not frames:
         raise ConfigError("video: no frames (the run was shorter than one frame)")
-    target = Path(path)
-    tmp = target.with_name(f".{target.name}.partial{target.suffix}")
-    try:
+    with atomic(path) as tmp:
         if path.endswith(".gif"):
             from PIL import Image
 
             imgs = [Image.fromarray(f) for f in frames]
             imgs[0].save(
-                tmp, save_all=True, append_images=imgs[1:], duration=int(1000 / fps), loop=0
+                tmp,
+                format="GIF",
+                save_all=True,
+                append_images=imgs[1:],
+                duration=int(1000 / fps),
+                loop=0,
             )
         else:
             try:
@@ -256,7 +258,3 @@ def write_video(frames: list[np.ndarray], path: str, fps: int) -> None:
                 codec="libx264",
                 macro_block_size=16,
             )
-        os.replace(tmp, target)
-    finally:
-        if tmp.exists():
-            tmp.unlink()

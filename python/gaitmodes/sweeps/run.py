@@ -13,7 +13,9 @@ import numpy as np
 
 from ..checks import count, max_threads, refuse
 from ..fields import EXTRA_DIMS, FIELDS
+from ..files import atomic, check_folder, write_fault
 from ..simulation import ensemble
+from .lock import LOCK_FILES, folder_lock
 from .spec import SweepSpec, load_spec
 from .store import (
     PROGRESS,
@@ -176,7 +178,62 @@ def sweep(
         raise refuse("scheduler", scheduler, "an address such as tcp://host:8786")
     spec = spec if isinstance(spec, SweepSpec) else load_spec(spec)
     _check_plan(plan(spec, threads), yes)
-    out = Path(out)
+    out = check_folder("out", out, create=True)
+    # What the run and the reading back import, imported before anything is
+    # written: an import that fails (for want of memory) leaves no store.
+    import xarray  # noqa: F401
+    import zarr  # noqa: F401
+
+    store = out / STORE
+    if resume or out.exists():
+        _check_out(out, spec, resume)  # refused before anything is written, the lock included
+    with Runner(scheduler, workers, threads) as run:  # connected before anything is written
+        out.mkdir(parents=True, exist_ok=True)
+        with folder_lock(out):
+            _check_out(out, spec, resume)  # again, under the lock: another sweep may have begun
+            if not store.exists():
+                try:
+                    create_store(out, spec)
+                except OSError as exc:
+                    raise write_fault(store, exc) from None
+                if (out / PROGRESS).exists():
+                    (out / PROGRESS).unlink()  # from a store that never was whole
+            prog = read_progress(out)
+            damaged = set(damaged_chunks(store, spec, prog)) if prog["done"] else set()
+            prog = {"digest": spec.digest(), **prog}
+            prog["done"] = [e for e in prog["done"] if (e[0], e[1]) not in damaged]
+            done = {(a, b) for a, b, _ in prog["done"]}
+            todo = [c for c in spec.chunks() if c not in done]
+            total = spec.n_runs
+            finished = sum((b - a) * spec.run.seeds for a, b in done)
+            tick = sweep_bar(progress, total)
+            tick(finished)
+
+            def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
+                nonlocal finished
+                try:
+                    write_chunk(store, spec, a, b, res)
+                    prog["done"].append([a, b, chunk_digest(res)])
+                    write_progress(out, prog)  # after the data: a chunk marked done is stored
+                except OSError as exc:
+                    # Resumable: a chunk is done only once its data and its record are.
+                    raise write_fault(store, exc) from None
+                finished += (b - a) * spec.run.seeds
+                tick(finished)
+
+            try:
+                run(spec, todo, record)
+            finally:
+                tick(None)
+            ds = open_store(store).load()
+            if format == "netcdf":
+                with atomic(out / "sweep.nc") as tmp:
+                    ds.to_netcdf(tmp, engine="scipy")
+    return ds
+
+
+def _check_out(out: Path, spec: SweepSpec, resume: bool) -> None:
+    """Refuse an ``out`` that holds another sweep, or no sweep to resume."""
     store = out / STORE
     if resume:
         if not (store.exists() or (out / f".{STORE}.partial").exists()):
@@ -190,43 +247,10 @@ def sweep(
                     f"a sweep of this spec (the store there is of a different spec: digest "
                     f"{have}, this spec {spec.digest()}); refusing to mix them",
                 )
-    elif out.exists() and (not out.is_dir() or any(out.iterdir())):
+    elif not out.is_dir() or any(p.name not in LOCK_FILES for p in out.iterdir()):
         raise refuse(
             "out", str(out), "a new or empty folder (or --resume to finish the sweep there)"
         )
-    with Runner(scheduler, workers, threads) as run:  # connected before anything is written
-        out.mkdir(parents=True, exist_ok=True)
-        if not store.exists():
-            create_store(out, spec)
-            if (out / PROGRESS).exists():
-                (out / PROGRESS).unlink()  # from a store that never was whole
-        prog = read_progress(out)
-        damaged = set(damaged_chunks(store, spec, prog)) if prog["done"] else set()
-        prog = {"digest": spec.digest(), **prog}
-        prog["done"] = [e for e in prog["done"] if (e[0], e[1]) not in damaged]
-        done = {(a, b) for a, b, _ in prog["done"]}
-        todo = [c for c in spec.chunks() if c not in done]
-        total = spec.n_runs
-        finished = sum((b - a) * spec.run.seeds for a, b in done)
-        tick = sweep_bar(progress, total)
-        tick(finished)
-
-        def record(a: int, b: int, res: dict[str, np.ndarray]) -> None:
-            nonlocal finished
-            write_chunk(store, spec, a, b, res)
-            prog["done"].append([a, b, chunk_digest(res)])
-            write_progress(out, prog)  # after the data: a chunk marked done is stored
-            finished += (b - a) * spec.run.seeds
-            tick(finished)
-
-        try:
-            run(spec, todo, record)
-        finally:
-            tick(None)
-    ds = open_store(store).load()
-    if format == "netcdf":
-        ds.to_netcdf(out / "sweep.nc", engine="scipy")
-    return ds
 
 
 class Runner:
@@ -254,17 +278,25 @@ class Runner:
                 ) from None
         else:
             import logging
+            import signal
 
-            self.cluster = LocalCluster(
-                n_workers=self.workers,
-                threads_per_worker=1,
-                processes=True,
-                silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
-                # The scheduler's HTTP server (a dashboard with bokeh, /health
-                # without) on a free loopback port: by default it takes 8787
-                # on every interface, and two sweeps at once fight over it.
-                dashboard_address=DASHBOARD,
-            )
+            # The workers' processes start with Ctrl-C ignored: a terminal's
+            # Ctrl-C reaches its whole process group, and this process, which
+            # stops them, is the one that answers it (no worker's traceback).
+            before = signal.signal(signal.SIGINT, signal.SIG_IGN)
+            try:
+                self.cluster = LocalCluster(
+                    n_workers=self.workers,
+                    threads_per_worker=1,
+                    processes=True,
+                    silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
+                    # The scheduler's HTTP server (a dashboard with bokeh, /health
+                    # without) on a free loopback port: by default it takes 8787
+                    # on every interface, and two sweeps at once fight over it.
+                    dashboard_address=DASHBOARD,
+                )
+            finally:
+                signal.signal(signal.SIGINT, before)
             self.client = Client(self.cluster)
         return self._dask
 

@@ -143,7 +143,50 @@ class SweepSpec(GridSpecBase):
                             self._params_of(preset, {k: v})
                         except ConfigError as exc:
                             raise ValueError(f"grid.{exc}") from None
+        self._check_runs()
         return self
+
+    def _check_runs(self) -> None:
+        """Refuse the [run] table as the engine would, at every point, before a store exists.
+
+        The run's settings (window within t_end, whole steps, the method and
+        noise) with the step's stability limit of every mode at every pair
+        of its damping and stiffness the grid holds, and ω·dt at the
+        largest ω: what ``ensemble`` would refuse at the first chunk.
+        """
+        from ..schedule import Schedule
+        from ..simulation import run_spec
+
+        r = self.run
+        axes = self._axes
+        omegas = axes["omega"] if "omega" in axes else [self.params["omega"]]
+        models = []
+        for preset in axes.get("preset", [self.preset]):
+            base = self._params_of(preset, {})
+            for mode in "PTB":
+                g, k = f"gamma_{mode}", f"k_{mode}"
+                for gv in axes.get(g, [getattr(base, g)]):
+                    for kv in axes.get(k, [getattr(base, k)]):
+                        models.append(self._params_of(preset, {g: gv, k: kv}))
+            models.append(self._params_of(preset, {"sigma": max(axes.get("sigma", [base.sigma]))}))
+        try:
+            run_spec(
+                method=r.method,
+                dt=r.dt,
+                t_end=r.t_end,
+                window=r.window,
+                record="none",
+                record_every=1,
+                capacity=None,
+                seed=r.seed,
+                params=models,
+                schedules=[
+                    Schedule([(0.0, float(min(omegas)))]),
+                    Schedule([(0.0, float(max(omegas)))]),
+                ],
+            )
+        except ConfigError as exc:
+            raise ValueError(f"run.{exc}") from None
 
     def _params_of(self, preset: str, swept: dict[str, float]) -> Params:
         """The Params of ``preset`` with [params] (less ω) and then ``swept`` applied."""
