@@ -35,6 +35,8 @@ fn _engine(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("MODES", gaitmodes_core::model::MODE_NAMES.to_vec())?;
     m.add("PAIRS", gaitmodes_core::window::PAIR_NAMES.to_vec())?;
     m.add("CARRY_FIELDS", CARRY_FIELDS.to_vec())?;
+    m.add("MAX_OMEGA_DT", gaitmodes_core::control::MAX_OMEGA_DT)?;
+    m.add("MAX_BODY", gaitmodes_core::control::MAX_BODY)?;
     m.add_function(wrap_pyfunction!(engine::run_batch, m)?)?;
     m.add_function(wrap_pyfunction!(engine::initial_phases, m)?)?;
     m.add_function(wrap_pyfunction!(integrate::step_limit, m)?)?;

@@ -221,7 +221,7 @@ def test_a_state_after_a_change_of_dt_saves_and_loads_equal_in_every_field(tmp_p
     import dataclasses
 
     a = gm.simulate("horse", 1.5, t_end=10.0, dt=0.01, sigma=0.02, seed=4, window=5.0)
-    b = gm.simulate("horse", 1.5, t_end=12.5, dt=0.005, window=2.0, state=a.state)
+    b = gm.simulate("horse", 1.5, t_end=12.5, dt=0.005, sigma=0.02, window=2.0, state=a.state)
     st = b.state
     assert st.origin != (0, 0.0) and st.dt == 0.005
     assert st.origin[1] + (st.step - st.origin[0]) * st.dt == pytest.approx(12.5)
@@ -235,7 +235,7 @@ def test_a_state_after_a_change_of_dt_saves_and_loads_equal_in_every_field(tmp_p
         else:
             assert x == y and type(x) is type(y), f.name
     # Going on from the loaded state gives the bits of going on from the original.
-    c1 = gm.simulate("horse", 1.5, t_end=15.0, dt=0.005, window=2.0, state=st)
-    c2 = gm.simulate("horse", 1.5, t_end=15.0, dt=0.005, window=2.0, state=back)
+    c1 = gm.simulate("horse", 1.5, t_end=15.0, dt=0.005, sigma=0.02, window=2.0, state=st)
+    c2 = gm.simulate("horse", 1.5, t_end=15.0, dt=0.005, sigma=0.02, window=2.0, state=back)
     assert bits(c1.final_state) == bits(c2.final_state)
     assert c1.to_dict() == c2.to_dict()

@@ -16,7 +16,15 @@ from . import errors, outcome
 from .branches import Continuation, continuation
 from .control import ControllerOutput, GaitController
 from .curves import Curves, bifurcation_curves
-from .errors import ConfigError, ConvergenceError, IntegrationError, Interrupted, MissingExtra
+from .errors import (
+    ConfigError,
+    ConvergenceError,
+    IntegrationError,
+    Interrupted,
+    MissingExtra,
+    ModelChangeWarning,
+    OutputError,
+)
 from .gait import GAITS, GaitSummary, analyse_events, classify, events_from_phases, gait_along
 from .model import LEGS, MODES, PAPER_COUPLING, PRESETS, Params, preset
 from .orbits import Multipliers, Orbit, orbit
@@ -49,8 +57,10 @@ __all__ = [
     "IntegrationError",
     "Interrupted",
     "MissingExtra",
+    "ModelChangeWarning",
     "Multipliers",
     "Orbit",
+    "OutputError",
     "Params",
     "Ramp",
     "RunState",

@@ -15,6 +15,8 @@ __all__ = [
     "JOINT_MAP_KEYS",
     "JOINT_MODES",
     "LEGS",
+    "MAX_BODY",
+    "MAX_OMEGA_DT",
     "METHODS",
     "MODES",
     "PAIRS",
@@ -36,6 +38,10 @@ __all__ = [
 
 METHODS: list[str]
 """The integration methods, the default first."""
+MAX_OMEGA_DT: float
+"""The largest ω·dt of a step (a stride of at least about a dozen steps)."""
+MAX_BODY: float
+"""The largest body deflection or height a controller's step may be given (model units)."""
 STATUS: list[tuple[int, str]]
 """Status codes of a run with their names."""
 LEGS: list[str]

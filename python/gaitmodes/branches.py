@@ -608,6 +608,7 @@ def _follow(
             h /= 2
             continue
         x_new, its, jac = got
+        x_prev = x
         t_new = _tangent(jac, t)
         p = _point(fam, x_new, lift)
         a = points[-1]
@@ -649,8 +650,12 @@ def _follow(
         if p.period > 20 * period0:
             reason = f"the period grows without bound ({p.period:.3g}, from {period0:.3g})"
             break
-        # Out of the range and heading further out (a start outside it comes in).
-        if (p.value > hi and t[10] > 0) or (p.value < lo and t[10] < 0):
+        # Out of the range: the branch ends on its edge, and nothing past it is kept.
+        if not lo <= p.value <= hi:
+            points, bifurcations, crossings = _within(points, bifurcations, crossings, lo, hi)
+            edge = _at_value(fam, x_prev, x_new, hi if p.value > hi else lo, lift)
+            if edge is not None and (not points or edge[10] != points[-1].value):
+                points.append(_point(fam, edge, lift))
             break
         h = min(h_max, h * 1.5) if its <= 3 else max(h_min, h / 2) if its > 6 else h
     else:
@@ -666,6 +671,38 @@ def _follow(
     end.reason, end.end_status = reason, status
     bifurcations.append(end)
     return _Path(points, bifurcations, crossings, key)
+
+
+def _within(
+    points: list[Point],
+    bifurcations: list[Bifurcation],
+    crossings: list[_Crossing],
+    lo: float,
+    hi: float,
+) -> tuple[list[Point], list[Bifurcation], list[_Crossing]]:
+    """What of a path lies inside ``[lo, hi]``."""
+    return (
+        [q for q in points if lo <= q.value <= hi],
+        [b for b in bifurcations if lo <= b.value <= hi],
+        [c for c in crossings if lo <= c.value <= hi],
+    )
+
+
+def _at_value(
+    fam: _Family, x0: np.ndarray, x1: np.ndarray, value: float, lift: np.ndarray
+) -> np.ndarray | None:
+    """The orbit at ``param = value`` between the points ``x0`` and ``x1`` (None: not found).
+
+    Newton from the secant's point there, the parameter held (a natural
+    parameter step: the range's edge is not at a fold).
+    """
+    s = (value - x0[10]) / (x1[10] - x0[10])
+    guess = x0 + s * (x1 - x0)
+    guess[10] = value
+    pin = np.zeros_like(guess)
+    pin[10] = 1.0
+    got = _correct(fam, guess, pin, guess, lift)
+    return None if got is None else got[0]
 
 
 def _path_distance(path: np.ndarray, here: np.ndarray) -> float:
@@ -871,8 +908,10 @@ def continuation(
 
     In ω, each gait's orbit is found at its :data:`STARTS` value (or
     ``start``); in another parameter, at the model's value (or ``start``) with
-    ω = ``omega``. A gait with no orbit there is skipped, and one found to be
-    another gait is followed once. With ``switch``, the branch that crosses
+    ω = ``omega``; a start outside ``param_range`` is moved to its nearer end,
+    so that every branch reported lies inside the range (a branch that
+    reaches an end stops on it). A gait with no orbit there is skipped, and
+    one found to be another gait is followed once. With ``switch``, the branch that crosses
     each of these at a branch point is followed too (one level: from the
     gaits' own branches), once even where it joins two of them. Branches run
     on ``threads`` threads (the engine releases the GIL), each the same
@@ -902,9 +941,9 @@ def continuation(
     def start_of(g: str) -> float:
         if start is not None:
             return float(start)
-        if param == "omega":
-            return STARTS.get(g, 1.5)
-        return float(getattr(base, param))
+        v = STARTS.get(g, 1.5) if param == "omega" else float(getattr(base, param))
+        # Inside the range asked for: a branch is found, and reported, there only.
+        return min(max(v, lo), hi)
 
     def found(g: str) -> Orbit | None:
         v = start_of(g)

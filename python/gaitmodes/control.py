@@ -141,7 +141,7 @@ class GaitController:
         if method not in _engine.METHODS:
             raise refuse("method", method, ", ".join(_engine.METHODS))
         self.method = method
-        self._omega0 = real("omega", omega)
+        self._omega0 = real("omega", omega, low=0, why="a leg frequency")
         self.trajectory_id = count("trajectory_id", trajectory_id, low=0, high=2**32 - 1)
         self.time_scale = real(
             "time_scale", time_scale, low=0, low_open=True, why="seconds per model unit"
@@ -264,6 +264,7 @@ class GaitController:
             carry=row,
             touchdown=np.zeros((1, 4, 0)),
             liftoff=np.zeros((1, 4, 0)),
+            model=self.params,
         )
 
     def seconds(self, t: float) -> float:

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from .checks import count, real, renamed_span, span
+from .checks import count, real, refuse, renamed_span, span
 from .errors import warn_deprecated
 from .gait import GaitSummary, gait_along
 from .model import Params, as_params
@@ -179,6 +179,13 @@ def loop_widths(transitions: list[Transition]) -> list[dict[str, Any]]:
     return out
 
 
+def legs(first: str) -> tuple[str, str]:
+    """The directions of a ramp's two legs, ``first`` first (``"up"`` or ``"down"``)."""
+    if first not in ("up", "down"):
+        raise refuse("first", first, "'up', 'down'")
+    return ("up", "down") if first == "up" else ("down", "up")
+
+
 def find_transitions(
     t_mid: np.ndarray,
     omega_mid: np.ndarray,
@@ -186,10 +193,15 @@ def find_transitions(
     t_turn: float,
     *,
     min_windows: int = 3,
+    first: str = "up",
 ) -> list[Transition]:
-    """Transitions between stable gaits, separately on the up and the down leg."""
+    """Transitions between stable gaits, separately on the up and the down leg.
+
+    ``first`` is the direction of the leg before ``t_turn`` (``"down"``: a
+    ramp that goes down first and back up).
+    """
     out: list[Transition] = []
-    for direction, sel in (("up", t_mid <= t_turn), ("down", t_mid > t_turn)):
+    for direction, sel in zip(legs(first), (t_mid <= t_turn, t_mid > t_turn), strict=True):
         idx = np.flatnonzero(sel)
         runs: list[tuple[str, int, int]] = []  # label, first, last window index
         for j in idx.tolist():

@@ -159,6 +159,7 @@ class Ensemble(Outcome):
             carry=self.raw["carry"],
             touchdown=self.raw["touchdown"],
             liftoff=self.raw["liftoff"],
+            model=self.params[0] if all(p == self.params[0] for p in self.params) else None,
         )
 
     def analysis_windows(self, idx: Any = slice(None)) -> tuple[np.ndarray, np.ndarray]:

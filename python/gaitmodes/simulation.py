@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _engine
 from .checks import count, max_threads, real, refuse
-from .errors import ConfigError, Interrupted
+from .errors import ConfigError, Interrupted, ModelChangeWarning
 from .model import Params, as_params
 from .progress import progress_bar
 from .result import Ensemble, Simulation, Tally, concat_tallies, tally
@@ -29,8 +29,8 @@ METHODS: tuple[str, ...] = tuple(_engine.METHODS)
 """The integration methods (from the engine), the default first."""
 INITS: dict[str, float | None] = {"random": None, "stance": 1.5 * math.pi}
 """Named initial states: random phases from (seed, id), or every leg at 3π/2."""
-MAX_OMEGA_DT = 0.5
-"""The largest ω·dt allowed: a stride (2π/ω) of at least 4π ≈ 12.6 steps."""
+MAX_OMEGA_DT: float = _engine.MAX_OMEGA_DT
+"""The largest ω·dt allowed: a stride (2π/ω) of at least 4π ≈ 12.6 steps (the engine's)."""
 MAX_TRAJECTORIES = 2**32
 """Trajectory ids are 32 bits (they key the noise)."""
 MAX_CAPACITY = 1_000_000
@@ -236,6 +236,21 @@ def run_spec(
         seed=int(seed),
         step0=int(step0),
         origin=(int(origin[0]), float(origin[1])),
+    )
+
+
+def _warn_model_change(state: RunState, params: Sequence[Params]) -> None:
+    """Warn when a run goes on from a state with another model than the state's."""
+    if state.model is None or all(p == state.model for p in params):
+        return
+    import warnings
+
+    other = next(p for p in params if p != state.model)
+    warnings.warn(
+        f"state: saved from a run of {state.model.label()}, continued with {other.label()} "
+        "(pass the state's model, state.model, to continue it as it was)",
+        ModelChangeWarning,
+        stacklevel=4,
     )
 
 
@@ -527,6 +542,8 @@ def ensemble(
     )
     threads = count("threads", threads, low=0, high=max_threads())
     params = _models(model, overrides, n)
+    if state is not None:
+        _warn_model_change(state, params)
     schedules = _broadcast(omega, n, "omega", as_schedule)
     spec = run_spec(
         method=method,

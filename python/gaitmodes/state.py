@@ -10,15 +10,19 @@ gives, in every output, the bits of one run over both spans.
 
 from __future__ import annotations
 
+import json
 import os
 import zipfile
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import _engine
 from .checks import refuse
+
+if TYPE_CHECKING:
+    from .model import Params
 
 __all__ = ["CARRY_FIELDS", "RunState"]
 
@@ -63,12 +67,25 @@ class RunState:
     """The window's touchdown rings (n, 4, capacity), oldest first, NaN-padded."""
     liftoff: np.ndarray
     """The window's lift-off rings, as ``touchdown``."""
+    model: Params | None = None
+    """The model every trajectory ran (None: mixed, or a state saved before it was recorded).
+
+    A run continued with another model says so (a warning; the CLI's
+    ``--from-state`` continues the state's model unless told otherwise).
+    """
 
     def __len__(self) -> int:
         return len(self.ids)
 
     def __getitem__(self, j: Any) -> RunState:
-        sl = slice(j, j + 1 if j != -1 else None) if isinstance(j, (int, np.integer)) else j
+        if isinstance(j, (int, np.integer)) and not isinstance(j, bool):
+            n = len(self)
+            if not -n <= j < n:
+                raise IndexError(f"trajectory {j}: the state holds {n} (0 to {n - 1})")
+            j = int(j) % n
+            sl: Any = slice(j, j + 1)
+        else:
+            sl = j
         return RunState(
             step=self.step,
             dt=self.dt,
@@ -80,6 +97,7 @@ class RunState:
             carry=self.carry[sl],
             touchdown=self.touchdown[sl],
             liftoff=self.liftoff[sl],
+            model=self.model,
         )
 
     def field(self, name: str) -> np.ndarray:
@@ -130,23 +148,79 @@ class RunState:
         return self.field("failed")[:, 0] == 1.0
 
     def save(self, path: str | os.PathLike[str]) -> None:
-        """Write the state to ``path`` (a NumPy ``.npz``: plain arrays, no pickles)."""
-        np.savez(
-            path,
-            format=np.array(FORMAT),
-            fields=np.array([f"{k}:{v.stop - v.start}" for k, v in CARRY_FIELDS.items()]),
-            step=np.array(self.step, dtype=np.int64),
-            dt=np.array(self.dt),
-            origin_step=np.array(self.origin[0], dtype=np.int64),
-            origin_time=np.array(self.origin[1]),
-            method=np.array(self.method),
-            seed=np.array(self.seed, dtype=np.uint64),
-            ids=np.asarray(self.ids, dtype=np.uint64),
-            capacity=np.array(self.capacity, dtype=np.int64),
-            carry=self.carry,
-            touchdown=self.touchdown,
-            liftoff=self.liftoff,
-        )
+        """Write the state to ``path`` exactly (a NumPy ``.npz``: plain arrays, no pickles).
+
+        Written aside and renamed, so that a fault leaves no partial file; a
+        path that is not a regular file (``/dev/full``), or in a folder that
+        cannot be written, is refused first (:func:`gaitmodes.files.check_target`).
+        """
+        from .files import atomic, check_target
+
+        target = check_target("path", path)
+        model = "" if self.model is None else self.model.model_dump_json()
+        with atomic(target) as tmp, open(tmp, "wb") as f:
+            np.savez(
+                f,
+                format=np.array(FORMAT),
+                fields=np.array([f"{k}:{v.stop - v.start}" for k, v in CARRY_FIELDS.items()]),
+                step=np.array(self.step, dtype=np.int64),
+                dt=np.array(self.dt),
+                origin_step=np.array(self.origin[0], dtype=np.int64),
+                origin_time=np.array(self.origin[1]),
+                method=np.array(self.method),
+                seed=np.array(self.seed, dtype=np.uint64),
+                ids=np.asarray(self.ids, dtype=np.uint64),
+                capacity=np.array(self.capacity, dtype=np.int64),
+                carry=self.carry,
+                touchdown=self.touchdown,
+                liftoff=self.liftoff,
+                model=np.array(model),
+            )
+            f.flush()
+            os.fsync(f.fileno())
+
+    def check(self) -> None:
+        """Raise ``ValueError`` naming what is inconsistent (a file edited by hand, damaged).
+
+        The rows: phases in [0, 2π) with whole cycles, flags of 0 or 1,
+        finite values where the run had not failed. The rings: no infinity,
+        the events kept first (then NaN), in time order, inside the window
+        that holds them and not after the state's time.
+        """
+        c = self.carry
+        ok = ~self.failed
+        y = self.field("y")
+        if not np.isfinite(y[ok]).all():
+            raise ValueError("a trajectory that had not failed holds a non-finite state")
+        th = y[ok, :4]
+        if ((th < 0) | (th >= 2 * np.pi)).any():
+            raise ValueError("a phase outside [0, 2π)")
+        cyc = self.field("cycles")
+        if not (np.isfinite(cyc).all() and (cyc == np.round(cyc)).all()):
+            raise ValueError("cycles that are not whole numbers")
+        for name in ("failed", "in_stance"):
+            v = self.field(name)
+            if not np.isin(v, (0.0, 1.0)).all():
+                raise ValueError(f"{name} flags other than 0 and 1")
+        counts = c[:, CARRY_FIELDS["n_touchdown"].start : CARRY_FIELDS["n_liftoff"].stop]
+        if not (np.isfinite(counts).all() and (counts >= 0).all()):
+            raise ValueError("negative or non-finite event counts")
+        if self.touchdown.shape[2] != self.capacity:
+            raise ValueError(f"rings of {self.touchdown.shape[2]} events, capacity {self.capacity}")
+        w = self.window_start_step
+        t0 = -np.inf if w is None else self.origin[1] + float(w - self.origin[0]) * self.dt
+        slack = self.dt * (1 + 1e-9) + 1e-9 * abs(self.time)
+        for name, ring in (("touchdown", self.touchdown), ("liftoff", self.liftoff)):
+            if np.isinf(ring).any():
+                raise ValueError(f"an infinite {name} time")
+            kept = np.isfinite(ring)
+            if (kept[..., 1:] & ~kept[..., :-1]).any():
+                raise ValueError(f"a {name} ring with an event after its padding")
+            if (np.diff(ring, axis=-1) < 0).any():
+                raise ValueError(f"{name} times out of order")
+            times = ring[kept]
+            if times.size and (times.min() < t0 - slack or times.max() > self.time + slack):
+                raise ValueError(f"a {name} time outside the window [{t0:g}, {self.time:g}]")
 
     @classmethod
     def load(cls, path: str | os.PathLike[str], name: str = "state") -> RunState:
@@ -190,7 +264,8 @@ class RunState:
             method = str(d["method"])
             if method not in _engine.METHODS:
                 raise ValueError("method")
-            return cls(
+            model = _model_of(str(d["model"])) if "model" in d else None
+            state = cls(
                 step=step,
                 dt=dt,
                 origin=(origin_step, origin_time),
@@ -201,6 +276,24 @@ class RunState:
                 carry=carry,
                 touchdown=td,
                 liftoff=lo,
+                model=model,
             )
-        except (KeyError, ValueError, TypeError, OverflowError):
-            raise refuse(name, str(path), what) from None
+            state.check()
+        except (KeyError, ValueError, TypeError, OverflowError) as exc:
+            why = f" ({exc})" if isinstance(exc, ValueError) and str(exc)[:1].islower() else ""
+            raise refuse(name, str(path), what + why) from None
+        return state
+
+
+def _model_of(text: str) -> Params | None:
+    """The model a state file recorded (empty: none)."""
+    from pydantic import ValidationError
+
+    from .model import Params
+
+    if not text:
+        return None
+    try:
+        return Params.model_validate(json.loads(text))
+    except (ValidationError, json.JSONDecodeError, RecursionError) as exc:
+        raise ValueError("its model is not a valid one") from exc

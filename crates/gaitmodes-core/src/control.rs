@@ -75,6 +75,42 @@ pub struct Stepper {
     lo: Array3<f64>,
 }
 
+/// The largest ω·dt a step may take: a stride (2π/ω) of at least 4π ≈ 12.6
+/// steps (the batch runs' bound too, checked by their caller).
+pub const MAX_OMEGA_DT: f64 = 0.5;
+
+/// The largest body deflection or height a step may be given (model units;
+/// the model's own are about 1): beyond it the feedback is no measurement.
+pub const MAX_BODY: f64 = 1e3;
+
+/// ω of a step of `dt`: at least 0 and at most [`MAX_OMEGA_DT`]` / dt`.
+fn step_omega(w: f64, dt: f64) -> Result<f64, ModelError> {
+    if w.is_finite() && w >= 0.0 && w * dt <= MAX_OMEGA_DT {
+        return Ok(w);
+    }
+    Err(ModelError::Param {
+        name: "omega".into(),
+        value: w,
+        allowed: format!(
+            "0 <= omega <= {:.6} at dt = {dt} (omega*dt <= {MAX_OMEGA_DT}); lower dt for a \
+             faster omega",
+            MAX_OMEGA_DT / dt
+        ),
+    })
+}
+
+/// A body value: finite and within [`MAX_BODY`].
+fn body_value(name: &str, v: f64) -> Result<f64, ModelError> {
+    if v.is_finite() && v.abs() <= MAX_BODY {
+        return Ok(v);
+    }
+    Err(ModelError::Param {
+        name: name.into(),
+        value: v,
+        allowed: format!("a finite number, |value| <= {MAX_BODY:e} (model units)"),
+    })
+}
+
 fn finite(name: &str, v: f64) -> Result<f64, ModelError> {
     if v.is_finite() {
         Ok(v)
@@ -138,7 +174,13 @@ impl Stepper {
         omega: f64,
     ) -> Result<Self, ModelError> {
         params.validate()?;
-        finite("omega", omega)?;
+        if !(omega.is_finite() && omega >= 0.0) {
+            return Err(ModelError::Param {
+                name: "omega".into(),
+                value: omega,
+                allowed: "a finite number >= 0 (a leg frequency)".into(),
+            });
+        }
         for (j, &v) in y0.iter().enumerate() {
             finite(&format!("init[{j}]"), v)?;
         }
@@ -233,24 +275,23 @@ impl Stepper {
         if dt != self.dt {
             check_step(self.method, &self.params, dt)?;
         }
-        let w1 = match omega {
-            Some(w) => finite("omega", w)?,
-            None => self.omega,
-        };
+        // Both ends of the step's linear ω (the start is the last step's end).
+        step_omega(self.omega, dt)?;
+        let w1 = step_omega(omega.unwrap_or(self.omega), dt)?;
         let mut params = self.params;
         let held = body.is_some();
         match body {
             None => {}
             Some(Body::Modes(mu)) => {
                 for (x, &v) in mu.iter().enumerate() {
-                    finite(&format!("body mode {x}"), v)?;
+                    body_value(&format!("body mode {x}"), v)?;
                 }
                 self.carry.y[LEGS..LEGS + MODES].copy_from_slice(&mu);
                 self.carry.y[LEGS + MODES..].fill(0.0);
             }
             Some(Body::Heights(h)) => {
                 for (i, &v) in h.iter().enumerate() {
-                    finite(&format!("body height {i}"), v)?;
+                    body_value(&format!("body height {i}"), v)?;
                 }
                 let inv = self.heights_inv.ok_or_else(|| ModelError::Param {
                     name: "body".into(),
@@ -717,6 +758,30 @@ mod tests {
         }
         assert!(JointMap::default().setting_mut("mode").is_none());
         assert!(JointMap::default().validate().is_ok());
+    }
+
+    #[test]
+    fn a_step_refuses_omega_and_bodies_that_simulate_refuses() {
+        let y0 = [0.0, 1.0, 2.0, 3.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0];
+        let p = Params::default();
+        assert!(Stepper::new(p, Method::Euler, 0, 0, &y0, -1.0).is_err());
+        let mut s = Stepper::new(p, Method::Euler, 0, 0, &y0, 1.5).unwrap();
+        let name = |r: Result<StepOut, ModelError>| match r {
+            Err(ModelError::Param { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(name(s.step(0.01, Some(-1.0), None)), "omega");
+        // ω·dt at most 0.5: 50 at dt = 0.01, not 51.
+        assert_eq!(name(s.step(0.01, Some(51.0), None)), "omega");
+        assert!(s.step(0.01, Some(50.0), None).is_ok());
+        let mut s = Stepper::new(p, Method::Euler, 0, 0, &y0, 1.5).unwrap();
+        let big = Some(Body::Modes([1e300, 0.0, 0.0]));
+        assert_eq!(name(s.step(0.01, None, big)), "body mode 0");
+        let nan = Some(Body::Heights([0.0, f64::NAN, 0.0, 0.0]));
+        assert_eq!(name(s.step(0.01, None, nan)), "body height 1");
+        assert!(s.step(0.01, None, Some(Body::Modes([MAX_BODY, 0.0, 0.0]))).is_ok());
+        // Nothing refused moved the stepper.
+        assert_eq!(s.steps(), 1);
     }
 
     #[test]

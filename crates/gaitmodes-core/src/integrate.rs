@@ -143,10 +143,29 @@ impl Method {
 /// assert!((mode_step_limit(Method::Euler, 4.0, 16.0) - 0.25).abs() < 1e-9);
 /// ```
 pub fn mode_step_limit(method: Method, gamma: f64, k: f64) -> f64 {
+    // In units of the mode's own rate s (γ/s and k/s² at most 1): the
+    // eigenvalues of a mode as stiff or as damped as 1e308 do not overflow,
+    // and the limit is the scaled one over s.
+    let s = gamma.abs().max(k.abs().sqrt());
+    if !s.is_finite() {
+        return 0.0;
+    }
+    if s == 0.0 {
+        return f64::INFINITY;
+    }
+    scaled_step_limit(method, gamma / s, k / s / s) / s
+}
+
+/// [`mode_step_limit`] of a mode with |γ| ≤ 1 and |k| ≤ 1.
+fn scaled_step_limit(method: Method, gamma: f64, k: f64) -> f64 {
     let disc = gamma * gamma - 4.0 * k;
     let eig: [(f64, f64); 2] = if disc >= 0.0 {
         let r = disc.sqrt();
-        [(-(gamma + r) / 2.0, 0.0), (-(gamma - r) / 2.0, 0.0)]
+        // The smaller root from the product of the two (k), not a difference
+        // that cancels when k is small beside γ².
+        let big = -(gamma + r) / 2.0;
+        let small = if big != 0.0 { k / big } else { 0.0 };
+        [(big, 0.0), (small, 0.0)]
     } else {
         let r = (-disc).sqrt();
         [(-gamma / 2.0, r / 2.0), (-gamma / 2.0, -r / 2.0)]
@@ -300,6 +319,21 @@ mod tests {
         let (g, k) = (10.0f64, 1.0f64);
         let fast = (g + (g * g - 4.0 * k).sqrt()) / 2.0;
         assert!((mode_step_limit(Method::Euler, g, k) - 2.0 / fast).abs() < 1e-9);
+    }
+
+    #[test]
+    fn extreme_modes_give_tiny_limits_not_overflow() {
+        // As stiff as 1e308: RK4's limit on the imaginary axis, 2√2/√k.
+        let h = mode_step_limit(Method::Rk4, 0.0, 1e308);
+        assert!((h * 1e154 - 2.0 * 2.0f64.sqrt()).abs() < 1e-6, "{h}");
+        // As damped as 1e300: Euler's 2/γ on the fast eigenvalue −γ.
+        let h = mode_step_limit(Method::Euler, 1e300, 1.0);
+        assert!((h * 1e300 - 2.0).abs() < 1e-9, "{h}");
+        for m in [Method::Euler, Method::Heun, Method::Rk4] {
+            let h = mode_step_limit(m, 1e308, 1e308);
+            assert!(h > 0.0 && h < 1e-300, "{m:?} {h}");
+            assert_eq!(mode_step_limit(m, f64::INFINITY, 1.0), 0.0);
+        }
     }
 
     #[test]

@@ -150,6 +150,22 @@ pub enum ModelError {
     NonFinite(String),
 }
 
+/// A number as a person reads it: `0.01`, `1.5`, but `1e300` and `1e-12`,
+/// never three hundred digits.
+struct Short(f64);
+
+impl fmt::Display for Short {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let v = self.0;
+        let a = v.abs();
+        if v.is_finite() && a != 0.0 && !(1e-5..1e16).contains(&a) {
+            write!(f, "{v:e}")
+        } else {
+            write!(f, "{v}")
+        }
+    }
+}
+
 impl fmt::Display for ModelError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
@@ -157,7 +173,7 @@ impl fmt::Display for ModelError {
                 name,
                 value,
                 allowed,
-            } => write!(f, "{name} = {value}: allowed {allowed}"),
+            } => write!(f, "{name} = {}: allowed {allowed}", Short(*value)),
             ModelError::Shape(s) => write!(f, "{s}"),
             ModelError::Interrupted => write!(f, "interrupted"),
             ModelError::NonFinite(s) => write!(f, "{s}"),

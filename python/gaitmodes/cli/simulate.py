@@ -2,12 +2,16 @@
 
 from __future__ import annotations
 
+import dataclasses
 import sys
+from typing import Any
 
 import click
+from click.core import ParameterSource
 
 from ..checks import refuse
-from ..model import LEGS
+from ..model import LEGS, as_params
+from . import terminal
 from .app import main
 from .options import (
     REAL,
@@ -70,8 +74,23 @@ def simulate(
     state = None if from_state is None else RunState.load(from_state, "--from-state")
     if state is not None and len(state) != 1:
         raise refuse("--from-state", from_state, "the state of one run (simulate --save-state)")
+    over = model_overrides(sigma, sets)
+    model: Any = preset
+    if state is not None and state.model is not None:
+        ctx = click.get_current_context()
+        asked = ctx.get_parameter_source("preset") != ParameterSource.DEFAULT or over
+        if not asked:
+            model = state.model  # the state's own model, as it was saved
+        elif as_params(preset, over) != state.model:
+            click.echo(
+                f"note: --from-state was saved from a run of {state.model.label()}; "
+                f"continuing with {as_params(preset, over).label()}, as asked",
+                err=True,
+            )
+        # Said here (or continued as saved): no warning of the API's as well.
+        state = dataclasses.replace(state, model=as_params(model, over))
     sim = run(
-        preset,
+        model,
         parse_omega(omega),
         t_end=t_end,
         dt=dt,
@@ -83,16 +102,11 @@ def simulate(
         progress=sys.stderr.isatty() if progress is None else progress,
         state=state,
         throw=True,
-        **model_overrides(sigma, sets),
+        **over,
     )
     d = sim.to_dict()
     if save_state:
-        try:
-            sim.state.save(save_state)
-        except OSError as exc:
-            raise refuse(
-                "--save-state", save_state, f"a path that can be written ({exc})"
-            ) from None
+        sim.state.save(save_state)  # a fault of the write: exit 74, nothing partial left
         d["state_file"] = save_state
     if plot:
         from ..plot import save_footfall
@@ -107,10 +121,9 @@ def simulate(
             emit_json(d)
         return
     g = sim.gait
-    from rich.console import Console
     from rich.table import Table
 
-    console = Console()
+    console = terminal.console()
     seq = f" ({g.sequence} sequence)" if g.sequence else ""
     console.print(
         f"[bold]{g.gait}{seq}[/bold]   {sim.params_label()}, ω = {d['omega']}, "

@@ -77,7 +77,9 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
             raise refuse("render_mode", render_mode, "None or 'rgb_array'")
         self.robot = Robot(preset, body=body, **robot)
         self.substeps = max(1, round(control_period / self.robot.timestep))
-        self.energy_weight = float(energy_weight)
+        self.energy_weight = real(
+            "energy_weight", energy_weight, low=0, why="the reward's price of work"
+        )
         self.render_mode = render_mode
         self._renderer: Any = None
         self.action_space = spaces.Box(-1.0, 1.0, shape=(1,), dtype=np.float64)
@@ -117,8 +119,21 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
 
     @staticmethod
     def omega_of(action: Any) -> float:
-        """The ω (model units) of an action in [−1, 1] (clipped)."""
-        a = float(np.clip(np.asarray(action, dtype=float).reshape(-1)[0], -1.0, 1.0))
+        """The ω (model units) of an action: one finite number, clipped to [−1, 1].
+
+        An action of another shape, or not a number, is refused
+        (:class:`~gaitmodes.errors.ConfigError`), never read in part.
+        """
+        try:
+            arr = np.asarray(action, dtype=float)
+        except (TypeError, ValueError):
+            raise refuse("action", action, "an array of shape (1,) (the action space's)") from None
+        if arr.size != 1 or arr.ndim > 1:
+            raise refuse("action", action, "an array of shape (1,) (the action space's)")
+        a = float(arr.reshape(-1)[0])
+        if not math.isfinite(a):
+            raise refuse("action", action, "a finite number in [-1, 1]")
+        a = min(1.0, max(-1.0, a))
         lo, hi = OMEGA_RANGE
         return lo + 0.5 * (a + 1.0) * (hi - lo)
 
@@ -126,7 +141,8 @@ class GaitEnv(gym.Env[np.ndarray, np.ndarray]):
     def action_for(omega: float) -> np.ndarray:
         """The action that sets ω = ``omega`` (model units, within :data:`OMEGA_RANGE`)."""
         lo, hi = OMEGA_RANGE
-        return np.array([2.0 * (float(omega) - lo) / (hi - lo) - 1.0])
+        w = real("omega", omega, low=lo, high=hi, why="the action space's ω")
+        return np.array([2.0 * (w - lo) / (hi - lo) - 1.0])
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold ω of ``action`` (:meth:`omega_of`) for one control period."""

@@ -13,7 +13,7 @@ from ..errors import warn_deprecated
 from ..gait import gait_along
 from ..model import Params
 from ..outcome import Outcome
-from ..ramps import Transition, find_transitions, loop_widths
+from ..ramps import Transition, find_transitions, legs, loop_widths
 from .runs import RobotRun, run
 
 
@@ -37,6 +37,14 @@ class RobotRamp(Outcome):
     """Mean forward speed in each window (m/s)."""
     transitions: list[Transition]
     phase_transitions: list[Transition]
+    first: str = "up"
+    """The direction before ``t_turn``: ``"down"`` for a ramp from a higher ω down and back."""
+
+    @property
+    def direction(self) -> np.ndarray:
+        """``"up"`` or ``"down"`` for each window (the sign of ω's change there)."""
+        a, b = legs(self.first)
+        return np.where(self.t_mid <= self.t_turn, a, b)
 
     @property
     def status(self) -> str:
@@ -56,11 +64,10 @@ class RobotRamp(Outcome):
         """The windows along the ramp (dimension ``window``): ω, direction, the gaits, speed."""
         import xarray as xr
 
-        up = self.t_mid <= self.t_turn
         return xr.Dataset(
             {
                 "omega": (("window",), self.omega_mid),
-                "direction": (("window",), np.where(up, "up", "down")),
+                "direction": (("window",), self.direction),
                 "gait": (("window",), np.asarray(self.labels, dtype=str)),
                 "phase_gait": (("window",), np.asarray(self.phase_labels, dtype=str)),
                 "speed": (("window",), self.speed, {"units": "m/s"}),
@@ -94,14 +101,15 @@ class RobotRamp(Outcome):
                 {
                     "t": float(t),
                     "omega": float(w),
-                    "direction": "up" if t <= self.t_turn else "down",
+                    "direction": str(d),
                     "gait": g,
                     "phase_gait": pg,
                     "speed": float(v),
                 }
-                for t, w, g, pg, v in zip(
+                for t, w, d, g, pg, v in zip(
                     self.t_mid,
                     self.omega_mid,
+                    self.direction,
                     self.labels,
                     self.phase_labels,
                     self.speed,
@@ -174,6 +182,7 @@ def ramp(
             "(the run would be longer than 1e6 model units)",
         )
     slope = (omega_to - omega_from) / half
+    first = "up" if omega_to >= omega_from else "down"
 
     def omega(t: float) -> float:
         return omega_from + slope * (t if t <= half else t_end - t)
@@ -204,8 +213,9 @@ def ramp(
         labels=labels,
         phase_labels=phase_labels,
         speed=speed,
-        transitions=find_transitions(t_mid, omega_mid, labels, half),
-        phase_transitions=find_transitions(t_mid, omega_mid, phase_labels, half),
+        transitions=find_transitions(t_mid, omega_mid, labels, half, first=first),
+        phase_transitions=find_transitions(t_mid, omega_mid, phase_labels, half, first=first),
+        first=first,
     )
 
 

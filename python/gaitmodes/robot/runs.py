@@ -271,7 +271,8 @@ def run(
     """
     if not isinstance(throw, bool):
         raise refuse("throw", throw, "True or False")
-    t_end = real("t_end", t_end, low=0, low_open=True, high=1e6, why="model time units")
+    # Its upper bound is the physics steps it takes (MAX_STEPS, below): one limit.
+    t_end = real("t_end", t_end, low=0, low_open=True, why="model time units")
     win = (
         0.5 * t_end
         if window is None
