@@ -257,13 +257,7 @@ pub fn run_batch_from(
     let mut liftoff = output_array((b, LEGS, cap));
     let pick = |v: usize, j: usize| if v == 1 { 0 } else { j };
     let lanes = simd.lanes();
-    let summaries: Vec<Summary> = records
-        .axis_chunks_iter_mut(Axis(0), lanes)
-        .into_par_iter()
-        .zip(touchdown.axis_chunks_iter_mut(Axis(0), lanes))
-        .zip(liftoff.axis_chunks_iter_mut(Axis(0), lanes))
-        .enumerate()
-        .map(|(c, ((rec, td), lo))| {
+    let chunk = |(c, ((rec, td), lo))| {
             let j0 = c * lanes;
             let traj = |j: usize| {
                 let c = match &carries {
@@ -308,11 +302,29 @@ pub fn run_batch_from(
                     held_body: false,
                 },
             )
-        })
-        .collect::<Vec<_>>()
-        .into_iter()
-        .flatten()
-        .collect();
+        };
+    // One chunk (a single trajectory, the explorer's) runs on this thread:
+    // rayon's pool may be busy with other callers' batches, and a job
+    // injected there waits for them.
+    let per_chunk: Vec<Vec<Summary>> = if b <= lanes {
+        records
+            .axis_chunks_iter_mut(Axis(0), lanes)
+            .zip(touchdown.axis_chunks_iter_mut(Axis(0), lanes))
+            .zip(liftoff.axis_chunks_iter_mut(Axis(0), lanes))
+            .enumerate()
+            .map(chunk)
+            .collect()
+    } else {
+        records
+            .axis_chunks_iter_mut(Axis(0), lanes)
+            .into_par_iter()
+            .zip(touchdown.axis_chunks_iter_mut(Axis(0), lanes))
+            .zip(liftoff.axis_chunks_iter_mut(Axis(0), lanes))
+            .enumerate()
+            .map(chunk)
+            .collect()
+    };
+    let summaries: Vec<Summary> = per_chunk.into_iter().flatten().collect();
     // SAFETY: the chunks cover axis 0 and nan_filled initialised every element.
     let (records, touchdown, liftoff) = unsafe {
         (

@@ -163,17 +163,20 @@ pub fn measure_batch(
     t1: ArrayView1<'_, f64>,
 ) -> BatchMeasures {
     let b = td.shape()[0];
-    let rows: Vec<WindowMeasures> = (0..b)
-        .into_par_iter()
-        .map(|j| {
-            measure(
-                td.index_axis(Axis(0), j),
-                lo.index_axis(Axis(0), j),
-                t0[j],
-                t1[j],
-            )
-        })
-        .collect();
+    let one = |j: usize| {
+        measure(
+            td.index_axis(Axis(0), j),
+            lo.index_axis(Axis(0), j),
+            t0[j],
+            t1[j],
+        )
+    };
+    // One trajectory on this thread (rayon's pool may be busy elsewhere).
+    let rows: Vec<WindowMeasures> = if b == 1 {
+        vec![one(0)]
+    } else {
+        (0..b).into_par_iter().map(one).collect()
+    };
     let field = |f: &dyn Fn(&WindowMeasures) -> [f64; LEGS]| {
         Array2::from_shape_fn((b, LEGS), |(j, i)| f(&rows[j])[i])
     };

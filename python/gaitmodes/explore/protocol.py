@@ -15,7 +15,19 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 from ..model import PRESETS
 from ..simulation import METHODS
 
-__all__ = ["LIMITS", "Message", "parse"]
+__all__ = ["DT_MIN", "FRAME_STEPS", "LIMITS", "WORK", "WORK_RATE", "Limits", "Message", "parse"]
+
+
+WORK = 2.5e7
+"""The most trajectory-steps a message may cause: an advance of the largest span at the
+default dt with the largest ensemble (50 / 0.01 × 4097 ≈ 2·10⁷), about half a second of
+the engine on two cores."""
+WORK_RATE = 5e7
+"""The most trajectory-steps a second a connection may cause."""
+FRAME_STEPS = 20_000
+"""The most steps one advance may show (5000 at the default span and dt)."""
+DT_MIN = 1e-4
+"""The smallest dt the page may set (a frame of the largest span is then 5·10⁵ steps)."""
 
 
 class Limits(BaseModel):
@@ -26,7 +38,7 @@ class Limits(BaseModel):
 
     model_config = ConfigDict(frozen=True, extra="forbid")
 
-    connections: int = Field(default=8, ge=1, le=8)
+    connections: int = Field(default=16, ge=1, le=16)
     """Open WebSocket connections at once."""
     message_bytes: int = Field(default=65_536, ge=256, le=65_536)
     """The largest message from the page."""
@@ -36,6 +48,12 @@ class Limits(BaseModel):
     """Trajectories of the ensemble view."""
     span: float = Field(default=50.0, gt=0, le=50.0)
     """Simulated time one advance may ask for: with one advance a frame, the speed's bound."""
+    work: float = Field(default=WORK, gt=0, le=WORK)
+    """Trajectory-steps one message may cause (an advance with its ensemble, a load's replay)."""
+    work_rate: float = Field(default=WORK_RATE, gt=0, le=WORK_RATE)
+    """Trajectory-steps a second a connection may cause (its messages wait beyond it)."""
+    frame_steps: int = Field(default=FRAME_STEPS, ge=1, le=FRAME_STEPS)
+    """Steps one advance may show (each is sent to the page)."""
 
 
 LIMITS = Limits()
@@ -63,7 +81,7 @@ class Set(_Msg):
     coupling: list[list[float]] | None = Field(None, min_length=4, max_length=4)
     """The coupling n, 4 legs × 3 modes (checked as the model checks it)."""
     method: Literal[METHODS] | None = None  # type: ignore[valid-type]
-    dt: float | None = Field(None, gt=0, le=0.1)
+    dt: float | None = Field(None, ge=DT_MIN, le=0.1)
     sigma: float | None = Field(None, ge=0, le=10)
 
 

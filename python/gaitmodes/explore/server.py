@@ -15,7 +15,11 @@ error back (and is dropped), and every message is validated
 
 from __future__ import annotations
 
+import asyncio
+import contextlib
 import json
+import os
+import threading
 import time
 from pathlib import Path
 from typing import Any
@@ -30,9 +34,9 @@ from starlette.websockets import WebSocket, WebSocketDisconnect
 from ..errors import ConfigError, IntegrationError
 from ..jsonable import json_ready
 from .protocol import LIMITS, Limits, parse
-from .session import Crowd, Player, Session, load
+from .session import LOOKAHEAD, Cancelled, Crowd, Player, Session, load
 
-__all__ = ["KICK", "STATIC", "app"]
+__all__ = ["KICK", "SHUTDOWN", "STATIC", "Connection", "app", "make_app"]
 
 STATIC = Path(__file__).parent / "static"
 """The page and its assets (package data)."""
@@ -41,37 +45,125 @@ KICK = (1.0, -0.5, 0.5, -1.0)
 
 
 class _Bucket:
-    """A token bucket: ``rate`` messages a second, bursts of as many."""
+    """A token bucket: ``rate`` tokens a second, bursts of ``size`` (default: as many)."""
 
-    def __init__(self, rate: float) -> None:
-        self.rate, self.tokens, self.at = rate, rate, time.monotonic()
+    def __init__(self, rate: float, size: float | None = None) -> None:
+        self.rate = rate
+        self.size = rate if size is None else size
+        self.tokens, self.at = self.size, time.monotonic()
+
+    def _refill(self) -> None:
+        now = time.monotonic()
+        self.tokens = min(self.size, self.tokens + (now - self.at) * self.rate)
+        self.at = now
 
     def take(self) -> bool:
-        now = time.monotonic()
-        self.tokens = min(self.rate, self.tokens + (now - self.at) * self.rate)
-        self.at = now
+        """Take one token if there is one."""
+        self._refill()
         if self.tokens < 1:
             return False
         self.tokens -= 1
         return True
 
+    def wait_for(self, amount: float) -> float:
+        """Take ``amount`` now (the bucket may go into debt): the seconds to wait first."""
+        self._refill()
+        self.tokens -= amount
+        return max(0.0, -self.tokens / self.rate)
+
+
+SOLO = 10.0
+"""The work of one step of the run shown, in trajectory-steps of an ensemble: a lone
+trajectory is integrated alone, window by window, with the engine's fixed cost of a
+call and the window's analysis (about 1 µs a step against 0.1 µs a trajectory-step of
+a 4096-ensemble on two cores; benches/explore_load.py)."""
+HEAVY = 1e6
+"""Messages of more work than this wait for one of :data:`CORES` places to run: the
+light ones (a page that only watches) never wait behind them."""
+CORES = max(1, os.cpu_count() or 1)
+"""Heavy messages computing at once, server-wide."""
+
+SHUTDOWN = threading.Event()
+"""Set when the server is told to stop (Ctrl-C, SIGTERM): every connection's work stops."""
+
 
 class Connection:
-    """One page's run: applies its messages and answers them."""
+    """One page's run: applies its messages and answers them.
+
+    Each message is bounded by the work it causes (:meth:`cost`, at most
+    :attr:`Limits.work` trajectory-steps), and the work of a message stops
+    between two engine calls once :attr:`left` is set (its client went
+    away) or :data:`SHUTDOWN` is.
+    """
 
     def __init__(self, seed: int = 0, limits: Limits = LIMITS) -> None:
-        self.session = Player(Session(seed=seed))
+        self.left = threading.Event()
+        self.session = Player(Session(seed=seed, stop=self.stopped))
         self.crowd: Crowd | None = None
         self.limits = limits
 
+    def stopped(self) -> bool:
+        """Whether this connection's work is to stop."""
+        return self.left.is_set() or SHUTDOWN.is_set()
+
+    def cost(self, msg: Any) -> float:
+        """The trajectory-steps ``msg`` will cause; raises ``ValueError`` past the limits."""
+        lim = self.limits
+        kind = msg.type
+        if kind == "advance":
+            if msg.span > lim.span:
+                raise ValueError(f"advance.span = {msg.span}: allowed <= {lim.span:g}")
+            dt = self.session.current.dt
+            steps = max(1, round(msg.span / dt))
+            if steps > lim.frame_steps:
+                raise ValueError(
+                    f"advance.span = {msg.span}: {steps} steps at dt = {dt:g}; allowed at most "
+                    f"{lim.frame_steps} a frame (span <= {lim.frame_steps * dt:.3g}; or raise dt)"
+                )
+            n = 0 if self.crowd is None else self.crowd.n
+            # The run shown runs ahead of what it shows by a chunk at most;
+            # the ensemble catches up with the step shown.
+            work = SOLO * (steps + round(LOOKAHEAD / dt))
+            if self.crowd is not None:
+                work += n * (steps + self.session.shown - self.crowd.step)
+            if work > lim.work:
+                raise ValueError(
+                    f"advance.span = {msg.span}: {work:.3g} trajectory-steps (dt = {dt:g}, an "
+                    f"ensemble of {n}); allowed at most {lim.work:.3g} a message: lower the "
+                    "span or the ensemble's N, or raise dt"
+                )
+            return work
+        if kind == "ensemble" and msg.n > lim.n:
+            raise ValueError(f"ensemble.n = {msg.n}: allowed <= {lim.n}")
+        if kind == "load":
+            step = msg.run.get("step")
+            if not isinstance(step, (int, float)) or isinstance(step, bool):
+                return 0.0  # refused by the load's own checks
+            if SOLO * step > lim.work:
+                raise ValueError(
+                    f"load.run.step = {step:g}: allowed a run of at most {self.most_replay:.3g} "
+                    "steps (its replay is the message's work)"
+                )
+            return SOLO * float(step)
+        if kind in ("set", "kick", "reset"):
+            # A change at the step shown runs the session again from its chunk's start.
+            return SOLO * round(LOOKAHEAD / self.session.current.dt)
+        return 0.0
+
+    @property
+    def most_replay(self) -> int:
+        """The most steps a loaded run may have (its replay within one message's work)."""
+        return int(self.limits.work / SOLO)
+
+    def answer(self, msg: Any) -> str:
+        """:meth:`handle`'s reply as the JSON text sent."""
+        return json.dumps(self.handle(msg))
+
     def handle(self, msg: Any) -> dict[str, Any]:
-        """Apply one validated message; returns the reply."""
+        """Apply one validated message (:meth:`cost` checked first); returns the reply."""
+        self.cost(msg)
         s = self.session
         kind = msg.type
-        if kind == "advance" and msg.span > self.limits.span:
-            raise ValueError(f"advance.span = {msg.span}: allowed <= {self.limits.span:g}")
-        if kind == "ensemble" and msg.n > self.limits.n:
-            raise ValueError(f"ensemble.n = {msg.n}: allowed <= {self.limits.n}")
         if kind == "advance":
             frame = s.advance(msg.span)
             crowd_error = None
@@ -142,7 +234,7 @@ class Connection:
             self.crowd = Crowd.beside(s, msg.n) if msg.n else None
             return {"type": "ok"}
         if kind == "load":
-            self.session = Player(load(msg.run))
+            self.session = Player(load(msg.run, stop=self.stopped, max_steps=self.most_replay))
             self.crowd = None
             return {"type": "ok", "segments": len(msg.run["segments"]), "step": self.session.shown}
         if kind == "export":
@@ -188,6 +280,14 @@ def hello(limits: Limits) -> dict[str, Any]:
 def make_app(limits: Limits = LIMITS) -> Starlette:
     """The explorer's app, with these limits."""
     open_now = {"n": 0}
+    places: dict[Any, asyncio.Semaphore] = {}
+
+    def heavy() -> asyncio.Semaphore:
+        """The places of heavy work (one set per event loop: a test may run several)."""
+        loop = asyncio.get_running_loop()
+        if loop not in places:
+            places[loop] = asyncio.Semaphore(CORES)
+        return places[loop]
 
     async def index(request: Any) -> FileResponse:
         return FileResponse(STATIC / "index.html")
@@ -202,15 +302,21 @@ def make_app(limits: Limits = LIMITS) -> Starlette:
             await websocket.close(code=1013)  # try again later
             return
         open_now["n"] += 1
+        listen: asyncio.Future[Any] | None = None
+        conn = Connection(limits=limits)
         try:
             await websocket.accept()
-            conn = Connection(limits=limits)
             bucket = _Bucket(limits.rate)
+            work = _Bucket(limits.work_rate, limits.work)
             await websocket.send_text(json.dumps(hello(limits)))
+            listen = asyncio.ensure_future(websocket.receive())
             while True:
-                got = await websocket.receive()
+                got = await listen
                 if got["type"] == "websocket.disconnect":
                     break
+                # Listening on while the message's work runs: a client that
+                # leaves stops it (between two engine calls).
+                listen = asyncio.ensure_future(websocket.receive())
                 data = got.get("text") if got.get("text") is not None else got.get("bytes")
                 if data is None:
                     continue
@@ -226,13 +332,31 @@ def make_app(limits: Limits = LIMITS) -> Starlette:
                     continue
                 try:
                     msg = parse(data)
-                    reply = await run_in_threadpool(conn.handle, msg)
+                    cost = conn.cost(msg)
+                    # Over its work a second, a connection's messages wait (its
+                    # bucket refills at work_rate); the message's own work is
+                    # bounded by limits.work.
+                    await asyncio.sleep(work.wait_for(cost))
+                    async with heavy() if cost > HEAVY else contextlib.nullcontext():
+                        # The reply is serialised on the worker thread too: a
+                        # frame of 5000 steps is tens of ms of json.dumps that
+                        # would hold up every other connection's frames.
+                        job = asyncio.ensure_future(run_in_threadpool(conn.answer, msg))
+                        await asyncio.wait({job, listen}, return_when=asyncio.FIRST_COMPLETED)
+                        if listen.done() and listen.result()["type"] == "websocket.disconnect":
+                            conn.left.set()
+                        reply = await job
+                except Cancelled:
+                    break
                 except (ValueError, ConfigError, IntegrationError) as exc:
-                    reply = {"type": "error", "error": str(exc).splitlines()[0]}
-                await websocket.send_text(json.dumps(reply))
+                    reply = json.dumps({"type": "error", "error": str(exc).splitlines()[0]})
+                await websocket.send_text(reply)
         except WebSocketDisconnect:
             pass
         finally:
+            conn.left.set()
+            if listen is not None and not listen.done():
+                listen.cancel()
             open_now["n"] -= 1
 
     return Starlette(

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -27,7 +28,17 @@ from ..schedule import Schedule
 from ..simulation import simulate
 from ..state import CARRY_FIELDS, RunState
 
-__all__ = ["MAX_SEGMENTS", "Crowd", "Player", "Segment", "Session", "load", "replay"]
+__all__ = [
+    "CALL_WORK",
+    "MAX_SEGMENTS",
+    "Cancelled",
+    "Crowd",
+    "Player",
+    "Segment",
+    "Session",
+    "load",
+    "replay",
+]
 
 
 WINDOW = 60.0
@@ -35,7 +46,23 @@ WINDOW = 60.0
 MAX_SEGMENTS = 10_000
 """The most segments a loaded run may have."""
 MAX_REPLAY_STEPS = 50_000_000
-"""The most steps a loaded run may replay (about a minute of the engine)."""
+"""The most steps a loaded run may hold (a server's work budget may allow fewer)."""
+CALL_WORK = 1 << 21
+"""The most trajectory-steps of one engine call (a few ms): work is looked at between
+calls, so that a client that left, or a server told to stop, stops it within one."""
+
+
+class Cancelled(Exception):
+    """The work of a message was stopped: its client left, or the server is stopping."""
+
+
+Stop = Callable[[], bool]
+"""Asked between engine calls: True stops the work (:class:`Cancelled`)."""
+
+
+def _stop_if(stop: Stop | None) -> None:
+    if stop is not None and stop():
+        raise Cancelled
 
 
 @dataclass(frozen=True)
@@ -129,6 +156,8 @@ class Session:
     """The seed of the phases and noise now: ``seed``, or the last reset's."""
     init: float | None = None
     """The phase every leg starts at (None: random), as the last reset set it."""
+    stop: Stop | None = field(default=None, repr=False, compare=False)
+    """Asked between engine calls (:class:`Cancelled` when it says so)."""
 
     def __post_init__(self) -> None:
         if self.drawn < 0:
@@ -198,23 +227,29 @@ class Session:
         if seg.kick is not None and self.state is not None:
             self.state = kicked(self.state, np.asarray(seg.kick))
 
-    def advance(self, span: float) -> Frame:
-        """Run on by ``span`` time units (whole steps), in windows of ``window``."""
+    def advance(self, span: float, collect: bool = True) -> Frame:
+        """Run on by ``span`` time units (whole steps), in windows of ``window``.
+
+        ``collect=False`` records nothing (a replay: the labels and the state
+        are the same bits, and memory does not grow with the steps).
+        """
         seg = self.current
         n = max(1, round(span / seg.dt))
         target = self.step + n
         out = Frame([], [], [], [[] for _ in range(4)], [[] for _ in range(4)], self.last_gait)
         while self.step < target:
+            _stop_if(self.stop)
             # Windows of the open segment, counted from its first step.
             wn = self._window_steps()
             block_start = seg.step + (self.step - seg.step) // wn * wn
-            stop = min(target, block_start + wn)
+            stop = min(target, block_start + wn, self.step + CALL_WORK)
             continued = self.state is not None
             since = self.time if continued else -math.inf
-            sim = self._run(stop, block_start)
+            sim = self._run(stop, block_start, record="all" if collect else "none")
             # A continued call records its first step again, and returns its
             # window's events from before it: shown already.
-            self._collect(out, sim, skip=int(continued), since=since)
+            if collect:
+                self._collect(out, sim, skip=int(continued), since=since)
             if stop == block_start + wn:
                 self.last_gait = _gait_dict(sim)
                 w = seg.schedule()
@@ -228,7 +263,7 @@ class Session:
     def _window_steps(self) -> int:
         return max(1, round(self.window / self.current.dt))
 
-    def _run(self, stop: int, block_start: int) -> Simulation:
+    def _run(self, stop: int, block_start: int, record: str = "all") -> Simulation:
         seg = self.current
         t_end = self.time_of(stop)
         start = self.step
@@ -239,7 +274,7 @@ class Session:
             "method": seg.method,
             "seed": self.drawn,
             "window": window,
-            "record": "all",
+            "record": record,
         }
         if self.state is None:
             kw["init"] = "random" if self.init is None else self.init
@@ -251,7 +286,8 @@ class Session:
                 if abs(t0 - start * seg.dt) > 1e-9 * max(1.0, t0):
                     kw["t0"] = t0
         else:
-            kw["state"] = self.state
+            # The controls' model: a change of them opens a segment (on purpose).
+            kw["state"] = dataclasses.replace(self.state, model=seg.model())
         sim = simulate(seg.model(), seg.schedule(), throw=True, **kw)
         self.state = sim.state
         self.step = stop
@@ -325,22 +361,23 @@ def _gait_dict(sim: Simulation) -> dict[str, Any]:
     }
 
 
-def replay(run: dict[str, Any], upto: int | None = None) -> Session:
+def replay(run: dict[str, Any], upto: int | None = None, stop: Stop | None = None) -> Session:
     """Run a :meth:`Session.to_dict` again from its segments, to step ``upto`` (its end).
 
-    Each segment is advanced in the same windows; the labels, the state and
-    every recorded value equal the original's bit for bit.
+    Each segment is advanced in the same windows, recording nothing (memory
+    does not grow with the steps); the labels and the state equal the
+    original's bit for bit. ``stop`` is asked between engine calls.
     """
     segs = [Segment.from_dict(d) for d in run["segments"]]
-    s = Session(seed=int(run["seed"]), window=float(run["window"]), segments=[segs[0]])
+    s = Session(seed=int(run["seed"]), window=float(run["window"]), segments=[segs[0]], stop=stop)
     end = int(run["step"] if upto is None else upto)
     for seg, nxt in zip(segs, [*segs[1:], None], strict=True):
         if seg is not segs[0]:
             s.segments.append(seg)
             s._enter(seg)
-        stop = end if nxt is None else min(end, nxt.step)
-        if stop > s.step:
-            s.advance((stop - s.step) * seg.dt)
+        stop_at = end if nxt is None else min(end, nxt.step)
+        if stop_at > s.step:
+            s.advance((stop_at - s.step) * seg.dt, collect=False)
     return s
 
 
@@ -369,6 +406,8 @@ class Crowd:
     """The labels of the last window completed, counted."""
     histogram_window: tuple[float, float] | None = None
     """The time span ``(t0, t1)`` that :attr:`histogram` analysed (None before the first)."""
+    stop: Stop | None = field(default=None, repr=False, compare=False)
+    """Asked between engine calls (:class:`Cancelled` when it says so)."""
 
     def __post_init__(self) -> None:
         if self.step < 0:
@@ -385,6 +424,7 @@ class Crowd:
             start_time=inner.time_of(step),
             seed=inner.drawn + 1,
             window=inner.window,
+            stop=inner.stop,
         )
 
     def advance(self, session: Session | Player, span: float | None = None) -> None:
@@ -402,9 +442,10 @@ class Crowd:
         seg = session.current
         wn = max(1, round(self.window / seg.dt))
         while self.step < target:
+            _stop_if(self.stop)
             # The session's windows: counted from the open segment's first step.
             block = seg.step + (self.step - seg.step) // wn * wn
-            stop = min(target, block + wn)
+            stop = min(target, block + wn, self.step + max(1, CALL_WORK // self.n))
             # A crowd started inside a window analyses the rest of it.
             w_start = max(block, self.start)
             kw: dict[str, Any] = {
@@ -421,7 +462,7 @@ class Crowd:
                 kw["step0"] = self.start
                 kw["t0"] = self.start_time
             else:
-                kw["state"] = self.state
+                kw["state"] = dataclasses.replace(self.state, model=seg.model())
             ens = ensemble(seg.model(), seg.schedule(), **kw)
             self.state, self.step = ens.state, stop
             if stop == block + wn:
@@ -441,10 +482,11 @@ class Crowd:
         return st.origin[1] + (step - st.origin[0]) * dt
 
 
-def load(run: Any) -> Session:
+def load(run: Any, stop: Stop | None = None, max_steps: int = MAX_REPLAY_STEPS) -> Session:
     """A run from its JSON (:meth:`Session.to_dict`), checked, then replayed to its end.
 
-    Raises :class:`~gaitmodes.errors.ConfigError` naming what is wrong.
+    Raises :class:`~gaitmodes.errors.ConfigError` naming what is wrong (a
+    run of more than ``max_steps`` steps among it: the replay's work).
     """
     from ..model import ConfigError
 
@@ -465,13 +507,15 @@ def load(run: Any) -> Session:
     except (KeyError, TypeError, ValueError) as exc:
         raise ConfigError(f"run: not a valid segment list ({exc})") from None
     steps = [s.step for s in parsed]
-    if steps[0] != 0 or steps != sorted(steps) or not steps[-1] <= step <= MAX_REPLAY_STEPS:
+    most = min(max_steps, MAX_REPLAY_STEPS)
+    if steps[0] != 0 or steps != sorted(steps) or not steps[-1] <= step <= most:
         raise ConfigError(
-            f"run.step: allowed segments in order from step 0, at most {MAX_REPLAY_STEPS} steps"
+            f"run.step = {step}: allowed segments in order from step 0, at most {most:.0f} "
+            "steps (the server's work for one message)"
         )
     if not (0 <= seed < 2**63 and 0 < window <= 1e4):
         raise ConfigError("run: seed or window out of range")
-    return replay(run)
+    return replay(run, stop=stop)
 
 
 LOOKAHEAD = 5.0
