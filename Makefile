@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.gaitmodes-installed
 SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install browser egl robot-study test test-python test-rust lint fmt reproduce demo bench planted mutants clean
+.PHONY: install browser egl robot-study test test-python test-rust lint fmt reproduce demo bench planted mutants fuzz clean
 
 install: $(STAMP)
 
@@ -57,6 +57,13 @@ test-rust:
 PYTEST_WORKERS ?= auto
 test-python: install
 	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadfile
+
+# The long fuzzing campaign (tests/test_fuzz.py's `fuzz` profile; `make test`
+# runs the short, seeded one): FUZZ_EXAMPLES inputs per target, new ones each run.
+FUZZ_EXAMPLES ?= 2000
+fuzz: install
+	HYPOTHESIS_PROFILE=fuzz GAITMODES_FUZZ_EXAMPLES=$(FUZZ_EXAMPLES) $(BIN)/pytest -q -n $(PYTEST_WORKERS) \
+	  -p no:cacheprovider --hypothesis-show-statistics tests/test_fuzz.py
 
 lint: install
 	$(BIN)/ruff format --check python tests benches tools

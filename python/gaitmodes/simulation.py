@@ -147,7 +147,10 @@ def run_spec(
         t0 = real("t0", t0, low=0.0, high=1e15)
         origin = (step0, t0)
     t0 = origin[1] + float(step0 - origin[0]) * dt
-    n_steps = origin[0] + round((t_end - origin[1]) / dt)
+    steps = (t_end - origin[1]) / dt
+    if not steps <= 2**53:  # (rounding infinity, or NaN, would raise)
+        raise refuse("t_end", t_end, f"t_end / dt <= 2**53 steps (dt = {dt:g})")
+    n_steps = origin[0] + round(steps)
     if n_steps <= step0:
         raise refuse("t_end", t_end, f"t_end > {t0:g}, the time the run starts at")
     if abs(origin[1] + (n_steps - origin[0]) * dt - t_end) > 1e-9 * max(1.0, t_end):
@@ -166,7 +169,8 @@ def run_spec(
         w_start = n_steps - max(min(n_steps - step0, round(window / dt)), 1)
     else:
         window = _positive("window", window)
-        w_start = n_steps - max(round(window / dt), 1)
+        # A window longer than 2**62 steps is longer than any run: refused below.
+        w_start = n_steps - max(round(min(window / dt, 2.0**62)), 1)
         if w_start < step0 and w_start != carried:
             also = (
                 ""

@@ -246,7 +246,12 @@ class RunState:
         try:
             if str(d["format"]) != FORMAT or d["fields"].tolist() != expect:
                 raise ValueError("format")
-            n = len(d["ids"])
+            ids = d["ids"]
+            if ids.ndim != 1 or ids.dtype.kind not in "ui" or (ids.size and ids.min() < 0):
+                raise ValueError("its trajectory ids are not a list of whole numbers")
+            if ids.size and ids.max() >= 2**32:
+                raise ValueError("a trajectory id past 2**32")
+            n = len(ids)
             carry = np.asarray(d["carry"], dtype=np.float64)
             td = np.asarray(d["touchdown"], dtype=np.float64)
             lo = np.asarray(d["liftoff"], dtype=np.float64)
