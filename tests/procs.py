@@ -46,6 +46,14 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / TICK
 
 
+def wait_until(cond: Any, timeout: float = 60.0, what: str = "condition") -> None:
+    """Wait until ``cond()`` is true (polled every 20 ms; an AssertionError after ``timeout``)."""
+    deadline = time.monotonic() + timeout
+    while not cond():
+        assert time.monotonic() < deadline, f"{what} not met within {timeout} s"
+        time.sleep(0.02)
+
+
 def wait_for_cpu(proc: subprocess.Popen[Any], seconds: float, timeout: float = 120.0) -> None:
     """Wait until ``proc`` has computed for ``seconds`` of CPU (it is at work, not starting)."""
     deadline = time.monotonic() + timeout

@@ -27,6 +27,7 @@ pytest.importorskip("websockets")
 from gaitmodes.explore.protocol import LIMITS, parse
 from gaitmodes.explore.server import SOLO, Connection
 from gaitmodes.explore.session import Cancelled, Session, replay
+from procs import cpu_seconds, free_port, wait_for_cpu, wait_for_port, wait_until
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,14 +40,6 @@ def run_of(steps: int) -> dict:
     run = Session().to_dict()
     run["step"] = steps
     return run
-
-
-def _wait_for(cond, timeout=60.0):
-    end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError("condition not met in time")
-        time.sleep(0.01)
 
 
 def test_a_message_is_priced_by_its_work_and_refused_past_the_budget():
@@ -109,7 +102,7 @@ def test_work_stops_within_one_engine_call_when_its_client_leaves():
     t0 = time.monotonic()
     t = threading.Thread(target=work)
     t.start()
-    _wait_for(lambda: time.process_time() > cpu0 + 0.2)  # replaying
+    wait_until(lambda: time.process_time() > cpu0 + 0.2, what="replaying")
     c.left.set()
     t1 = time.monotonic()
     t.join(timeout=30)
@@ -120,19 +113,10 @@ def test_work_stops_within_one_engine_call_when_its_client_leaves():
     assert time.monotonic() - t0 < 2.0
 
 
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return int(s.getsockname()[1])
-
-
 def test_ctrl_c_stops_the_server_within_a_second_of_any_work():
-    import psutil
     from websockets.sync.client import connect
 
-    port = _free_port()
+    port = free_port()
     server = subprocess.Popen(
         [
             str(Path(sys.executable).parent / "gaitmodes"),
@@ -146,20 +130,12 @@ def test_ctrl_c_stops_the_server_within_a_second_of_any_work():
         text=True,
     )
     try:
-        proc = psutil.Process(server.pid)
-
-        def up() -> bool:
-            import socket
-
-            with socket.socket() as s:
-                return s.connect_ex(("127.0.0.1", port)) == 0
-
-        _wait_for(up)
+        wait_for_port(port, server)
         with connect(f"ws://127.0.0.1:{port}/ws", origin=f"http://127.0.0.1:{port}") as ws:
             assert json.loads(ws.recv())["type"] == "hello"
-            cpu0 = sum(proc.cpu_times()[:2])
+            cpu0 = cpu_seconds(server.pid)
             ws.send(json.dumps({"type": "load", "run": run_of(Connection().most_replay)}))
-            _wait_for(lambda: sum(proc.cpu_times()[:2]) > cpu0 + 0.3)  # computing
+            wait_for_cpu(server, cpu0 + 0.3)  # computing
             t0 = time.monotonic()
             server.send_signal(signal.SIGINT)
             _, err = server.communicate(timeout=30)

@@ -24,6 +24,7 @@ from click.testing import CliRunner
 import gaitmodes as gm
 from gaitmodes.cli import main
 from gaitmodes.files import atomic
+from procs import wait_until
 
 GAITMODES = [str(Path(sys.executable).parent / "gaitmodes")]
 
@@ -314,15 +315,10 @@ def test_an_encoding_without_greek_letters_gets_ascii_spellings(encoding):
     assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
 
 
-def _wait_for(cond, timeout=60.0):
-    end = time.monotonic() + timeout
-    while not cond():
-        if time.monotonic() > end:
-            raise AssertionError("condition not met in time")
-        time.sleep(0.02)
-
-
-def test_sigterm_mid_sweep_says_what_was_kept_and_exits_143(tmp_path):
+def _long_sweep(
+    tmp_path: Path, *extra: str, **popen: object
+) -> tuple[subprocess.Popen, Path, Path]:
+    """A sweep of a few minutes in a process of its own, once it has stored a chunk."""
     spec = tmp_path / "s.toml"
     spec.write_text(
         "[grid]\nomega = {start = 0.5, stop = 3.0, num = 64}\n"
@@ -330,10 +326,11 @@ def test_sigterm_mid_sweep_says_what_was_kept_and_exits_143(tmp_path):
     )
     out = tmp_path / "out"
     p = subprocess.Popen(
-        [*GAITMODES, "sweep", str(spec), "--out", str(out), "--no-progress", "--threads", "1"],
+        [*GAITMODES, "sweep", str(spec), "--out", str(out), "--no-progress", *extra],
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        **popen,  # type: ignore[call-overload]
     )
 
     def a_chunk_is_done() -> bool:
@@ -342,7 +339,12 @@ def test_sigterm_mid_sweep_says_what_was_kept_and_exits_143(tmp_path):
         except (OSError, ValueError, KeyError):
             return False
 
-    _wait_for(a_chunk_is_done)
+    wait_until(a_chunk_is_done, timeout=120, what="a chunk stored")
+    return p, spec, out
+
+
+def test_sigterm_mid_sweep_says_what_was_kept_and_exits_143(tmp_path):
+    p, spec, out = _long_sweep(tmp_path, "--threads", "1")
     p.send_signal(signal.SIGTERM)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 143, err
@@ -365,27 +367,7 @@ def test_explore_on_a_port_in_use_is_one_line_and_exit_2():
 
 def test_ctrl_c_to_the_process_group_of_a_sweep_with_workers_is_one_line(tmp_path):
     """A terminal's Ctrl-C reaches the dask workers too: they leave it to the sweep."""
-    spec = tmp_path / "s.toml"
-    spec.write_text(
-        "[grid]\nomega = {start = 0.5, stop = 3.0, num = 64}\n"
-        "[run]\nseeds = 64\nt_end = 2000\nwindow = 100\nchunk = 1\n"
-    )
-    out = tmp_path / "out"
-    p = subprocess.Popen(
-        [*GAITMODES, "sweep", str(spec), "--out", str(out), "--workers", "2", "--no-progress"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-        start_new_session=True,
-    )
-
-    def a_chunk_is_done() -> bool:
-        try:
-            return bool(json.loads((out / "progress.json").read_text())["done"])
-        except (OSError, ValueError, KeyError):
-            return False
-
-    _wait_for(a_chunk_is_done, timeout=120)
+    p, _, _ = _long_sweep(tmp_path, "--workers", "2", start_new_session=True)
     os.killpg(p.pid, signal.SIGINT)
     _, err = p.communicate(timeout=60)
     assert p.returncode == 130, err

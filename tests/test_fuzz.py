@@ -56,8 +56,8 @@ settings.register_profile(
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "ci"))
 
 
-class Hang(BaseException):
-    """An input ran past :data:`BUDGET_S` (a BaseException: nothing inside may swallow it)."""
+class Hang(Exception):
+    """An input ran past :data:`BUDGET_S` (the CLI then exits 70: the input is reported)."""
 
 
 @contextlib.contextmanager
@@ -463,7 +463,10 @@ def runs(draw) -> dict:
     for _ in range(draw(st.integers(0, 3))):
         where = draw(st.sampled_from(["seed", "window", "format", "segments", "seg"]))
         if where == "seg":
-            seg = dict(run["segments"][0])
+            segs = run["segments"]
+            if not (isinstance(segs, list) and segs and isinstance(segs[0], dict) and segs[0]):
+                continue
+            seg = dict(segs[0])
             key = draw(st.sampled_from(sorted(seg)))
             seg[key] = draw(JSONS)
             run["segments"] = [seg]

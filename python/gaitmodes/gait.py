@@ -571,6 +571,20 @@ def summarise(
     )
 
 
+MAX_WINDOWS = 100_000
+"""The most windows one windowed analysis (:func:`gait_along`) may have."""
+
+
+def check_windows(span: float, width: float, step: float) -> None:
+    """Refuse a ``step`` that cuts ``span`` into more than :data:`MAX_WINDOWS` windows."""
+    from .checks import refuse
+
+    n = (span - width) / step + 1 if step > 0 else math.inf
+    if not n <= MAX_WINDOWS:
+        least = (span - width) / (MAX_WINDOWS - 1)
+        raise refuse("step", step, f"step >= {least:.3g} (at most {MAX_WINDOWS} windows)")
+
+
 def gait_along(
     touchdowns: Sequence[np.ndarray],
     liftoffs: Sequence[np.ndarray],
@@ -588,6 +602,7 @@ def gait_along(
     step = width if step is None else step
     if not (width > 0 and step > 0):
         raise ValueError(f"width = {width}, step = {step}: both must be > 0")
+    check_windows(t_end - t_start, width, step)
     # Sorted once; each window then gets only its own events (a long sweep
     # has thousands of windows, and sorting every leg's whole run in each
     # one made the analysis quadratic).

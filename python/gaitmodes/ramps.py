@@ -24,7 +24,7 @@ import numpy as np
 
 from .checks import count, real, refuse, renamed_span, span
 from .errors import warn_deprecated
-from .gait import GaitSummary, gait_along
+from .gait import GaitSummary, check_windows, gait_along
 from .model import Params, as_params
 from .outcome import Outcome
 from .result import Ensemble, Simulation
@@ -331,10 +331,13 @@ def hysteresis(
     t_turn = float(sched.times[1])
     t_end = float(sched.times[-1])
     # A whole number of steps: round the end of the sweep to the step.
+    if not t_end / dt <= 2**53:
+        raise refuse("dt", dt, f"dt >= {t_end / 2**53:.3g} (the ramp is at most 2**53 steps)")
     t_end = round(t_end / dt) * dt
     seeds = count("seeds", seeds, low=1)
     width = real("width", width, low=0.0, low_open=True, high=t_turn, high_open=True)
     step = real("step", step, low=0.0, low_open=True)
+    check_windows(t_end, width, step)
     capacity = math.ceil(t_end * (omega_max + 2.0) / (2 * math.pi) * 1.2) + 64
     ens = ensemble(
         params,

@@ -146,5 +146,11 @@ def parse(text: str | bytes) -> Any:
         return _ADAPTER.validate_json(text)
     except ValidationError as exc:
         e = exc.errors()[0]
-        where = ".".join(str(x) for x in e.get("loc", ())) or "message"
+        where = ".".join(_name(x) for x in e.get("loc", ())) or "message"
         raise ValueError(f"{where}: {e['msg']}") from None
+
+
+def _name(part: Any) -> str:
+    """A field's name as the error shows it: control characters escaped, at most 40."""
+    text = str(part).encode("unicode_escape").decode("ascii")
+    return text if len(text) <= 40 else text[:39] + "…"

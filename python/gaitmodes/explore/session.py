@@ -498,14 +498,29 @@ def load(run: Any, stop: Stop | None = None, max_steps: int = MAX_REPLAY_STEPS) 
     try:
         parsed = [Segment.from_dict(d) for d in segs]
         for s in parsed:
-            s.model()
             if s.method not in ("euler", "heun", "rk4") or not 0 < s.dt <= 0.1:
                 raise ValueError("method or dt")
+            _check(s)  # its model, its ω (knots included) and its step, as the engine checks
+            if s.kick is not None and (len(s.kick) != 4 or not all(map(math.isfinite, s.kick))):
+                raise ValueError("kick: 4 finite phase offsets")
+            if s.init is not None and not (math.isfinite(s.init) and 0 <= s.init <= 2 * math.pi):
+                raise ValueError("init: a phase in [0, 2π]")
+            if s.reset is not None and not 0 <= s.reset < 2**63:
+                raise ValueError("reset: a seed in [0, 2**63)")
         step = int(run["step"])
         seed = int(run["seed"])
         window = float(run["window"])
-    except (KeyError, TypeError, ValueError) as exc:
-        raise ConfigError(f"run: not a valid segment list ({exc})") from None
+    except (
+        AttributeError,
+        KeyError,
+        IndexError,
+        TypeError,
+        ValueError,
+        OverflowError,
+        ConfigError,
+    ) as exc:
+        why = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
+        raise ConfigError(f"run: not a valid segment list ({why})") from None
     steps = [s.step for s in parsed]
     most = min(max_steps, MAX_REPLAY_STEPS)
     if steps[0] != 0 or steps != sorted(steps) or not steps[-1] <= step <= most:

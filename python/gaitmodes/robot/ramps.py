@@ -10,7 +10,7 @@ import numpy as np
 
 from ..checks import real, refuse, renamed_span, span
 from ..errors import warn_deprecated
-from ..gait import gait_along
+from ..gait import check_windows, gait_along
 from ..model import Params
 from ..outcome import Outcome
 from ..ramps import Transition, find_transitions, legs, loop_widths
@@ -181,6 +181,7 @@ def ramp(
             f"at least {2 * abs(omega_to - omega_from) / 1e6:g} "
             "(the run would be longer than 1e6 model units)",
         )
+    check_windows(t_end, width, step)
     slope = (omega_to - omega_from) / half
     first = "up" if omega_to >= omega_from else "down"
 

@@ -342,7 +342,10 @@ function tick(now) {
   if (view.lastWall !== null && !view.paused && !view.waiting) {
     const wall = Math.min(0.1, (now - view.lastWall) / 1000);
     const dt = Number($("dt").value) || 0.01;
-    const span = Math.min(view.hello.limits.span, Math.max(dt, Number($("speed").value) * wall));
+    // Within the server's limits: its span, and the steps one frame may show.
+    const lim = view.hello.limits;
+    const most = Math.min(lim.span, (lim.frame_steps || Infinity) * dt);
+    const span = Math.min(most, Math.max(dt, Number($("speed").value) * wall));
     view.waiting = true;
     send({ type: "advance", span });
     // While it runs, the URL follows within a second or so.
