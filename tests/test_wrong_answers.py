@@ -139,33 +139,19 @@ def test_a_state_remembers_its_model_and_continues_it(tmp_path):
     assert half.state.model == gm.Params.preset("camel")
     half.state.save(tmp_path / "camel.npz")
     assert gm.RunState.load(tmp_path / "camel.npz").model == gm.Params.preset("camel")
+    saved = tmp_path / "camel.npz"
+
+    def cont(*more):
+        return cli("simulate", "--t-end", 400, "--window", 100, "--from-state", saved, *more)
+
     # The CLI, without --preset, continues the camel as a camel: one run's bits.
-    r = cli(
-        "simulate",
-        "--t-end",
-        400,
-        "--window",
-        100,
-        "--from-state",
-        tmp_path / "camel.npz",
-        "--json",
-    )
+    r = cont("--json")
     assert r.exit_code == 0 and r.stderr == "", r.stderr
     d = json.loads(r.stdout)
     assert d["gait"] == one.gait.gait
     assert d["duty_factor"] == pytest.approx(list(one.gait.duty_factor), abs=0)
     # Asked for another model: it says so, and does as asked.
-    r = cli(
-        "simulate",
-        "--t-end",
-        400,
-        "--window",
-        100,
-        "--from-state",
-        tmp_path / "camel.npz",
-        "--preset",
-        "horse",
-    )
+    r = cont("--preset", "horse")
     assert r.exit_code == 0
     assert r.stderr == (
         "note: --from-state was saved from a run of camel; continuing with horse, as asked\n"
