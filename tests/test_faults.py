@@ -373,3 +373,36 @@ def test_ctrl_c_to_the_process_group_of_a_sweep_with_workers_is_one_line(tmp_pat
     assert p.returncode == 130, err
     assert "Traceback" not in err and "leaked semaphore" not in err, err
     assert err.splitlines()[-1].startswith("interrupted: the finished chunks are stored in")
+
+
+def test_a_sweep_out_behind_a_symlink_loop_or_on_a_file_is_refused(tmp_path):
+    loop = tmp_path / "loop"
+    loop.symlink_to(loop)
+    (tmp_path / "file").write_text("x")
+    spec = tmp_path / "s.toml"
+    spec.write_text(SPEC)
+    for out, why in (
+        (loop / "out", "a path without a symlink loop"),
+        (tmp_path / "file", "is a file"),
+        (tmp_path / "file" / "out", "is not one)"),
+    ):
+        r = cli("sweep", spec, "--out", out)
+        assert r.exit_code == 2, (out, r.stderr)
+        assert r.stderr.startswith("error: --out = ") and why in r.stderr, r.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file", "loop", "s.toml"]
+
+
+def test_a_robot_video_that_cannot_be_written_is_refused_before_the_run(tmp_path):
+    pytest.importorskip("mujoco")
+    loop = tmp_path / "loop"
+    loop.symlink_to(loop)
+    for video, why in (
+        (loop / "v.gif", "a path without a symlink loop"),
+        (tmp_path / "no" / "v.gif", "a file in an existing folder"),
+        (tmp_path / "v.avi", "a file ending in .gif, .mp4"),
+    ):
+        t0 = time.perf_counter()
+        r = cli("robot", "run", "--t-end", 1e5, "--video", video)
+        assert r.exit_code == 2 and why in r.stderr, (video, r.stderr)
+        assert time.perf_counter() - t0 < 20  # before a run of 10⁵ model units
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["loop"]

@@ -74,6 +74,7 @@ def sweep(
     """
     from collections import Counter
 
+    from ..files import check_folder
     from ..gait import GAITS
     from ..result import STATUS
     from ..sweeps import load_spec, plan, verify
@@ -103,6 +104,7 @@ def sweep(
         raise refuse("--workers", workers, "no --workers with --scheduler (give one or the other)")
     plot = plot_target("--plot", plot)
     hildebrand = plot_target("--hildebrand", hildebrand)
+    check_folder("--out", out, create=True)  # before the plan: a refusal is its one line
     spec = load_spec(spec_file)
     cost = plan(spec, threads)
     show = sys.stderr.isatty() if progress is None else progress
