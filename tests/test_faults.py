@@ -254,9 +254,11 @@ def test_a_sweep_under_a_small_address_space_is_one_line(tmp_path):
     ],
 )
 def test_a_closed_pipe_is_exit_141_and_quiet(args):
+    # The reader (`true`) has gone before the command writes: its write meets a
+    # closed pipe every time (`| head -1` closes it after the first line).
     cmd = " ".join(map(str, [*GAITMODES, *args]))
     r = subprocess.run(
-        ["bash", "-c", f"{cmd} | head -c 1 >/dev/null; echo ${{PIPESTATUS[0]}}"],
+        ["bash", "-c", f"{cmd} | true; echo ${{PIPESTATUS[0]}}"],
         capture_output=True,
         text=True,
         timeout=120,
@@ -267,16 +269,16 @@ def test_a_closed_pipe_is_exit_141_and_quiet(args):
 
 def test_a_closed_pipe_after_verify_is_141_not_damaged(tmp_path):
     spec = tmp_path / "s.toml"
-    spec.write_text(SPEC.replace("[0.7, 1.5]", "{start = 0.5, stop = 3.0, num = 2000}"))
+    spec.write_text(SPEC)
     assert cli("sweep", spec, "--out", tmp_path / "o", "--no-progress").exit_code == 0
-    cmd = " ".join(map(str, [*GAITMODES, "sweep", "--verify", tmp_path / "o", "--json"]))
+    cmd = " ".join(map(str, [*GAITMODES, "sweep", "--verify", tmp_path / "o"]))
     r = subprocess.run(
-        ["bash", "-c", f"{cmd} | head -c 1 >/dev/null; echo ${{PIPESTATUS[0]}}"],
+        ["bash", "-c", f"{cmd} | true; echo ${{PIPESTATUS[0]}}"],
         capture_output=True,
         text=True,
         timeout=120,
     )
-    assert r.stdout.strip() in ("0", "141"), r.stderr  # one write may beat the close
+    assert r.stdout.strip() == "141", r.stderr  # not 1, which --verify means as "damaged"
     assert r.stderr == ""
 
 
@@ -330,6 +332,8 @@ def _long_sweep(
         stdout=subprocess.PIPE,
         stderr=subprocess.PIPE,
         text=True,
+        # A job started in the background (`make test &`) inherits SIGINT ignored.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
         **popen,  # type: ignore[call-overload]
     )
 

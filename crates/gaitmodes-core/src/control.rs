@@ -779,7 +779,9 @@ mod tests {
         assert_eq!(name(s.step(0.01, None, big)), "body mode 0");
         let nan = Some(Body::Heights([0.0, f64::NAN, 0.0, 0.0]));
         assert_eq!(name(s.step(0.01, None, nan)), "body height 1");
-        assert!(s.step(0.01, None, Some(Body::Modes([MAX_BODY, 0.0, 0.0]))).is_ok());
+        assert!(s
+            .step(0.01, None, Some(Body::Modes([MAX_BODY, 0.0, 0.0])))
+            .is_ok());
         // Nothing refused moved the stepper.
         assert_eq!(s.steps(), 1);
     }

@@ -258,51 +258,51 @@ pub fn run_batch_from(
     let pick = |v: usize, j: usize| if v == 1 { 0 } else { j };
     let lanes = simd.lanes();
     let chunk = |(c, ((rec, td), lo))| {
-            let j0 = c * lanes;
-            let traj = |j: usize| {
-                let c = match &carries {
-                    Some(c) => c[j],
-                    None => {
-                        let mut y0 = [0.0; DIM];
-                        y0.iter_mut()
-                            .zip(batch.init.row(j))
-                            .for_each(|(a, &v)| *a = v);
-                        Carry::fresh(&y0)
-                    }
-                };
-                (
-                    &batch.params[pick(batch.params.len(), j)],
-                    &batch.schedules[pick(batch.schedules.len(), j)],
-                    c,
-                    batch.ids[j] as u32,
-                )
-            };
-            let (mut td, mut lo) = (nan_filled(td), nan_filled(lo));
-            if let (Some(carried), Some(c), Some(stats)) = (&start.carry, &carries, cfg.stats) {
-                if stats.start < start.step {
-                    for l in 0..td.shape()[0] {
-                        let j = j0 + l;
-                        refill(&mut td, l, carried.touchdown, j, c[j].n_touchdown);
-                        refill(&mut lo, l, carried.liftoff, j, c[j].n_liftoff);
-                    }
+        let j0 = c * lanes;
+        let traj = |j: usize| {
+            let c = match &carries {
+                Some(c) => c[j],
+                None => {
+                    let mut y0 = [0.0; DIM];
+                    y0.iter_mut()
+                        .zip(batch.init.row(j))
+                        .for_each(|(a, &v)| *a = v);
+                    Carry::fresh(&y0)
                 }
-            }
-            simd.run(
-                Chunk {
-                    j0,
-                    traj: &traj,
-                    rec: nan_filled(rec),
-                    td,
-                    lo,
-                },
-                cfg,
-                From {
-                    step: start.step,
-                    origin: start.origin,
-                    held_body: false,
-                },
+            };
+            (
+                &batch.params[pick(batch.params.len(), j)],
+                &batch.schedules[pick(batch.schedules.len(), j)],
+                c,
+                batch.ids[j] as u32,
             )
         };
+        let (mut td, mut lo) = (nan_filled(td), nan_filled(lo));
+        if let (Some(carried), Some(c), Some(stats)) = (&start.carry, &carries, cfg.stats) {
+            if stats.start < start.step {
+                for l in 0..td.shape()[0] {
+                    let j = j0 + l;
+                    refill(&mut td, l, carried.touchdown, j, c[j].n_touchdown);
+                    refill(&mut lo, l, carried.liftoff, j, c[j].n_liftoff);
+                }
+            }
+        }
+        simd.run(
+            Chunk {
+                j0,
+                traj: &traj,
+                rec: nan_filled(rec),
+                td,
+                lo,
+            },
+            cfg,
+            From {
+                step: start.step,
+                origin: start.origin,
+                held_body: false,
+            },
+        )
+    };
     // One chunk (a single trajectory, the explorer's) runs on this thread:
     // rayon's pool may be busy with other callers' batches, and a job
     // injected there waits for them.

@@ -113,6 +113,11 @@ class Command(click.Command):
             fail_with(1, f"error: {exc}")
         except MissingExtra as exc:
             fail_with(3, f"error: {exc}")
+        except BrokenPipeError:
+            # Here, before click's main, which would make a closed pipe exit 1.
+            from .terminal import closed_pipe
+
+            closed_pipe()
 
 
 def echo_transitions(transitions: Sequence[Any], widths: Sequence[dict[str, Any]]) -> None:
