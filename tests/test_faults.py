@@ -224,6 +224,13 @@ def test_running_out_of_memory_is_one_line_and_exit_3(monkeypatch, tmp_path):
     r = cli("simulate", "--t-end", 20)
     assert r.exit_code == 3 and r.stderr.startswith("error: out of memory:")
 
+    def no_threads(*args, **kwargs):
+        raise RuntimeError("can't start new thread")
+
+    monkeypatch.setattr(gaitmodes.simulation, "ensemble", no_threads)
+    r = cli("simulate", "--t-end", 20)
+    assert r.exit_code == 3 and r.stderr.startswith("error: out of memory:")
+
 
 def test_a_sweep_under_a_small_address_space_is_one_line(tmp_path):
     spec = tmp_path / "s.toml"

@@ -52,6 +52,8 @@ class _Main(click.Group):
                 fail_with(3, f"error: {OUT_OF_MEMORY}")
             _internal(exc)
         except Exception as exc:
+            if _no_threads(exc):
+                fail_with(3, f"error: {OUT_OF_MEMORY}")
             _internal(exc)
         except BaseException as exc:
             # A Rust panic reaches Python as pyo3's PanicException, a
@@ -70,6 +72,12 @@ OUT_OF_MEMORY = (
     "limit); give it more, or ask for less (fewer trajectories, a shorter record, --threads)"
 )
 """The line of a run that ran out of memory (exit 3: the environment lacks it)."""
+
+
+def _no_threads(exc: Exception) -> bool:
+    """A thread that could not be started (its stack is memory the process may not have)."""
+    text = str(exc).lower()
+    return "can't start new thread" in text or ("could not start" in text and "threads" in text)
 
 
 def _mapping_failed(exc: ImportError) -> bool:
