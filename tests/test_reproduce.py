@@ -168,6 +168,11 @@ def test_report_wording_contents_and_spreads():
         "0.600 ± 0.010 (range 0.580–0.610)"
     )
     assert plus_minus(0.3, 0.0) == "0.300" and plus_minus(0.3, 0.05) == "0.300 ± 0.050"
+    # A spread that prints as zero is printed once (was "0.694 ± 0.000 (range 0.694–0.694)").
+    assert plus_minus(0.694, 1e-17) == "0.694"
+    assert format_spread({"mean": 0.694, "sd": 1e-17, "min": 0.69399999, "max": 0.694}) == (
+        "0.694 (every run)"
+    )
     assert _slug("Fig. 1i–j: the up-and-down sweeps") == "fig-1i-j-the-up-and-down-sweeps"
     assert _contents(["# T", "## A b", "x", "## C"]) == [
         "## Contents",
@@ -214,3 +219,39 @@ def test_the_report_weighs_the_load_and_counts_the_basins(report):
         assert at["fractions"][middle]["fraction"] == 1.0
     claim = next(c for c in data["claims"] if c["id"] == "lowest-load")
     assert claim["verdict"] in ("holds", "partly", "does not hold")
+
+
+def test_the_report_uses_marks_every_font_has_and_wraps_its_tables(report):
+    from gaitmodes.reproduce.render import VERDICT_MARKS
+
+    out, _ = report
+    html = (out / "index.html").read_text()
+    # No emoji (an empty box where no emoji font is installed): ✓ ✗ ◐ are text.
+    for emoji in ("\u2705", "\u274c", "\u26a0", "\ufe0f"):
+        assert emoji not in html
+    assert f"{VERDICT_MARKS['holds']} holds" in html
+    assert f"{VERDICT_MARKS['does not hold']} <strong>does not hold</strong>" in html
+    assert html.count("<table>") == html.count('<div class="wide"><table>') > 0
+    assert "name='viewport'" in html
+
+
+def test_the_report_does_not_scroll_sideways_at_420_px(report):
+    import os
+    import shutil
+
+    sync_api = pytest.importorskip("playwright.sync_api")
+    chromium = os.environ.get("GAITMODES_CHROMIUM") or shutil.which("chromium")
+    if chromium is None:
+        pytest.skip("no Chromium (apt-get install chromium)")
+    out, _ = report
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
+        try:
+            page = b.new_page(viewport={"width": 420, "height": 800})
+            page.goto((out / "index.html").as_uri())
+            wide = page.evaluate(
+                "document.documentElement.scrollWidth - document.documentElement.clientWidth"
+            )
+            assert wide <= 0, f"the page scrolls sideways by {wide} px at 420 px"
+        finally:
+            b.close()

@@ -28,10 +28,28 @@ __all__ = [
     "MODES",
     "PAPER_COUPLING",
     "PRESETS",
+    "SYMBOLS",
     "ConfigError",
     "Params",
     "preset",
 ]
+
+SYMBOLS: dict[str, str] = {
+    "omega": "ω",
+    "g": "g",
+    "gamma_P": "γ_P",
+    "gamma_T": "γ_T",
+    "gamma_B": "γ_B",
+    "k_P": "k_P",
+    "k_T": "k_T",
+    "k_B": "k_B",
+    "sigma": "σ",
+    "n": "n",
+    "delta_gamma": "γ_P − γ_T",
+}
+"""How each parameter is written for a reader (figures, reports): the paper's symbols.
+
+``_X`` is a subscript (:func:`gaitmodes.plot.axis_label` draws it as one)."""
 
 LEGS: tuple[str, ...] = tuple(_engine.LEGS)
 """Leg names in state order: left fore, right fore, left hind, right hind."""

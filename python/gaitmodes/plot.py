@@ -112,12 +112,28 @@ def footfall(
     if modes:
         axm = axes[1, 0]
         for x, name in enumerate(MODES):
-            axm.plot(t, mu[:, x], lw=1, color=MODE_COLORS[name], label=f"μ_{name}")
+            axm.plot(t, mu[:, x], lw=1, color=MODE_COLORS[name], label=axis_label(f"μ_{name}"))
         axm.set_ylabel("body mode")
         _legend_outside(axm)
     axes[-1, 0].set_xlabel("time (model units)")
     fig.tight_layout()
     return fig
+
+
+def axis_label(name: str) -> str:
+    """A parameter's symbol for an axis or a legend: ``gamma_P`` → γ with a subscript P.
+
+    From :data:`gaitmodes.model.SYMBOLS` (a name it does not hold is kept);
+    ``_X`` subscripts become mathtext ones, the Greek letters stay Unicode.
+    """
+    import re
+
+    from .model import SYMBOLS
+
+    def sub(m: re.Match[str]) -> str:
+        return "$_\\mathrm{" + m.group(1) + "}$"
+
+    return re.sub(r"_([A-Za-z0-9]+)", sub, SYMBOLS.get(name, name))
 
 
 def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
@@ -237,10 +253,10 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
                 ls=ls,
                 color=MODE_COLORS[name],
                 lw=1,
-                label=f"μ_{name} {direction}",
+                label=f"{axis_label('μ_' + name)} {direction}",
             )
     ax.set_ylabel("mode amplitude")
-    ax.set_xlabel("ω")
+    ax.set_xlabel(axis_label("omega"))
     _legend_outside(ax)
     ax.set_xlim(w_lo, w_hi)
     fig.suptitle(
@@ -326,7 +342,7 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
         ax.set_ylabel("fraction")
         ax.set_ylim(-0.03, 1.03)
         _legend_outside(ax)
-    axes[-1, 0].set_xlabel(x)
+    axes[-1, 0].set_xlabel(axis_label(x))
     fig.tight_layout()
     return fig
 
@@ -380,8 +396,8 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
         ax.set_xticks(xs, xnames)
     if ynames is not None:
         ax.set_yticks(ys, ynames)
-    ax.set_xlabel(x)
-    ax.set_ylabel(y)
+    ax.set_xlabel(axis_label(x))
+    ax.set_ylabel(axis_label(y))
     used = [g for g in GAITS if g in {gaits[k] for k in np.unique(best)}]
     _legend_outside(ax, handles=[Patch(color=colors[str(g)], label=str(g)) for g in used])
     ax.set_title("most frequent gait (opacity: its fraction of the starts)", fontsize=9)
@@ -467,7 +483,7 @@ def bifurcation_diagram(
         Line2D([], [], color="white", marker=m, mec="black", mfc="grey", label=t)
         for t, m in markers.items()
     ]
-    ax.set_xlabel(cont.param)
+    ax.set_xlabel(axis_label(cont.param))
     ax.set_ylabel("amplitude of the largest body mode")
     ax.set_title(title or "branches of periodic orbits")
     _legend_outside(ax, handles=handles)
@@ -524,9 +540,11 @@ def plane_diagram(
         Line2D([], [], color=colors.get(g, "k"), label=f"{g} changes stability")
         for g in dict.fromkeys(c.gait for c in curves.curves)
     ]
-    handles += [Line2D([], [], color="black", ls=":", label="found along the second parameter")]
-    ax.set_xlabel("omega")
-    ax.set_ylabel("gamma_P - gamma_T" if curves.param == "delta_gamma" else curves.param)
+    handles += [
+        Line2D([], [], color="black", ls=":", label=f"found along {axis_label(curves.param)}")
+    ]
+    ax.set_xlabel(axis_label("omega"))
+    ax.set_ylabel(axis_label(curves.param))
     ax.set_title(title or "where the branches change stability", fontsize=10)
     _legend_outside(ax, handles=handles)
     return fig

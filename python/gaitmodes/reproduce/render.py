@@ -11,19 +11,24 @@ from typing import Any
 
 from .stages import label_fractions
 
-__all__ = ["render_html", "render_markdown"]
+__all__ = ["VERDICT_MARKS", "render_html", "render_markdown"]
 
 
-def plus_minus(mean: float, sd: float) -> str:
-    """``mean ± sd``, or the mean alone where every run gave the same number."""
-    return f"{mean:.3f}" if sd == 0 else f"{mean:.3f} ± {sd:.3f}"
+def plus_minus(mean: float, sd: float, digits: int = 3) -> str:
+    """``mean ± sd``, or the mean alone where the spread prints as zero."""
+    m, s = f"{mean:.{digits}f}", f"{sd:.{digits}f}"
+    return m if float(s) == 0 else f"{m} ± {s}"
 
 
 def format_spread(d: dict[str, Any]) -> str:
-    """Mean, spread and range of a statistic; one number where there is no spread."""
-    if d["min"] == d["max"]:
+    """Mean, spread and range of a statistic; one number where there is no spread to print.
+
+    (A spread of 1e-17 printed as "0.694 ± 0.000 (range 0.694–0.694)" before.)
+    """
+    lo, hi = f"{d['min']:.3f}", f"{d['max']:.3f}"
+    if lo == hi:
         return f"{d['mean']:.3f} (every run)"
-    return f"{plus_minus(d['mean'], d['sd'])} (range {d['min']:.3f}–{d['max']:.3f})"
+    return f"{plus_minus(d['mean'], d['sd'])} (range {lo}–{hi})"
 
 
 def _slug(title: str) -> str:
@@ -147,7 +152,7 @@ def render_markdown(d: dict[str, Any]) -> str:
                     f"{c['omega']:g}",
                     c["paper_gait"],
                     format_fractions(label_fractions(c["labels"])),
-                    f"{_num(c['duty_factor']['mean'])} ± {_num(c['duty_factor']['sd'])}",
+                    plus_minus(c["duty_factor"]["mean"], c["duty_factor"]["sd"]),
                     _num(c["stride_period"]["mean"]),
                     " ".join(_num(x, 2) for x in c["shown"]["phase_lag"]),
                     _num(c["min_lock"]),
@@ -400,10 +405,16 @@ def render_markdown(d: dict[str, Any]) -> str:
     return "\n".join([*parts[:at], *_contents(parts), *parts[at:]])
 
 
+VERDICT_MARKS = {"holds": "✓", "does not hold": "✗", "partly": "◐"}
+"""A mark for each verdict: text characters that every common font has (DejaVu, Liberation,
+Noto Sans), not emoji (✅ ❌ ⚠️ were empty boxes where no emoji font is installed)."""
+
+
 def _verdict(v: str) -> str:
-    return {"holds": "✅ holds", "does not hold": "❌ **does not hold**", "partly": "⚠️ partly"}.get(
-        v, v
-    )
+    mark = VERDICT_MARKS.get(v)
+    if mark is None:
+        return v
+    return f"{mark} **{v}**" if v == "does not hold" else f"{mark} {v}"
 
 
 def render_html(md: str, out: Path) -> str:
@@ -424,7 +435,12 @@ def render_html(md: str, out: Path) -> str:
         lambda m: f'<h{m[1]} id="{_slug(re.sub("<[^>]+>", "", m[2]))}">{m[2]}</h{m[1]}>',
         body,
     )
+    # A wide table scrolls inside its own box: the page never scrolls sideways (420 px).
+    body = body.replace("<table>", '<div class="wide"><table>').replace(
+        "</table>", "</table></div>"
+    )
     style = (
+        ".wide{overflow-x:auto;max-width:100%}pre{overflow-x:auto}"
         "body{font-family:system-ui,sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;"
         "line-height:1.45;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:0.9em}"
         "td,th{border:1px solid #ccc;padding:0.3em 0.6em;vertical-align:top}th{background:#f3f3f3}"
@@ -432,6 +448,7 @@ def render_html(md: str, out: Path) -> str:
     )
     return (
         "<!doctype html><html lang='en'><head><meta charset='utf-8'>"
+        "<meta name='viewport' content='width=device-width, initial-scale=1'>"
         f"<title>gaitmodes: the paper reproduced</title><style>{style}</style></head>"
         f"<body>{body}</body></html>"
     )
