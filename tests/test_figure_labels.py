@@ -70,3 +70,41 @@ def test_the_curves_figure_names_its_second_parameter(param):
     entries = [t.get_text() for t in ax.get_legend().get_texts()]
     assert f"found along {axis_label(param)}" in entries
     assert all(isinstance(h, Line2D) for h in ax.get_legend().legend_handles)
+
+
+def test_the_bifurcation_diagram_legends_what_it_draws_and_writes_nothing_over_it():
+    from gaitmodes import plot
+
+    plot.load_pyplot()
+    c = gm.continuation("horse", param_range=(1.2, 2.4), switch=False, gaits=("trot", "bound"))
+    tr = [("up", 1.6, "walk", "trot"), ("up", 2.2, "trot", "bound"), ("down", 1.9, "bound", "trot")]
+    fig = plot.bifurcation_diagram(c, transitions=tr)
+    ax = fig.axes[0]
+    entries = [t.get_text() for t in ax.get_legend().get_texts()]
+    types = {x.type for x in c.bifurcations} & {"fold", "period-doubling", "torus", "branch-point"}
+    assert entries == [
+        *dict.fromkeys(b.gait for b in c.branches),
+        "stable",
+        "unstable",
+        *[t for t in ("fold", "period-doubling", "torus", "branch-point") if t in types],
+        "sweep, ω up: a transition",
+        "sweep, ω down: a transition",
+    ]
+    assert len(ax.texts) == 0  # no rotated labels colliding with the curves
+    # The transitions are marks on the parameter axis, at their ω.
+    marks = [ln for ln in ax.lines if ln.get_marker() in ("^", "v") and not ln.get_clip_on()]
+    assert sorted(float(ln.get_xdata()[0]) for ln in marks) == [1.6, 1.9, 2.2]
+    assert all(float(ln.get_ydata()[0]) == 0.0 for ln in marks)
+
+
+def test_a_mode_lying_on_another_stays_visible():
+    from gaitmodes import plot
+
+    plot.load_pyplot()
+    sim = gm.simulate("horse", 1.5, t_end=50.0, window=20.0, record="window")
+    fig = plot.footfall(sim)
+    lines = [ln for ln in fig.axes[1].lines if ln.get_label().startswith("μ")]
+    widths = [ln.get_linewidth() for ln in lines]
+    assert len(lines) == 3 and widths == sorted(widths, reverse=True) and len(set(widths)) == 3
+    zs = [ln.get_zorder() for ln in lines]
+    assert zs == sorted(zs)  # the narrower on top of the wider

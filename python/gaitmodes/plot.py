@@ -111,8 +111,18 @@ def footfall(
     ax.set_title(title, fontsize=9)
     if modes:
         axm = axes[1, 0]
+        # Each mode a width of its own, the first widest: a mode that lies on
+        # another (μ_P on μ_B at zero in a trot or a bound) shows as the wider
+        # one's edge around the narrower, not hidden under it.
         for x, name in enumerate(MODES):
-            axm.plot(t, mu[:, x], lw=1, color=MODE_COLORS[name], label=axis_label(f"μ_{name}"))
+            axm.plot(
+                t,
+                mu[:, x],
+                lw=MODE_WIDTHS[x],
+                color=MODE_COLORS[name],
+                label=axis_label(f"μ_{name}"),
+                zorder=2 + x,
+            )
         axm.set_ylabel("body mode")
         _legend_outside(axm)
     axes[-1, 0].set_xlabel("time (model units)")
@@ -145,6 +155,9 @@ def save_footfall(sim: Simulation, path: str, **kwargs: Any) -> None:
     finally:
         plt.close(fig)
 
+
+MODE_WIDTHS = (3.0, 1.8, 0.9)
+"""Line widths of μ_P, μ_T, μ_B (drawn in that order: one on another stays visible)."""
 
 LEG_COLORS: dict[str, tuple[float, float, float]] = {
     "LF": (0.89, 0.10, 0.11),
@@ -434,8 +447,9 @@ def bifurcation_diagram(
     Coloured by gait (the colours of every figure), stable solid, unstable
     dashed, bifurcation points marked (a pronk excites no mode: zero); a
     branch switched to at a branch point is thinner.
-    ``transitions`` ``(direction, omega, from, to)`` of sweeps are overlaid as
-    vertical lines (▲ up, ▼ down).
+    ``transitions`` ``(direction, omega, from, to)`` of sweeps are marks on the
+    parameter axis (▲ up, ▼ down, in the colour of the gait arrived at). The
+    legend holds what is drawn only.
     """
     plt = load_pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5), constrained_layout=True)
@@ -457,31 +471,51 @@ def bifurcation_diagram(
                 v = bif.value
                 j = int(np.argmin(np.abs(x - v)))
                 ax.plot(v, y[j], markers[bif.type], color=color, mec="black", ms=6)
-    top = ax.get_ylim()[1]
-    for direction, w, a, b in transitions:
+    # The sweeps' transitions as marks on the parameter axis (▲ up, ▼ down, in the
+    # colour of the gait arrived at): no text over the curves.
+    from matplotlib.lines import Line2D
+    from matplotlib.transforms import blended_transform_factory
+
+    on_axis = blended_transform_factory(ax.transData, ax.transAxes)
+    seen_dirs: list[str] = []
+    for direction, w, _a, b in transitions:
         if w is None:
             continue
-        ax.axvline(w, color="grey", lw=0.8, ls=":")
-        mark = "▲" if direction == "up" else "▼"
-        ax.text(
+        up = direction == "up"
+        ax.plot(
             w,
-            top,
-            f"{mark} {a}→{b}",
-            rotation=90,
-            va="top",
-            ha="right",
-            fontsize=7,
-            color="dimgrey",
+            0.0,
+            "^" if up else "v",
+            transform=on_axis,
+            clip_on=False,
+            ms=7,
+            mec="black",
+            mew=0.6,
+            color=GAIT_COLORS.get(b, (0.5, 0.5, 0.5)),
+            zorder=5,
         )
-    from matplotlib.lines import Line2D
-
+        if direction not in seen_dirs:
+            seen_dirs.append(direction)
     gaits = dict.fromkeys(b.gait for b in cont.branches)
+    drawn = [t for t in markers if any(x.type == t for x in cont.bifurcations)]
     handles = [Line2D([], [], color=GAIT_COLORS.get(g, "k"), label=g) for g in gaits]
     handles += [Line2D([], [], color="black", ls="-", label="stable")]
     handles += [Line2D([], [], color="black", ls="--", label="unstable")]
     handles += [
-        Line2D([], [], color="white", marker=m, mec="black", mfc="grey", label=t)
-        for t, m in markers.items()
+        Line2D([], [], color="white", marker=markers[t], mec="black", mfc="grey", label=t)
+        for t in drawn
+    ]
+    handles += [
+        Line2D(
+            [],
+            [],
+            color="white",
+            marker="^" if d == "up" else "v",
+            mec="black",
+            mfc="grey",
+            label=f"sweep, ω {'up' if d == 'up' else 'down'}: a transition",
+        )
+        for d in seen_dirs
     ]
     ax.set_xlabel(axis_label(cont.param))
     ax.set_ylabel("amplitude of the largest body mode")
