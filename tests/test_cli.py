@@ -374,7 +374,10 @@ def test_sweep_cli_format_scheduler_and_resume(tmp_path):
     assert w["gaits"] == d["gaits"]
     np.testing.assert_array_equal(gm.open_sweep(tmp_path / "w")["gait"].values, codes)
 
-    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False) as cluster:
+    # Its HTTP server on a free port: 8787, the default, is taken by another test at once.
+    with LocalCluster(
+        n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0"
+    ) as cluster:
         s = cli_json(
             "sweep",
             spec,

@@ -108,3 +108,26 @@ def test_a_mode_lying_on_another_stays_visible():
     assert len(lines) == 3 and widths == sorted(widths, reverse=True) and len(set(widths)) == 3
     zs = [ln.get_zorder() for ln in lines]
     assert zs == sorted(zs)  # the narrower on top of the wider
+
+
+def test_a_gait_map_shows_the_resolution_its_data_has_and_keys_its_opacity(tmp_path):
+    from gaitmodes import plot
+
+    plot.load_pyplot()
+    spec = {
+        "preset": "horse",
+        "grid": {"omega": [0.7, 1.5, 3.0], "gamma_P": [1.7, 2.1]},
+        "run": {"seeds": 2, "t_end": 40, "window": 20},
+    }
+    ds = gm.sweep(spec, tmp_path / "out")
+    fig = plot.gait_map_2d(ds, "omega", "gamma_P")
+    ax = fig.axes[0]
+    # Two γ_P samples: ticked at them (not at 0.05 steps between), ω at its three.
+    assert list(ax.get_yticks()) == [1.7, 2.1]
+    assert [t.get_text() for t in ax.get_yticklabels()] == ["1.7", "2.1"]
+    assert list(ax.get_xticks()) == [0.7, 1.5, 3.0]
+    assert ax.get_ylabel() == axis_label("gamma_P") and ax.get_xlabel() == "ω"
+    # A key for each channel: colour (the legend) and opacity (a bar).
+    assert ax.get_legend() is not None
+    bars = [a for a in fig.axes if a is not ax]
+    assert len(bars) == 1 and "share of the starts" in bars[0].get_xlabel()

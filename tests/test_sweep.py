@@ -273,7 +273,10 @@ def test_lost_worker_costs_only_its_chunk(tmp_path):
     from distributed import LocalCluster
 
     spec = load_spec(KILL_SPEC)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True) as cluster:
+    # Its HTTP server on a free port: 8787, the default, is taken by another test at once.
+    with LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address="127.0.0.1:0"
+    ) as cluster:
         killed = []
 
         def kill_one(done, total):

@@ -360,6 +360,10 @@ def gait_map_1d(ds: Any, x: str = "omega") -> Figure:
     return fig
 
 
+SAMPLE_TICKS = 12
+"""An axis of at most this many samples is ticked at its samples (the data's resolution)."""
+
+
 def _positions(values: np.ndarray) -> tuple[np.ndarray, list[str] | None]:
     """Numeric grid values as they are; names (presets) at 0, 1, … with their labels."""
     if np.issubdtype(values.dtype, np.number):
@@ -397,7 +401,7 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
             r, g, b, _ = to_rgba(colors[str(gaits[best[iy, ix]])])
             img[iy, ix] = (r, g, b, 0.25 + 0.75 * share[iy, ix])
     (xs, xnames), (ys, ynames) = _positions(frac[x].values), _positions(frac[y].values)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
+    fig, ax = plt.subplots(figsize=(8, 5), constrained_layout=True)
     ax.imshow(
         img,
         origin="lower",
@@ -405,16 +409,32 @@ def gait_map_2d(ds: Any, x: str, y: str) -> Figure:
         interpolation="nearest",
         extent=_cell_extent(xs, ys),
     )
-    if xnames is not None:
-        ax.set_xticks(xs, xnames)
-    if ynames is not None:
-        ax.set_yticks(ys, ynames)
+    # The resolution the data has: an axis of a few samples is ticked at them.
+    for set_ticks, pos, names in ((ax.set_xticks, xs, xnames), (ax.set_yticks, ys, ynames)):
+        if names is not None:
+            set_ticks(pos, names)
+        elif len(pos) <= SAMPLE_TICKS:
+            set_ticks(pos, [f"{v:g}" for v in pos])
     ax.set_xlabel(axis_label(x))
     ax.set_ylabel(axis_label(y))
     used = [g for g in GAITS if g in {gaits[k] for k in np.unique(best)}]
     _legend_outside(ax, handles=[Patch(color=colors[str(g)], label=str(g)) for g in used])
-    ax.set_title("most frequent gait (opacity: its fraction of the starts)", fontsize=9)
-    fig.tight_layout()
+    # The key of the second channel: opacity is the gait's share of the starts.
+    from matplotlib.cm import ScalarMappable
+    from matplotlib.colors import ListedColormap, Normalize
+
+    alphas = np.linspace(0.25, 1.0, 64)
+    key = ListedColormap([(0.35, 0.35, 0.35, a) for a in alphas])
+    bar = fig.colorbar(
+        ScalarMappable(norm=Normalize(0.0, 1.0), cmap=key),
+        ax=ax,
+        location="bottom",
+        fraction=0.05,
+        pad=0.18,
+        aspect=40,
+    )
+    bar.set_label("opacity: the share of the starts in the gait drawn", fontsize=8)
+    ax.set_title("the most frequent gait of the random starts", fontsize=9)
     return fig
 
 
