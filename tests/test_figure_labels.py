@@ -131,3 +131,50 @@ def test_a_gait_map_shows_the_resolution_its_data_has_and_keys_its_opacity(tmp_p
     assert ax.get_legend() is not None
     bars = [a for a in fig.axes if a is not ax]
     assert len(bars) == 1 and "share of the starts" in bars[0].get_xlabel()
+
+
+def test_the_sweep_figure_has_even_gait_rows_and_one_legend_of_what_it_draws():
+    import numpy as np
+    from matplotlib.lines import Line2D
+
+    from gaitmodes import plot
+
+    plot.load_pyplot()
+    [ramp] = gm.hysteresis(
+        "horse",
+        rate=0.02,
+        omega_range=(0.5, 3.0),
+        seeds=1,
+        width=20,
+        step=10,
+        record_every=5,
+        seed=1,
+    )
+    fig = plot.sweep_figure(ramp, ramp.result[0])
+    strips, gaits_ax, modes_ax = fig.axes[0], fig.axes[2], fig.axes[3]
+    # The strips are binned to columns a screen shows as they are (no moiré).
+    img = strips.get_images()[0].get_array()
+    assert img.shape[1] <= plot.STRIP_COLUMNS and img.shape[0] == 4
+    assert strips.get_images()[0].get_interpolation() == "nearest"
+    # Evenly spaced rows, one per gait the sweep shows, in the vocabulary's order.
+    ticks = list(gaits_ax.get_yticks())
+    names = [t.get_text() for t in gaits_ax.get_yticklabels()]
+    assert ticks == list(range(len(names)))
+    assert names == [g for g in gm.GAITS if g in set(ramp.labels)]
+    # The legend's marks are the panel's marks: grey triangles for the two directions.
+    leg = gaits_ax.get_legend()
+    entries = [t.get_text() for t in leg.get_texts()]
+    assert entries == [
+        "window, ω rising",
+        "window, ω falling",
+        "transition, rising",
+        "transition, falling",
+    ]
+    markers = [h.get_marker() for h in leg.legend_handles if isinstance(h, Line2D)]
+    assert markers[:2] == ["^", "v"]
+    drawn = {c.get_paths()[0].vertices.shape[0] for c in gaits_ax.collections}
+    assert len(gaits_ax.collections) == 2 and drawn
+    # The modes' legend: three colours and two line styles, not six entries.
+    m = [t.get_text() for t in modes_ax.get_legend().get_texts()]
+    assert m == [axis_label("μ_P"), axis_label("μ_T"), axis_label("μ_B"), "ω rising", "ω falling"]
+    assert np.isfinite(ramp.omega_mid).all()

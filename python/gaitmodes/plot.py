@@ -187,11 +187,30 @@ if tuple(GAIT_COLORS) != GAITS:  # pragma: no cover - a new gait needs its colou
     raise RuntimeError("GAIT_COLORS: one colour for each gait of gait.GAITS, in its order")
 
 
-def _strip_image(stance: np.ndarray, colors: np.ndarray) -> np.ndarray:
-    """RGB image (legs, samples, 3): swing white, stance in the sample's colour."""
-    img = np.ones((stance.shape[1], stance.shape[0], 3))
+STRIP_COLUMNS = 1600
+"""Columns of a sweep's stance strip: the samples are binned into them (no moiré)."""
+
+
+def _strip_image(
+    stance: np.ndarray, colors: np.ndarray, columns: int = STRIP_COLUMNS
+) -> np.ndarray:
+    """RGB image (legs, columns, 3): swing white, stance in its sample's colour.
+
+    The samples (tens of thousands along a sweep) are binned into ``columns``
+    columns, each drawn as stance where most of its samples are, in the colour
+    of its middle sample: an image the screen shows as it is, where drawing
+    every sample aliased into moiré.
+    """
+    n = stance.shape[0]
+    cols = min(columns, n)
+    edges = np.linspace(0, n, cols + 1).astype(int)
+    mid = (edges[:-1] + edges[1:]) // 2
+    counts = np.add.reduceat(stance.astype(float), edges[:-1], axis=0)
+    share = counts / np.diff(edges)[:, None]
+    img = np.ones((stance.shape[1], cols, 3))
     for i in range(stance.shape[1]):
-        img[i][stance[:, i]] = colors[stance[:, i]]
+        on = share[:, i] >= 0.5
+        img[i][on] = colors[mid][on]
     return img
 
 
@@ -229,7 +248,7 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
         ax.imshow(
             _strip_image(st, col),
             aspect="auto",
-            interpolation="antialiased",
+            interpolation="nearest",
             extent=(w_lo, w_hi, len(LEGS) - 0.5, -0.5),
         )
         ax.set_yticks(range(len(LEGS)), LEGS)
@@ -242,20 +261,34 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
         title="stance, by gait",
         handles=[Patch(color=GAIT_COLORS[g], label=g) for g in seen],
     )
+    from matplotlib.lines import Line2D
+
     ax = axes[2]
-    ypos = {g: k for k, g in enumerate(GAITS)}
     lab_w = np.array(sweep.labels, dtype=object)
-    for direction, marker, dy in (("up", "^", 0.2), ("down", "v", -0.2)):
+    # One evenly spaced row per gait the sweep shows, in the vocabulary's order.
+    rows = [g for g in GAITS if g in set(lab_w)]
+    ypos = {g: k for k, g in enumerate(rows)}
+    for direction, marker, dy in (("up", "^", 0.18), ("down", "v", -0.18)):
         sel = sweep.direction == direction
         ys = np.array([ypos[g] for g in lab_w[sel]]) + dy
         cs = [GAIT_COLORS.get(g, (0.3, 0.3, 0.3)) for g in lab_w[sel]]
-        ax.scatter(sweep.omega_mid[sel], ys, c=cs, marker=marker, s=10, label=f"ω {direction}")
-    used = sorted({ypos[g] for g in lab_w})
-    ax.set_yticks(used, [GAITS[k] for k in used])
+        ax.scatter(sweep.omega_mid[sel], ys, c=cs, marker=marker, s=12, lw=0)
+    ax.set_yticks(range(len(rows)), rows)
+    ax.set_ylim(-0.6, len(rows) - 0.4)
     ax.set_ylabel("gait")
-    _legend_outside(ax)
     for tr in sweep.transitions:
-        ax.axvline(tr.omega, color="0.7", lw=0.8, ls="-" if tr.direction == "up" else "--")
+        ax.axvline(tr.omega, color="0.6", lw=0.8, ls="-" if tr.direction == "up" else "--")
+    # One short legend for the marks and lines of this panel, as they are drawn.
+    grey: dict[str, Any] = {"color": "white", "mfc": "0.45", "mec": "0.45"}
+    _legend_outside(
+        ax,
+        handles=[
+            Line2D([], [], marker="^", label="window, ω rising", **grey),
+            Line2D([], [], marker="v", label="window, ω falling", **grey),
+            Line2D([], [], color="0.6", lw=0.8, ls="-", label="transition, rising"),
+            Line2D([], [], color="0.6", lw=0.8, ls="--", label="transition, falling"),
+        ],
+    )
     ax = axes[3]
     for x, name in enumerate(MODES):
         for direction, ls in (("up", "-"), ("down", "--")):
@@ -265,12 +298,21 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
                 sweep.mode_amplitude[sel, x],
                 ls=ls,
                 color=MODE_COLORS[name],
-                lw=1,
-                label=f"{axis_label('μ_' + name)} {direction}",
+                lw=MODE_WIDTHS[x] * 0.6,
             )
     ax.set_ylabel("mode amplitude")
     ax.set_xlabel(axis_label("omega"))
-    _legend_outside(ax)
+    _legend_outside(
+        ax,
+        handles=[
+            *(
+                Line2D([], [], color=MODE_COLORS[m], lw=1.4, label=axis_label(f"μ_{m}"))
+                for m in MODES
+            ),
+            Line2D([], [], color="black", lw=1, ls="-", label="ω rising"),
+            Line2D([], [], color="black", lw=1, ls="--", label="ω falling"),
+        ],
+    )
     ax.set_xlim(w_lo, w_hi)
     fig.suptitle(
         title
