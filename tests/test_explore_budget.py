@@ -99,7 +99,6 @@ def test_work_stops_within_one_engine_call_when_its_client_leaves():
             got.append(exc)
 
     cpu0 = time.process_time()
-    t0 = time.monotonic()
     t = threading.Thread(target=work)
     t.start()
     wait_until(lambda: time.process_time() > cpu0 + 0.2, what="replaying")
@@ -109,8 +108,9 @@ def test_work_stops_within_one_engine_call_when_its_client_leaves():
     assert not t.is_alive()
     assert time.monotonic() - t1 < 2.0
     assert len(got) == 1 and isinstance(got[0], Cancelled)
-    # The whole replay takes about 2.5 s; it stopped well before its end.
-    assert time.monotonic() - t0 < 2.0
+    # The whole replay takes about 2.5 s of CPU; it stopped well before its end (CPU
+    # time: a loaded machine stretches the wall time of a prompt stop, not its CPU).
+    assert time.process_time() - cpu0 < 1.5
 
 
 def test_ctrl_c_stops_the_server_within_a_second_of_any_work():

@@ -232,10 +232,13 @@ def test_running_out_of_memory_is_one_line_and_exit_3(monkeypatch, tmp_path):
     assert r.exit_code == 3 and r.stderr.startswith("error: out of memory:")
 
 
-def test_a_sweep_under_a_small_address_space_is_one_line(tmp_path):
+@pytest.mark.parametrize("kb", [300_000, 400_000, 500_000, 600_000, 700_000])
+def test_a_sweep_under_a_small_address_space_is_one_line(tmp_path, kb):
+    # Where the limit bites varies (an import, a thread's stack, a mapping, the
+    # engine's buffers): at each of these it fits or says so, never exit 70.
     spec = tmp_path / "s.toml"
     spec.write_text(SPEC)
-    limit = "ulimit -v 700000 && exec " + " ".join(map(str, GAITMODES))
+    limit = f"ulimit -v {kb} && exec " + " ".join(map(str, GAITMODES))
     r = subprocess.run(
         ["bash", "-c", f"{limit} sweep {spec} --out {tmp_path / 'out'} --no-progress"],
         capture_output=True,

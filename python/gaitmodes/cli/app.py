@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import sys
 from typing import Any
@@ -41,6 +42,8 @@ class _Main(click.Group):
         except OutputError as exc:
             fail_with(74, f"error: {exc}")
         except OSError as exc:
+            if exc.errno == errno.ENOMEM:  # (an import, a thread, a mapping: no memory)
+                fail_with(3, f"error: {OUT_OF_MEMORY}")
             if exc.errno in WRITE_ERRNOS:
                 where = f" {str(exc.filename)!r}" if exc.filename else " an output"
                 fail_with(74, f"error: could not write{where}: {exc.strerror or exc}")
