@@ -23,6 +23,11 @@ if TYPE_CHECKING:
 __all__ = ["footfall", "save_footfall"]
 
 MODE_COLORS = {"P": "tab:blue", "T": "tab:green", "B": "tab:red"}
+"""One colour per body mode, in every figure and in the explorer (μ_P blue, μ_B red)."""
+STANCE_COLOR = (0.2, 0.2, 0.2)
+"""A foot on the ground, in the explorer's drawings (the footfall figures' black)."""
+SWING_COLOR = (0.8, 0.8, 0.8)
+"""A foot in the air, in the explorer's drawings: a grey no gait's colour is."""
 
 
 def load_pyplot() -> Any:

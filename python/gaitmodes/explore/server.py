@@ -259,15 +259,22 @@ def hello(limits: Limits) -> dict[str, Any]:
     Gait names and colours, legs, modes, the presets' parameters and
     couplings, the methods and the limits: one source, the package's own.
     """
+    from matplotlib.colors import to_rgb
+
     from ..gait import GAITS
     from ..model import LEGS, MODES, PRESETS, Params
-    from ..plot import GAIT_COLORS
+    from ..plot import GAIT_COLORS, LEG_COLORS, MODE_COLORS, STANCE_COLOR, SWING_COLOR
     from ..simulation import METHODS
 
     return {
         "type": "hello",
         "gaits": list(GAITS),
+        # Every colour the page draws with: the report's own (gaitmodes.plot).
         "colors": {g: _hex(GAIT_COLORS[g]) for g in GAITS},
+        "mode_colors": {m: _hex(to_rgb(MODE_COLORS[m])) for m in MODES},
+        "leg_colors": {leg: _hex(LEG_COLORS[leg]) for leg in LEGS},
+        "stance_color": _hex(STANCE_COLOR),
+        "swing_color": _hex(SWING_COLOR),
         "legs": list(LEGS),
         "modes": list(MODES),
         "methods": list(METHODS),

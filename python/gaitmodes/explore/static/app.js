@@ -297,6 +297,18 @@ function viewPng() {
   return out.toDataURL("image/png");
 }
 
+// Every colour from the server's hello: the report's own definitions (gaitmodes.plot),
+// with neutral stand-ins until it has come.
+function palette() {
+  const h = view.hello;
+  if (!h || !h.mode_colors) {
+    return { modes: ["#888", "#888", "#888"], legs: ["#888", "#888", "#888", "#888"],
+             stance: "#333", swing: "#ccc" };
+  }
+  return { modes: h.modes.map((m) => h.mode_colors[m]), legs: h.legs.map((l) => h.leg_colors[l]),
+           stance: h.stance_color, swing: h.swing_color };
+}
+
 function viewSvg() {
   // The footfall diagram and the mode traces as vectors.
   const W = 980, H = 260, t1 = view.time, t0 = t1 - SPAN, x = (t) => 40 + (t - t0) / SPAN * 760;
@@ -304,9 +316,9 @@ function viewSvg() {
     `<rect width="${W}" height="${H}" fill="white"/>`];
   stanceIntervals(t0, t1).forEach((iv, i) => {
     parts.push(`<text x="4" y="${20 + i * 26}" font-size="11">${view.hello.legs[i]}</text>`);
-    for (const [a, b] of iv) parts.push(`<rect x="${x(a)}" y="${10 + i * 26}" width="${x(b) - x(a)}" height="16" fill="#333"/>`);
+    for (const [a, b] of iv) parts.push(`<rect x="${x(a)}" y="${10 + i * 26}" width="${x(b) - x(a)}" height="16" fill="${palette().stance}"/>`);
   });
-  const colors = ["#d62728", "#2ca02c", "#1f77b4"];
+  const colors = palette().modes;
   for (let j = 0; j < 3; j++) {
     const pts = [];
     for (let k = 0; k < view.t.length; k++) if (view.t[k] >= t0) pts.push(`${x(view.t[k])},${195 - 40 * view.mu[k][j]}`);
@@ -324,7 +336,7 @@ function viewSvg() {
     parts.push(seg(P[0], P[1]), seg(P[2], P[3]), seg(m(P[0], P[1]), m(P[2], P[3])));
     P.forEach((p, i) => {
       const stance = Math.sin(s.theta[i]) < 0, lift = Math.max(0, Math.sin(s.theta[i]));
-      parts.push(`<circle cx="${p[0]}" cy="${p[1]}" r="${6 + 5 * lift}" fill="${stance ? "#333" : "#f0a030"}"/>`);
+      parts.push(`<circle cx="${p[0]}" cy="${p[1]}" r="${6 + 5 * lift}" fill="${stance ? palette().stance : palette().swing}"/>`);
     });
   }
   parts.push("</svg>");
@@ -408,7 +420,7 @@ function drawBody() {
   line(g, P[0], P[1]); line(g, P[2], P[3]);
   line(g, mid(P[0], P[1]), mid(P[2], P[3]));
   for (let i = 0; i < 4; i++) {
-    g.fillStyle = stance[i] ? "#333" : "#f0a030";
+    g.fillStyle = stance[i] ? palette().stance : palette().swing;
     g.beginPath(); g.arc(P[i][0], P[i][1], 9 + 8 * lift[i], 0, 2 * Math.PI); g.fill();
     g.fillStyle = "#000"; g.font = "11px sans-serif";
     g.fillText(view.hello.legs[i], P[i][0] + 14, P[i][1] + 4);
@@ -422,7 +434,7 @@ function drawBody() {
   g.lineWidth = 3;
   for (const [i, top] of [[0, sh], [1, sh], [2, hp], [3, hp]]) {
     const foot = [top[0] + (i % 2 ? 8 : -8), oy + 80 - 40 * lift[i]];
-    g.strokeStyle = stance[i] ? "#333" : "#f0a030";
+    g.strokeStyle = stance[i] ? palette().stance : palette().swing;
     line(g, top, foot);
   }
   g.strokeStyle = "#999"; g.lineWidth = 1; line(g, [ox - 150, oy + 82], [ox + 150, oy + 82]);
@@ -439,7 +451,7 @@ function drawPhases() {
   g.strokeStyle = "#aaa"; g.beginPath(); g.arc(cx, cy, r, 0, 2 * Math.PI); g.stroke();
   g.fillStyle = "#000"; g.font = "11px sans-serif"; g.fillText("phase against LF", 8, 14);
   if (!s) return;
-  const colors = ["#d62728", "#ff7f0e", "#1f77b4", "#2ca02c"];
+  const colors = palette().legs;
   for (let i = 0; i < 4; i++) {
     const a = s.theta[i] - s.theta[0];
     const x = cx + r * Math.sin(a), y = cy - r * Math.cos(a);
@@ -455,7 +467,7 @@ function drawFootfall() {
   g.font = "11px sans-serif";
   stanceIntervals(t0, t1).forEach((iv, i) => {
     g.fillStyle = "#000"; g.fillText(view.hello ? view.hello.legs[i] : "", 6, 22 + i * 28);
-    g.fillStyle = "#333";
+    g.fillStyle = palette().stance;
     for (const [a, b] of iv) g.fillRect(x(a), 10 + i * 28, Math.max(1, x(b) - x(a)), 18);
   });
 }
@@ -464,7 +476,7 @@ function drawTraces() {
   const [c, g] = ctx("traces");
   const t1 = view.time, t0 = t1 - SPAN;
   const x = (t) => 40 + (t - t0) / SPAN * (c.width - 50);
-  const colors = ["#d62728", "#2ca02c", "#1f77b4"];
+  const colors = palette().modes;
   g.font = "11px sans-serif";
   for (let j = 0; j < 3; j++) {
     g.strokeStyle = colors[j]; g.beginPath();
