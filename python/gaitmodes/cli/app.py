@@ -89,10 +89,33 @@ def _mapping_failed(exc: ImportError) -> bool:
     return "cannot allocate memory" in text or "failed to map segment" in text
 
 
+def _near_memory_limit(share: float = 0.8) -> bool:
+    """Whether this process is close to an address-space limit (``ulimit -v``).
+
+    There, a library's failed allocation surfaces as anything (a SystemError
+    "error return without exception set", an OSError, a MemoryError): an
+    error then is put down to the memory, not reported as a bug.
+    """
+    import resource
+
+    limit = resource.getrlimit(resource.RLIMIT_AS)[0]
+    if limit == resource.RLIM_INFINITY:
+        return False
+    try:
+        for line in open("/proc/self/status", encoding="ascii"):
+            if line.startswith("VmPeak:"):
+                return int(line.split()[1]) * 1024 >= share * limit
+    except (OSError, ValueError):  # pragma: no cover - not Linux
+        return False
+    return False
+
+
 def _internal(exc: BaseException) -> None:
-    """Exit 70 with one line that says how to report it."""
+    """Exit 70 with one line that says how to report it (exit 3 at a memory limit)."""
     if os.environ.get("GAITMODES_TRACEBACK"):
         raise exc
+    if _near_memory_limit():
+        fail_with(3, f"error: {OUT_OF_MEMORY}")
     fail_with(
         70,
         f"internal error: {type(exc).__name__}: {show(str(exc))}; please report it at "
