@@ -289,7 +289,10 @@ class Runner:
                     n_workers=self.workers,
                     threads_per_worker=1,
                     processes=True,
-                    silence_logs=logging.ERROR,  # a Ctrl-C's cancelled tasks are expected
+                    # The workers' own logs (a Ctrl-C's cancelled tasks, a heartbeat
+                    # that meets the closing scheduler) are not the sweep's output: a
+                    # task's failure reaches the sweep as its exception all the same.
+                    silence_logs=logging.CRITICAL,
                     # The scheduler's HTTP server (a dashboard with bokeh, /health
                     # without) on a free loopback port: by default it takes 8787
                     # on every interface, and two sweeps at once fight over it.
