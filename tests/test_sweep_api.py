@@ -133,7 +133,7 @@ def test_workers_start_a_local_cluster_of_that_many_single_threaded_workers(tmp_
             "n_workers": 2,
             "threads_per_worker": 1,
             "processes": True,
-            "silence_logs": logging.ERROR,
+            "silence_logs": logging.CRITICAL,  # the workers' own logs are not the output
             "dashboard_address": "127.0.0.1:0",  # not 8787 on every interface
         }
     ]
