@@ -48,7 +48,11 @@ def engine_lines() -> list[str]:
     crowd = Crowd(256, seed=2)
     stride = 2 * math.pi / 1.5
     crowd.advance(s, 60)
-    upd = median_time(lambda: crowd.advance(s, stride), 30)
+    def update() -> None:  # the run shown goes on by a stride, the crowd catches up
+        s.advance(stride)
+        crowd.advance(s)
+
+    upd = median_time(update, 30)
     return [
         f"| one trajectory, one frame ({span:.3f} time units, rk4), median | {one * 1e3:.3f} ms | "
         f"(most frames are cut from the chunk run ahead) |",
@@ -107,7 +111,8 @@ def page_lines(port: int) -> list[str]:
     with sync_playwright() as p:
         b = p.chromium.launch(executable_path=chromium, args=["--no-sandbox"])
         for name, n in (("the default view", 0), ("with the ensemble of 256", 256)):
-            rates = []
+            rates: list[float] = []
+            draws: list[float] = []
             for _ in range(3):
                 page = b.new_page()
                 page.goto(f"http://127.0.0.1:{port}/")
@@ -119,9 +124,14 @@ def page_lines(port: int) -> list[str]:
                 page.wait_for_timeout(3000)
                 f1, t1 = page.evaluate("[window.gaitmodes.frames, performance.now()]")
                 rates.append((f1 - f0) / ((t1 - t0) / 1000))
+                draws += page.evaluate("window.gaitmodes.drawMs")
                 page.close()
+            draws.sort()
             out.append(
-                f"| the page in headless Chromium, {name} | {statistics.median(rates):.0f} fps | goal ≥ 30 (the test's floor: 10) |"
+                f"| the page in headless Chromium, {name} | {statistics.median(rates):.0f} fps; "
+                f"drawing all six panels {statistics.median(draws):.2f} ms a frame (p95 "
+                f"{draws[int(0.95 * len(draws))]:.2f} ms) | goal 60 fps: drawing < 16 ms "
+                "(the test's floor: 2 fps) |"
             )
         b.close()
     return out

@@ -547,3 +547,81 @@ def test_limits_lowered_from_the_cli_are_the_servers(monkeypatch) -> None:
                 with c.websocket_connect("/ws", headers=h) as third:
                     third.receive_json()
             assert e.value.code == 1013
+
+
+def test_a_skip_runs_unseen_and_replays_as_the_run_it_skipped() -> None:
+    # The paper's cases run 9970 time units before they are shown: a skip
+    # records nothing, opens no segment, and leaves the run a plain replay
+    # (and a session advanced the same steps) gives, labels and bits.
+    from gaitmodes.explore.session import Player
+
+    shown = Player(Session(seed=3))
+    shown.change(omega=1.5, reset=11)
+    shown.advance(0.4)
+    shown.advance(1.0)  # the chunk runs ahead of what is shown
+    shown.skip(500.0)
+    f = shown.advance(2.0)
+    plain = Session(seed=3)
+    plain.change(omega=1.5, reset=11)
+    plain.advance(0.4)
+    plain.advance(1.0)
+    plain.advance(500.0)
+    g = plain.advance(2.0)
+    assert f.t == g.t and f.theta == g.theta and f.gait == g.gait
+    assert shown.labels == plain.labels and len(shown.labels) == 8
+    run = shown.to_dict()
+    assert len(run["segments"]) == len(plain.segments) and run["step"] == plain.step
+    assert same_state(replay(run), plain)
+
+
+def test_a_frame_carries_every_window_it_completed() -> None:
+    # At the fastest play a frame spans more than a 60-unit window: each
+    # window completed in it is sent (the ramp's rows drew only the last).
+    from gaitmodes.explore.session import Player
+
+    p = Player(Session(seed=1))
+    p.change(omega=[[0.0, 0.35], [1000.0, 3.0]])
+    got = []
+    for _ in range(10):
+        got += p.advance(50.0).windows
+    assert [w["window"][1] for w in got] == pytest.approx([60.0 * k for k in range(1, 9)])
+    assert [w for _, w in p.session.gaits] == got
+    assert got[-1]["omega"] == pytest.approx(0.35 + 480 * 2.65 / 1000)
+
+
+def test_the_ramp_and_the_skip_over_the_wire(client) -> None:
+    import math
+
+    with client.websocket_connect("/ws", headers={"origin": "http://testserver"}) as ws:
+        h = hello(ws)
+        assert [c["panel"] for c in h["figure1"]] == ["1c", "1d", "1e", "1f", "1g", "1h"]
+        assert h["figure1"][1]["read"] == [9970.0, 10000.0] and h["ramp"]["paper_rate"] == 1e-4
+        ws.send_json({"type": "advance", "span": 3.0})
+        assert ws.receive_json()["type"] == "frame"
+        ws.send_json({"type": "set", "sigma": 0.01, "method": "euler"})
+        assert ws.receive_json()["type"] == "ok"
+        ws.send_json(
+            {"type": "ramp", "lo": 0.35, "hi": 3.0, "rate": 0.01, "seed": 1, "init": 1.5 * math.pi}
+        )
+        r = ws.receive_json()
+        assert r["type"] == "ok" and r["ramp"] == pytest.approx([3.0, 268.0, 533.0])
+        ws.send_json({"type": "skip", "span": 100.0})
+        s = ws.receive_json()
+        assert s["type"] == "ok" and s["time"] == pytest.approx(103.0)
+        ws.send_json({"type": "set", "dt": 0.0001})
+        assert ws.receive_json()["type"] == "ok"
+        ws.send_json({"type": "skip", "span": 9970.0})  # 10⁸ steps at dt = 10⁻⁴: refused
+        e = ws.receive_json()
+        assert (
+            e["type"] == "error"
+            and e["error"].startswith("skip.span = 9970")
+            and "dt" in e["error"]
+        )
+        ws.send_json({"type": "skip", "span": 2e4})  # past the schema's bound
+        assert ws.receive_json()["error"].startswith("skip.span")
+        ws.send_json({"type": "export"})
+        run = ws.receive_json()["run"]
+    seg = run["segments"][1]
+    assert seg["reset"] == 1 and seg["init"] == pytest.approx(1.5 * math.pi)
+    assert seg["omega"] == [[3.0, 0.35], [268.0, 3.0], [533.0, 0.35]]
+    assert run["step"] == 10_300

@@ -442,7 +442,10 @@ FIELDS = {
         "lo": st.sampled_from([0.35, 2.0, 0.0]),
         "hi": st.sampled_from([3.0, 0.5]),
         "rate": st.sampled_from([1e-3, 1.0, 1e-9]),
+        "seed": st.sampled_from([None, 1, 2**63, -1]),
+        "init": st.sampled_from([None, 4.71, 7.0]),
     },
+    "skip": {"span": st.sampled_from([0.01, 9970.0, 1e4, 1e5, -1.0, 0.0])},
     "kick": {"size": st.sampled_from([1.0, -3.2, 3.3])},
     "reset": {
         "seed": st.sampled_from([0, 7, 2**63, -1]),

@@ -25,6 +25,7 @@ from .errors import ConfigError
 
 __all__ = [
     "LEGS",
+    "MEANINGS",
     "MODES",
     "PAPER_COUPLING",
     "PRESETS",
@@ -50,6 +51,20 @@ SYMBOLS: dict[str, str] = {
 """How each parameter is written for a reader (figures, reports): the paper's symbols.
 
 ``_X`` is a subscript (:func:`gaitmodes.plot.axis_label` draws it as one)."""
+
+MEANINGS: dict[str, str] = {
+    "omega": "each leg's own frequency (rad per time unit)",
+    "g": "the legs' load at rest: Nᵢ = −g + Σ nᵢₓ μₓ",
+    "gamma_P": "damping of the roll mode P (pace)",
+    "gamma_T": "damping of the twist mode T (trot)",
+    "gamma_B": "damping of the pitch mode B (bound)",
+    "k_P": "stiffness of the roll mode P",
+    "k_T": "stiffness of the twist mode T",
+    "k_B": "stiffness of the pitch mode B",
+    "sigma": "intensity of the phase noise ξ_i",
+    "n": "coupling signs nᵢₓ: how leg i feels mode X",
+}
+"""What each parameter is, in a short caption (the explorer's labels, ``--help``)."""
 
 LEGS: tuple[str, ...] = tuple(_engine.LEGS)
 """Leg names in state order: left fore, right fore, left hind, right hind."""

@@ -173,6 +173,10 @@ LEG_COLORS: dict[str, tuple[float, float, float]] = {
 """One colour per leg (left red and orange, right blue and green), wherever legs are drawn
 apart: the robot's video and its footfall strip."""
 
+LEG_MARKERS: dict[str, str] = {"LF": "o", "RF": "s", "LH": "^", "RH": "D"}
+"""One marker shape per leg (matplotlib's codes: circle, square, triangle, diamond): where
+legs are drawn beside gaits (the explorer's phase circle), a leg is a shape, not a hue."""
+
 GAIT_COLORS: dict[str, tuple[float, float, float]] = {
     "stand": (0.5, 0.5, 0.5),
     "walk": (1.0, 0.5, 0.05),

@@ -31,7 +31,16 @@ from .result import Ensemble, Simulation
 from .schedule import Schedule
 from .simulation import MAX_CAPACITY, ensemble
 
-__all__ = ["Ramp", "Transition", "find_transitions", "hysteresis", "loop_widths"]
+__all__ = [
+    "OMEGA_RANGE",
+    "PAPER_INIT",
+    "PAPER_RATE",
+    "Ramp",
+    "Transition",
+    "find_transitions",
+    "hysteresis",
+    "loop_widths",
+]
 
 
 @dataclass(frozen=True)
@@ -228,6 +237,10 @@ def find_transitions(
 
 OMEGA_RANGE = (0.35, 3.0)
 """The default ω range of a ramp (the paper's Fig. 1i–j)."""
+PAPER_RATE = 1e-4
+"""The paper's dω/dt (Fig. 1i–j: ω = 0.35 + 10⁻⁴ t up to 3.0, then down)."""
+PAPER_INIT = 1.5 * math.pi
+"""Every leg's phase at the start of the paper's ramps (θ_i = 3π/2)."""
 
 
 def __getattr__(name: str) -> Any:
@@ -244,9 +257,9 @@ def hysteresis(
     seeds: int = 1,
     seed: int = 1,
     first_id: int = 0,
-    rate: float = 1e-4,
+    rate: float = PAPER_RATE,
     omega_range: tuple[float, float] | None = None,
-    init: Any = 1.5 * math.pi,
+    init: Any = PAPER_INIT,
     dt: float = 0.01,
     method: str = "euler",
     width: float = 200.0,

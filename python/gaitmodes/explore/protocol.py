@@ -15,7 +15,17 @@ from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
 from ..model import PRESETS
 from ..simulation import METHODS
 
-__all__ = ["DT_MIN", "FRAME_STEPS", "LIMITS", "WORK", "WORK_RATE", "Limits", "Message", "parse"]
+__all__ = [
+    "DT_MIN",
+    "FRAME_STEPS",
+    "LIMITS",
+    "SKIP_SPAN",
+    "WORK",
+    "WORK_RATE",
+    "Limits",
+    "Message",
+    "parse",
+]
 
 
 WORK = 2.5e7
@@ -86,12 +96,29 @@ class Set(_Msg):
 
 
 class Ramp(_Msg):
-    """The paper's ramp from here: ω from ``lo`` up to ``hi`` and back, at ``rate``."""
+    """The paper's ramp: ω from ``lo`` up to ``hi`` and back, at ``rate``.
+
+    With ``seed``, it starts again first (as :class:`Reset`: every leg at
+    ``init``, the paper's 3π/2, or random phases); without, from the run shown.
+    """
 
     type: Literal["ramp"]
     lo: float = Field(0.35, gt=0, le=1e3)
     hi: float = Field(3.0, gt=0, le=1e3)
     rate: float = Field(1e-3, gt=0, le=1.0)
+    seed: int | None = Field(None, ge=0, lt=2**63)
+    init: float | None = Field(None, ge=0, le=6.2832)
+
+
+SKIP_SPAN = 1e4
+"""The most time units one skip may run unseen (the paper's Fig. 1c–h read t = 9970)."""
+
+
+class Skip(_Msg):
+    """Run on by ``span`` time units without showing them (e.g. to the paper's t = 9970)."""
+
+    type: Literal["skip"]
+    span: float = Field(gt=0, le=SKIP_SPAN)
 
 
 class Kick(_Msg):
@@ -133,7 +160,8 @@ class Export(_Msg):
 
 
 Message = Annotated[
-    Advance | Set | Ramp | Kick | Reset | Ensemble | Load | Export, Field(discriminator="type")
+    Advance | Set | Ramp | Skip | Kick | Reset | Ensemble | Load | Export,
+    Field(discriminator="type"),
 ]
 _ADAPTER: TypeAdapter[Any] = TypeAdapter(Message)
 

@@ -145,10 +145,26 @@ class Connection:
                     "steps (its replay is the message's work)"
                 )
             return SOLO * float(step)
-        if kind in ("set", "kick", "reset"):
+        if kind == "skip":
+            dt = self.session.current.dt
+            steps = max(1, round(msg.span / dt))
+            work = SOLO * (steps + round(LOOKAHEAD / dt))
+            if work > lim.work:
+                raise ValueError(
+                    f"skip.span = {msg.span:g}: {steps} steps at dt = {dt:g}; allowed at most "
+                    f"{lim.work / SOLO:.3g} a message (span <= {lim.work / SOLO * dt:.3g}; "
+                    "or raise dt)"
+                )
+            return work
+        if kind in ("set", "kick", "reset", "ramp"):
             # A change at the step shown runs the session again from its chunk's start.
             return SOLO * round(LOOKAHEAD / self.session.current.dt)
         return 0.0
+
+    def _restart_crowd(self) -> None:
+        """The ensemble view starts again beside the step shown (after a reset or a skip)."""
+        if self.crowd is not None:
+            self.crowd = Crowd.beside(self.session, self.crowd.n)
 
     @property
     def most_replay(self) -> int:
@@ -193,6 +209,7 @@ class Connection:
                     "touchdowns": frame.touchdowns,
                     "liftoffs": frame.liftoffs,
                     "gait": frame.gait,
+                    "windows": frame.windows,
                     "ensemble": None if self.crowd is None else self.crowd.histogram,
                     "ensemble_window": None if self.crowd is None else self.crowd.histogram_window,
                     "error": crowd_error,
@@ -222,14 +239,28 @@ class Connection:
             t0 = s.time
             up = t0 + (msg.hi - msg.lo) / msg.rate
             down = up + (msg.hi - msg.lo) / msg.rate
-            s.change(omega=[[t0, msg.lo], [up, msg.hi], [down, msg.lo]])
-            return {"type": "ok", "segments": len(s.session.segments), "ramp_end": down}
+            start: dict[str, Any] = {}
+            if msg.seed is not None:
+                start = {"reset": msg.seed, "init": msg.init}
+            s.change(omega=[[t0, msg.lo], [up, msg.hi], [down, msg.lo]], **start)
+            self._restart_crowd()
+            return {
+                "type": "ok",
+                "segments": len(s.session.segments),
+                "ramp": [t0, up, down],
+                "time": t0,
+            }
+        if kind == "skip":
+            s.skip(msg.span)
+            self._restart_crowd()
+            return {"type": "ok", "segments": len(s.session.segments), "time": s.time}
         if kind == "kick":
             s.change(kick=[msg.size * k for k in KICK])
             return {"type": "ok", "segments": len(s.session.segments)}
         if kind == "reset":
             s.change(reset=msg.seed, init=msg.init)
-            return {"type": "ok", "segments": len(s.session.segments)}
+            self._restart_crowd()
+            return {"type": "ok", "segments": len(s.session.segments), "time": s.time}
         if kind == "ensemble":
             self.crowd = Crowd.beside(s, msg.n) if msg.n else None
             return {"type": "ok"}
@@ -262,9 +293,21 @@ def hello(limits: Limits) -> dict[str, Any]:
     from matplotlib.colors import to_rgb
 
     from ..gait import GAITS
-    from ..model import LEGS, MODES, PRESETS, Params
-    from ..plot import GAIT_COLORS, LEG_COLORS, MODE_COLORS, STANCE_COLOR, SWING_COLOR
+    from ..model import LEGS, MEANINGS, MODES, PRESETS, SYMBOLS, Params
+    from ..plot import (
+        GAIT_COLORS,
+        LEG_MARKERS,
+        MODE_COLORS,
+        MODE_WIDTHS,
+        STANCE_COLOR,
+        SWING_COLOR,
+    )
+    from ..ramps import OMEGA_RANGE, PAPER_INIT, PAPER_RATE
+    from ..reproduce.stages import CONFIGS, PAPER_READ, Plan
     from ..simulation import METHODS
+    from .protocol import SKIP_SPAN
+
+    plan = Plan.full()
 
     return {
         "type": "hello",
@@ -272,7 +315,9 @@ def hello(limits: Limits) -> dict[str, Any]:
         # Every colour the page draws with: the report's own (gaitmodes.plot).
         "colors": {g: _hex(GAIT_COLORS[g]) for g in GAITS},
         "mode_colors": {m: _hex(to_rgb(MODE_COLORS[m])) for m in MODES},
-        "leg_colors": {leg: _hex(LEG_COLORS[leg]) for leg in LEGS},
+        "leg_markers": {leg: LEG_MARKERS[leg] for leg in LEGS},
+        # The traces' widths (μ_P widest, drawn first): the report's.
+        "mode_widths": [max(1.2, w * 0.8) for w in MODE_WIDTHS],
         "stance_color": _hex(STANCE_COLOR),
         "swing_color": _hex(SWING_COLOR),
         "legs": list(LEGS),
@@ -280,6 +325,33 @@ def hello(limits: Limits) -> dict[str, Any]:
         "methods": list(METHODS),
         "presets": {name: Params.preset(name).model_dump() for name in PRESETS},
         "kick": list(KICK),
+        "symbols": dict(SYMBOLS),
+        "meanings": dict(MEANINGS),
+        # The paper's cases (Fig. 1c–h), run as the report runs them.
+        "figure1": [
+            {
+                "panel": panel,
+                "preset": preset,
+                "omega": omega,
+                "gait": gait,
+                "read": list(PAPER_READ),
+                "method": plan.method,
+                "dt": plan.dt,
+                "sigma": 0.0,
+            }
+            for preset, omega, gait, panel in CONFIGS
+        ],
+        # The paper's ramp (Fig. 1i–j): from every leg at 3π/2, at 10⁻⁴ a time unit.
+        "ramp": {
+            "lo": OMEGA_RANGE[0],
+            "hi": OMEGA_RANGE[1],
+            "paper_rate": PAPER_RATE,
+            "init": PAPER_INIT,
+            "sigma": plan.sweep_sigma,
+            "method": plan.method,
+            "dt": plan.dt,
+        },
+        "skip_span": SKIP_SPAN,
         "limits": limits.model_dump(),
     }
 

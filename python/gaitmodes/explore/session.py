@@ -135,6 +135,9 @@ class Frame:
     liftoffs: list[list[float]]
     gait: dict[str, Any] | None
     """The analysis of the last window completed (None before the first)."""
+    windows: list[dict[str, Any]] = field(default_factory=list)
+    """The analysis of every window completed in this frame, in order (a fast frame may
+    complete several)."""
 
 
 @dataclass
@@ -374,7 +377,7 @@ def replay(run: dict[str, Any], upto: int | None = None, stop: Stop | None = Non
     for seg, nxt in zip(segs, [*segs[1:], None], strict=True):
         if seg is not segs[0]:
             s.segments.append(seg)
-            s._enter(seg)
+        s._enter(seg)  # the first too: a reset at step 0 (the page's start) draws its seed
         stop_at = end if nxt is None else min(end, nxt.step)
         if stop_at > s.step:
             s.advance((stop_at - s.step) * seg.dt, collect=False)
@@ -619,14 +622,44 @@ class Player:
         for i in range(4):
             del self._td[i][: len(out.touchdowns[i])]
             del self._lo[i][: len(out.liftoffs[i])]
+        # The windows completed in (shown, target], scanned from the newest.
+        new: list[dict[str, Any]] = []
+        last = None
+        for step, g in reversed(s.gaits):
+            if step <= target and last is None:
+                last = g
+            if step <= self.shown:
+                break
+            if step <= target:
+                new.append(g)
+        out.windows = new[::-1]
         self.shown = target
-        done = [g for g in s.gaits if g[0] <= target]
-        if done:
-            self.last_gait = out.gait = done[-1][1]
+        if last is not None:
+            self.last_gait = out.gait = last
         return out
 
     def change(self, **controls: Any) -> None:
         """Open the next segment at the step shown (see :meth:`Session.change`)."""
+        self._rewind()
+        self.session.change(**controls)
+        self.mark = self._mark()
+
+    def skip(self, span: float) -> None:
+        """Run on by ``span`` time units (whole steps) unseen: nothing is recorded or sent.
+
+        The run's segments are unchanged (a replay runs the same steps), its
+        labels are those of the windows passed.
+        """
+        self._rewind()
+        s = self.session
+        target = self.shown + max(1, round(span / s.current.dt))
+        s.advance((target - s.step) * s.current.dt, collect=False)
+        self.shown = s.step
+        self.last_gait = s.last_gait
+        self.mark = self._mark()
+
+    def _rewind(self) -> None:
+        """Back to the step shown: what had been run ahead is dropped."""
         s = self.session
         if s.step != self.shown:
             m = self.mark
@@ -640,12 +673,10 @@ class Player:
             del s.labels[m.labels :]
             del s.gaits[m.labels :]
             if self.shown > s.step:
-                s.advance((self.shown - s.step) * s.current.dt)
+                s.advance((self.shown - s.step) * s.current.dt, collect=False)
         self._t, self._theta, self._mu = [], [], []
         self._td = [[] for _ in range(4)]
         self._lo = [[] for _ in range(4)]
-        s.change(**controls)
-        self.mark = self._mark()
 
     def to_dict(self) -> dict[str, Any]:
         """The run to the step shown (:meth:`Session.to_dict`)."""

@@ -15,7 +15,7 @@ from ..model import Params
 from ..result import Ensemble
 from ..simulation import ensemble
 
-__all__ = ["CONFIGS", "Plan", "stage_gaits", "stage_sensitivity", "stage_sweeps"]
+__all__ = ["CONFIGS", "PAPER_READ", "Plan", "stage_gaits", "stage_sensitivity", "stage_sweeps"]
 
 CONFIGS: tuple[tuple[str, float, str, str], ...] = (
     ("horse", 0.7, "walk", "1c"),
@@ -26,6 +26,8 @@ CONFIGS: tuple[tuple[str, float, str, str], ...] = (
     ("camel", 3.0, "bound", "1h"),
 )
 """(preset, ω, gait the paper reports, figure panel)."""
+PAPER_READ = (9970.0, 10000.0)
+"""The time span Fig. 1c–h read the gait off, after random initial phases."""
 
 
 PAPER_DUTY = {"walk": 0.69, "trot": 0.61, "bound": 0.60}
@@ -67,7 +69,7 @@ class Plan:
         return cls(
             quick=False,
             seeds=8,
-            t_end=10_000.0,
+            t_end=PAPER_READ[1],
             window=300.0,
             plot_span=30.0,
             sweep_rate=1e-4,
