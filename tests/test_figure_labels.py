@@ -16,9 +16,9 @@ ASCII_NAMES = re.compile(r"\b(omega|gamma|sigma|delta_gamma)\b|[A-Za-z]_[A-Z]\b"
 
 def texts(fig):
     """Every axis label, title and legend entry of a figure."""
-    out = []
+    out = [fig._suptitle.get_text()] if fig._suptitle is not None else []
     for ax in fig.axes:
-        out += [ax.get_xlabel(), ax.get_ylabel()]
+        out += [ax.get_xlabel(), ax.get_ylabel(), ax.get_title(), ax.get_title(loc="left")]
         leg = ax.get_legend()
         if leg is not None:
             out += [t.get_text() for t in leg.get_texts()]
@@ -156,6 +156,9 @@ def test_the_sweep_figure_has_even_gait_rows_and_one_legend_of_what_it_draws():
     img = strips.get_images()[0].get_array()
     assert img.shape[1] <= plot.STRIP_COLUMNS and img.shape[0] == 4
     assert strips.get_images()[0].get_interpolation() == "nearest"
+    # The strips are the paper's: a leg in stance in its in-phase pair's colour.
+    entries0 = [t.get_text() for t in strips.get_legend().get_texts()]
+    assert entries0 == [*(n for n, _, _ in plot.IN_PHASE), "no partner (walk)", "swing"]
     # Evenly spaced rows, one per gait the sweep shows, in the vocabulary's order.
     ticks = list(gaits_ax.get_yticks())
     names = [t.get_text() for t in gaits_ax.get_yticklabels()]
@@ -178,3 +181,127 @@ def test_the_sweep_figure_has_even_gait_rows_and_one_legend_of_what_it_draws():
     m = [t.get_text() for t in modes_ax.get_legend().get_texts()]
     assert m == [axis_label("μ_P"), axis_label("μ_T"), axis_label("μ_B"), "ω rising", "ω falling"]
     assert np.isfinite(ramp.omega_mid).all()
+
+
+def test_the_strips_colour_each_leg_by_the_pair_it_is_in_phase_with():
+    # The paper's Fig. 1i–j: a leg in stance in phase with its partner is red
+    # (fore pair and hind pair: bound), green (diagonal: trot) or blue (left
+    # and right pairs: pace); in phase with none (the walk) it is black.
+    import numpy as np
+
+    from gaitmodes import plot
+    from gaitmodes.gait import GAIT_PATTERNS
+
+    C = plot.GAIT_COLORS
+    for gait, colour in (("bound", C["bound"]), ("trot", C["trot"]), ("pace", C["pace"])):
+        lag = np.array(GAIT_PATTERNS[gait])  # each leg's lag behind LF, in strides
+        theta = (1.0 - 2 * np.pi * lag)[None, :]
+        got = plot.in_phase_colors(theta)[0]
+        assert np.allclose(got, colour), gait
+    walk = (1.0 - 2 * np.pi * np.array(GAIT_PATTERNS["walk"]))[None, :]
+    assert np.allclose(plot.in_phase_colors(walk)[0], plot.NO_PAIR_COLOR)
+    # Within the tolerance (1/8 of a stride) and past it.
+    near = np.array([[0.0, np.pi / 4 - 0.01, np.pi, np.pi + np.pi / 4 + 0.01]])
+    got = plot.in_phase_colors(near)[0]
+    assert np.allclose(got[0], C["bound"]) and np.allclose(got[1], C["bound"])
+    assert np.allclose(got[2], plot.NO_PAIR_COLOR) and np.allclose(got[3], plot.NO_PAIR_COLOR)
+    # Wrapped phases: 0.05 and 2π − 0.05 are in phase.
+    wrap = np.array([[0.05, 2 * np.pi - 0.05, 3.0, 1.0]])
+    assert np.allclose(plot.in_phase_colors(wrap)[0][:2], C["bound"])
+
+
+def _small_figure1():
+    from gaitmodes import plot
+    from gaitmodes.reproduce.stages import CONFIGS, PAPER_DUTY
+
+    plot.load_pyplot()
+    cases = []
+    for preset, omega, gait, panel in CONFIGS:
+        sim = gm.simulate(preset, omega, t_end=400.0, window=30.0, record="window", seed=2)
+        cases.append(
+            {
+                "panel": panel,
+                "preset": preset,
+                "omega": omega,
+                "paper_gait": gait,
+                "paper_duty": PAPER_DUTY.get(gait),
+                "sim": sim,
+                "window": (370.0, 400.0),
+            }
+        )
+    sweeps = []
+    for preset, panel in (("horse", "1i"), ("camel", "1j")):
+        [ramp] = gm.hysteresis(preset, rate=0.02, width=20, step=10, record_every=5, seed=1)
+        paper = list(dict.fromkeys(g for p, _, g, _ in CONFIGS if p == preset))
+        sweeps.append(
+            {"panel": panel, "preset": preset, "sweep": ramp, "sim": ramp.result[0], "paper": paper}
+        )
+    return plot.figure1(cases, sweeps), cases, sweeps
+
+
+def test_the_composite_figure_1_shares_its_axes_and_writes_the_papers_values():
+    import numpy as np
+
+    from gaitmodes import plot
+
+    fig, cases, _ = _small_figure1()
+    feet, strips = fig.axes[:6], fig.axes[6:]
+    assert len(strips) == 4
+    # Shared axes: the six footfall panels one time axis and one leg axis, the
+    # four strips one ω axis.
+    for ax in feet[1:]:
+        assert ax.get_shared_x_axes().joined(feet[0], ax)
+        assert ax.get_shared_y_axes().joined(feet[0], ax)
+    for ax in strips[1:]:
+        assert ax.get_shared_x_axes().joined(strips[0], ax)
+    assert strips[-1].get_xlabel() == "ω" and strips[0].get_xlim() == pytest.approx((0.35, 3.0))
+    # The paper's values beside the measured ones.
+    for ax, c in zip(feet, cases, strict=True):
+        title = ax.get_title(loc="left")
+        assert f"({c['panel'][-1]}) {c['preset']}, ω = {c['omega']:g}" in title
+        assert f"here: {c['sim'].gait.gait}" in title and f"paper: {c['paper_gait']}" in title
+        if c["paper_duty"]:
+            assert f"duty {c['paper_duty']:.2f}" in title
+    assert "paper: walk → trot → bound" in strips[0].get_title(loc="left")
+    assert "paper: walk → pace → bound" in strips[2].get_title(loc="left")
+    # One legend, of what the strips and panels draw; the strips hold no other colour.
+    [leg] = fig.legends
+    entries = [t.get_text() for t in leg.get_texts()]
+    assert [e for e in entries if e.startswith("in phase: ")] == [
+        "in phase: " + name for name, _, _ in plot.IN_PHASE
+    ]
+    allowed = {tuple(np.round(c, 3)) for c in (*plot.GAIT_COLORS.values(), (1.0, 1.0, 1.0))}
+    for ax in strips:
+        img = ax.get_images()[0].get_array()
+        colours = {tuple(np.round(v, 3)) for v in img.reshape(-1, 3)}
+        assert colours <= allowed | {tuple(plot.NO_PAIR_COLOR)}, colours - allowed
+    for t in texts(fig):
+        assert not ASCII_NAMES.search(re.sub(r"\$[^$]*\$", "", t)), t
+
+
+def test_the_plane_shows_its_samples_and_reads_unicode():
+    import numpy as np
+
+    from gaitmodes import plot
+    from gaitmodes.curves import Curves
+
+    plot.load_pyplot()
+    xs, ys = [0.5, 0.75, 1.0], [-0.1, 0.0, 0.1]
+    grid = [["walk", "walk", "trot"], ["walk", "trot", "trot"], ["pace", "pace", "trot"]]
+    fig = plot.plane_diagram(
+        Curves(param="delta_gamma", base=0.0, curves=[]),
+        gait_map=(xs, ys, grid),
+        title="stability changes in (ω, γ_P − γ_T)",
+    )
+    ax = fig.axes[0]
+    # Each sample a tick (a minor one where no major tick is; matplotlib drops a minor
+    # tick that falls on a major one).
+    for axis, values in ((ax.xaxis, xs), (ax.yaxis, ys)):
+        ticks = np.concatenate([axis.get_majorticklocs(), axis.get_minorticklocs()])
+        assert all(np.isclose(ticks, v).any() for v in values), (ticks, values)
+    assert list(ax.xaxis.get_minorticklocs()) == [0.75]  # between the major 0.5 and 1.0
+    entries = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert entries[0] == f"a cell per sample: ω every 0.25, {axis_label('delta_gamma')} every 0.1"
+    assert ax.get_title() == f"stability changes in (ω, {axis_label('delta_gamma')})"
+    for t in texts(fig):
+        assert not ASCII_NAMES.search(re.sub(r"\$[^$]*\$", "", t)), t

@@ -25,9 +25,10 @@ def report(tmp_path_factory):
 def test_report_files(report):
     out, data = report
     html = (out / "index.html").read_text()
-    # six footfalls, two sweeps, two bifurcation diagrams, the plane, the robot's
-    # footfall pair and its cost of transport, all embedded
-    assert html.count("data:image/png;base64,") == 13
+    # the composite Figure 1, six footfalls, two sweeps, two bifurcation diagrams,
+    # the plane, the robot's footfall pair and its cost of transport, all embedded
+    assert html.count("data:image/png;base64,") == 14
+    assert data["fig1_gaits"]["composite"] == ["fig1_composite.png", "fig1_composite.svg"]
     assert (out / "figures" / data["stability"]["plane"]["figure"][0]).stat().st_size > 5_000
     assert data["stability"]["plane"]["at_camel"]["trot"]
     assert 'src="figures/' not in html  # nothing loaded from disk or network
@@ -253,5 +254,23 @@ def test_the_report_does_not_scroll_sideways_at_420_px(report):
                 "document.documentElement.scrollWidth - document.documentElement.clientWidth"
             )
             assert wide <= 0, f"the page scrolls sideways by {wide} px at 420 px"
+            # No text drawn in a fallback box: each character of the page, drawn in
+            # the page's font, differs from a code point no font has (U+10FFFD).
+            missing = page.evaluate(MISSING_GLYPHS)
+            assert missing == [], missing
         finally:
             b.close()
+
+
+MISSING_GLYPHS = r"""() => {
+  const font = getComputedStyle(document.body).font.replace(/\d+(\.\d+)?px/, '32px');
+  const c = document.createElement('canvas'); c.width = 48; c.height = 48;
+  const g = c.getContext('2d', {willReadFrequently: true});
+  const pixels = (ch) => { g.clearRect(0, 0, 48, 48); g.font = font; g.fillText(ch, 4, 36);
+                           return g.getImageData(0, 0, 48, 48).data.join(','); };
+  const box = pixels('\u{10FFFD}');
+  const text = document.body.innerText;
+  const seen = new Set([...text].filter((ch) => ch.trim() && ch.codePointAt(0) > 127));
+  return [...seen].filter((ch) => pixels(ch) === box)
+                  .map((ch) => 'U+' + ch.codePointAt(0).toString(16).toUpperCase());
+}"""

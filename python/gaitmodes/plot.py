@@ -196,6 +196,45 @@ if tuple(GAIT_COLORS) != GAITS:  # pragma: no cover - a new gait needs its colou
     raise RuntimeError("GAIT_COLORS: one colour for each gait of gait.GAITS, in its order")
 
 
+IN_PHASE: tuple[tuple[str, tuple[tuple[int, int], ...], str], ...] = (
+    ("fore pair and hind pair (bound)", ((0, 1), (2, 3)), "bound"),
+    ("diagonal pairs (trot)", ((0, 3), (1, 2)), "trot"),
+    ("left pair and right pair (pace)", ((0, 2), (1, 3)), "pace"),
+)
+"""The paper's colours of Fig. 1i–j: a leg in stance in phase with its partner of a pair
+(legs in state order) is drawn in that pair's colour, red, green or blue (the gait the
+pairing makes: the gait colours of bound, trot and pace). Read from the caption: "the
+phase differences between the fore and hind legs, diagonally opposite legs, and left and
+right legs are marked in red, green, and blue"; its example, "when the fore and hind legs
+are bounding simultaneously, they are marked in red", fixes red as the bound's pairing."""
+IN_PHASE_TOL = np.pi / 4
+"""Two legs are in phase when their phases differ by less than this (1/8 of a stride)."""
+NO_PAIR_COLOR = (0.0, 0.0, 0.0)
+"""A leg in stance in phase with no partner (the walk): black, as the paper's stance."""
+
+
+def in_phase_colors(theta: np.ndarray) -> np.ndarray:
+    """Each sample's and leg's colour in the paper's strips, shape (T, 4, 3).
+
+    ``theta`` is (T, 4) phases. The first pairing of :data:`IN_PHASE` that holds
+    the leg in phase with its partner gives the colour, else :data:`NO_PAIR_COLOR`.
+    """
+    theta = np.asarray(theta, dtype=float)
+    out = np.empty((*theta.shape, 3))
+    out[:] = NO_PAIR_COLOR
+    done = np.zeros(theta.shape, dtype=bool)
+    for _, pairs, gait in IN_PHASE:
+        color = GAIT_COLORS[gait]
+        for a, b in pairs:
+            d = np.angle(np.exp(1j * (theta[:, a] - theta[:, b])))
+            near = np.abs(d) < IN_PHASE_TOL
+            for leg in (a, b):
+                hit = near & ~done[:, leg]
+                out[hit, leg] = color
+                done[:, leg] |= near
+    return out
+
+
 STRIP_COLUMNS = 1600
 """Columns of a sweep's stance strip: the samples are binned into them (no moiré)."""
 
@@ -205,6 +244,7 @@ def _strip_image(
 ) -> np.ndarray:
     """RGB image (legs, columns, 3): swing white, stance in its sample's colour.
 
+    ``colors`` is (samples, 3), or (samples, legs, 3) for a colour per leg.
     The samples (tens of thousands along a sweep) are binned into ``columns``
     columns, each drawn as stance where most of its samples are, in the colour
     of its middle sample: an image the screen shows as it is, where drawing
@@ -219,7 +259,8 @@ def _strip_image(
     img = np.ones((stance.shape[1], cols, 3))
     for i in range(stance.shape[1]):
         on = share[:, i] >= 0.5
-        img[i][on] = colors[mid][on]
+        leg = colors[mid] if colors.ndim == 2 else colors[mid, i]
+        img[i][on] = leg[on]
     return img
 
 
@@ -239,11 +280,8 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
     plt = load_pyplot()
     t, stance = sim.t, sim.stance
     omega = sim.schedule(t)
-    # Colour of each sample: the label of the analysis window around it.
-    win_t = sweep.t_mid
-    idx = np.clip(np.searchsorted(win_t, t), 0, len(win_t) - 1)
-    lab = np.array(sweep.labels, dtype=object)[idx]
-    colors = np.array([GAIT_COLORS.get(x, (0.0, 0.0, 0.0)) for x in lab])  # "failed": black
+    # The paper's strips: a leg in stance in the colour of the pair it is in phase with.
+    colors = in_phase_colors(sim.theta)
     up = t <= sweep.t_turn
     down = ~up
     w_lo, w_hi = float(omega.min()), float(omega.max())
@@ -264,11 +302,14 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
         ax.set_ylabel(name, fontsize=9)
     from matplotlib.patches import Patch
 
-    seen = [g for g in GAITS if g in set(sweep.labels)]
     _legend_outside(
         axes[0],
-        title="stance, by gait",
-        handles=[Patch(color=GAIT_COLORS[g], label=g) for g in seen],
+        title="stance, in phase with",
+        handles=[
+            *(Patch(color=GAIT_COLORS[gait], label=name) for name, _, gait in IN_PHASE),
+            Patch(color=NO_PAIR_COLOR, label="no partner (walk)"),
+            Patch(facecolor="white", edgecolor="0.6", label="swing"),
+        ],
     )
     from matplotlib.lines import Line2D
 
@@ -634,7 +675,19 @@ def plane_diagram(
             interpolation="nearest",
             extent=_cell_extent(xs, ys),
         )
-        handles += [Patch(color=colors.get(g, "white"), alpha=0.35, label=g) for g in seen]
+        # The data's resolution: a cell per sample, its centre a minor tick.
+        ax.set_xticks(xs, minor=True)
+        ax.set_yticks(ys, minor=True)
+        ax.tick_params(which="minor", length=3, color="0.4")
+        step = [
+            f"{axis_label(n)} every {abs(v[1] - v[0]):g}"
+            for n, v in (("omega", xs), (curves.param, ys))
+            if len(v) > 1
+        ]
+        handles += [
+            Patch(color="none", label="a cell per sample: " + ", ".join(step)),
+            *(Patch(color=colors.get(g, "white"), alpha=0.35, label=g) for g in seen),
+        ]
     for c in curves.curves:
         ls = ":" if c.kind == "exchange" else "-"
         ax.plot(c.omega, c.second, ls, color=colors.get(c.gait, "black"), lw=1.6)
@@ -650,6 +703,122 @@ def plane_diagram(
     ]
     ax.set_xlabel(axis_label("omega"))
     ax.set_ylabel(axis_label(curves.param))
-    ax.set_title(title or "where the branches change stability", fontsize=10)
+    ax.set_title(axis_label(title or "where the branches change stability"), fontsize=10)
     _legend_outside(ax, handles=handles)
+    return fig
+
+
+def figure1(cases: Sequence[dict[str, Any]], sweeps: Sequence[dict[str, Any]]) -> Figure:
+    """The paper's Figure 1 in one figure: six footfall panels and the two sweeps' strips.
+
+    ``cases`` (Fig. 1c–h, in order): dicts with ``panel``, ``preset``, ``omega``,
+    ``paper_gait``, ``paper_duty`` (or None), ``sim`` (recorded) and ``window``
+    ``(t0, t1)``. ``sweeps`` (Fig. 1i–j): ``panel``, ``preset``, ``sweep`` (a
+    :class:`~gaitmodes.ramps.Ramp`), ``sim`` (its recorded run) and
+    ``paper`` (the gaits the paper reports along it). The footfall panels share
+    their axes, and so do the strips (ω); the paper's values are written beside
+    the measured ones in each panel's title.
+    """
+    from matplotlib.patches import Patch
+
+    plt = load_pyplot()
+    fig = plt.figure(figsize=(11.0, 8.6), constrained_layout=True)
+    outer = fig.add_gridspec(2, 1, height_ratios=[1.15, 1.0])
+    top = outer[0].subgridspec(2, 3)
+    first: Axes | None = None
+    for k, c in enumerate(cases):
+        ax = fig.add_subplot(top[k // 3, k % 3], sharex=first, sharey=first)
+        first = first or ax
+        sim, (t0, t1) = c["sim"], c["window"]
+        sel = (sim.t >= t0) & (sim.t <= t1)
+        ax.imshow(
+            sim.stance[sel].T.astype(float),
+            aspect="auto",
+            cmap="gray_r",
+            vmin=0,
+            vmax=1,
+            interpolation="nearest",
+            extent=(t0, t1, len(LEGS) - 0.5, -0.5),
+        )
+        for y in np.arange(0.5, len(LEGS) - 0.5):
+            ax.axhline(y, color="0.6", lw=0.5)
+        ax.set_yticks(range(len(LEGS)), LEGS)
+        g = sim.gait
+        duty = float(np.mean(g.duty_factor))
+        paper = c["paper_gait"] + (f", duty {c['paper_duty']:.2f}" if c.get("paper_duty") else "")
+        ax.set_title(
+            f"({c['panel'][-1]}) {c['preset']}, ω = {c['omega']:g}\n"
+            f"here: {g.gait}, duty {duty:.2f}   paper: {paper}",
+            fontsize=9,
+            loc="left",
+        )
+        if k % 3:
+            ax.tick_params(labelleft=False)
+        if k >= 3:
+            ax.set_xlabel("t")
+        else:
+            ax.tick_params(labelbottom=False)
+    bottom = outer[1].subgridspec(len(sweeps) * 2, 1)
+    shared: Axes | None = None
+    for k, s in enumerate(sweeps):
+        sweep, sim = s["sweep"], s["sim"]
+        colors = in_phase_colors(sim.theta)
+        omega = sim.schedule(sim.t)
+        up = sim.t <= sweep.t_turn
+        lo, hi = float(omega.min()), float(omega.max())
+        for j, (sel, arrow) in enumerate(((up, "↑"), (~up, "↓"))):
+            ax = fig.add_subplot(bottom[2 * k + j], sharex=shared)
+            shared = shared or ax
+            st, col = sim.stance[sel], colors[sel]
+            if arrow == "↓":
+                st, col = st[::-1], col[::-1]
+            ax.imshow(
+                _strip_image(st, col),
+                aspect="auto",
+                interpolation="nearest",
+                extent=(lo, hi, len(LEGS) - 0.5, -0.5),
+            )
+            ax.set_yticks(range(len(LEGS)), LEGS, fontsize=7)
+            ax.set_ylabel(arrow, rotation=0, labelpad=8, va="center")
+            if j == 0:
+                found = "; ".join(
+                    arrow_
+                    + " "
+                    + (
+                        ", ".join(
+                            f"{t.to_gait} {t.omega:.2f}"
+                            for t in sweep.transitions
+                            if t.direction == d
+                        )
+                        or "none"
+                    )
+                    for arrow_, d in (("↑", "up"), ("↓", "down"))
+                )
+                ax.set_title(
+                    f"({s['panel'][-1]}) {s['preset']}: ω rising (↑) then falling (↓)   "
+                    f"here: {found}   paper: {' → '.join(s['paper'])}, with hysteresis",
+                    fontsize=9,
+                    loc="left",
+                )
+            if 2 * k + j < 2 * len(sweeps) - 1:
+                ax.tick_params(labelbottom=False)
+            else:
+                ax.set_xlabel(axis_label("omega"))
+    fig.legend(
+        handles=[
+            Patch(facecolor="black", label="stance (c–h); in phase with no partner (i–j)"),
+            *(
+                Patch(color=GAIT_COLORS[gait], label=f"in phase: {name}")
+                for name, _, gait in IN_PHASE
+            ),
+            Patch(facecolor="white", edgecolor="0.6", label="swing"),
+        ],
+        loc="outside lower center",
+        ncol=3,
+        fontsize=8,
+        frameon=False,
+    )
+    fig.suptitle(
+        "Figure 1, reproduced: gaits from random phases (c–h) and the ramps (i–j)", fontsize=11
+    )
     return fig

@@ -21,7 +21,15 @@ from ..model import PRESETS, Params
 from .claims import CLAIMS, stage_claims
 from .render import render_html, render_markdown
 from .robot import RobotPlan, stage_robot
-from .stages import CONFIGS, Plan, stage_gaits, stage_sensitivity, stage_stability, stage_sweeps
+from .stages import (
+    CONFIGS,
+    Plan,
+    stage_figure1,
+    stage_gaits,
+    stage_sensitivity,
+    stage_stability,
+    stage_sweeps,
+)
 
 __all__ = ["CLAIMS", "CONFIGS", "Plan", "render_html", "render_markdown", "reproduce"]
 
@@ -39,7 +47,7 @@ def reproduce(
     out : path
         Output folder (created).
     quick : bool
-        A reduced report (fewer seeds, shorter runs): about 2 min on 2 cores.
+        A reduced report (fewer seeds, shorter runs): under a minute on two idle cores (README).
     progress : bool or callable
         A progress bar, or ``progress(stage, done, total)`` after each stage.
     """
@@ -53,9 +61,12 @@ def reproduce(
     tick = _stage_bar(progress, stages)
     t0 = time.perf_counter()
     tick(0)
-    gaits = stage_gaits(plan, figdir)
+    drawn: dict[str, Any] = {}
+    gaits = stage_gaits(plan, figdir, drawn)
     tick(1)
-    sweeps = stage_sweeps(plan, figdir)
+    sweeps = stage_sweeps(plan, figdir, drawn)
+    gaits["composite"] = stage_figure1(figdir, drawn)
+    del drawn
     tick(2)
     stability = stage_stability(plan, figdir, sweeps)
     tick(3)

@@ -126,6 +126,23 @@ def render_markdown(d: dict[str, Any]) -> str:
             ],
         ),
         "",
+        *(
+            [
+                "## Figure 1 at a glance",
+                "",
+                "The six footfall panels (c–h) and the two ramps (i–j) in one figure, as the "
+                "paper lays them out, with the paper's gait and duty factor beside the measured "
+                "ones in each title. The strips colour a leg in stance by the pair it is in phase "
+                "with: the fore pair and the hind pair red (bound), the diagonal pairs green "
+                "(trot), the left and right pairs blue (pace), none black (walk); the separate "
+                "figures follow.",
+                "",
+                f"![Figure 1](figures/{g['composite'][0]})",
+                "",
+            ]
+            if g.get("composite")
+            else []
+        ),
         "## Fig. 1c–h: gaits from random initial phases",
         "",
         f"Each case is run from {g['seeds']} random initial phase sets (σ = 0, {plan['method']}, "

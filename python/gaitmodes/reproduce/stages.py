@@ -15,7 +15,15 @@ from ..model import Params
 from ..result import Ensemble
 from ..simulation import ensemble
 
-__all__ = ["CONFIGS", "PAPER_READ", "Plan", "stage_gaits", "stage_sensitivity", "stage_sweeps"]
+__all__ = [
+    "CONFIGS",
+    "PAPER_READ",
+    "Plan",
+    "stage_figure1",
+    "stage_gaits",
+    "stage_sensitivity",
+    "stage_sweeps",
+]
 
 CONFIGS: tuple[tuple[str, float, str, str], ...] = (
     ("horse", 0.7, "walk", "1c"),
@@ -84,7 +92,7 @@ class Plan:
 
     @classmethod
     def quick_plan(cls) -> Plan:
-        """A reduced report (fewer seeds, shorter runs): about 2 min on 2 cores."""
+        """A reduced report (fewer seeds, shorter runs): under a minute on two idle cores."""
         return cls(
             quick=True,
             seeds=3,
@@ -154,8 +162,11 @@ def _diagonality(limb_phase: float) -> float:
     return float(min(limb_phase % 1.0, 1.0 - limb_phase % 1.0))
 
 
-def stage_gaits(plan: Plan, figdir: Path) -> dict[str, Any]:
-    """Fig. 1c–h: six runs from random phases, over several seeds, with footfall plots."""
+def stage_gaits(plan: Plan, figdir: Path, drawn: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Fig. 1c–h: six runs from random phases, over several seeds, with footfall plots.
+
+    ``drawn`` (a dict) receives each panel's drawn run, for :func:`stage_figure1`.
+    """
     from ..plot import footfall, save
 
     cases = [(Params.preset(p), w) for p, w, _, _ in CONFIGS]
@@ -185,6 +196,16 @@ def stage_gaits(plan: Plan, figdir: Path) -> dict[str, Any]:
             ),
         )
         paths = save(fig, stem)
+        if drawn is not None:
+            drawn[panel] = {
+                "panel": panel,
+                "preset": preset,
+                "omega": omega,
+                "paper_gait": expected,
+                "paper_duty": PAPER_DUTY.get(expected),
+                "sim": sim,
+                "window": (t1 - plan.plot_span, t1),
+            }
         out.append(
             {
                 "panel": panel,
@@ -218,8 +239,11 @@ def stage_gaits(plan: Plan, figdir: Path) -> dict[str, Any]:
     return {"seeds": plan.seeds, "t_end": plan.t_end, "window": plan.window, "cases": out}
 
 
-def stage_sweeps(plan: Plan, figdir: Path) -> dict[str, Any]:
-    """Fig. 1i–j: up-and-down sweeps from θ = 3π/2, transitions and loop widths over seeds."""
+def stage_sweeps(plan: Plan, figdir: Path, drawn: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Fig. 1i–j: up-and-down sweeps from θ = 3π/2, transitions and loop widths over seeds.
+
+    ``drawn`` (a dict) receives each panel's drawn sweep, for :func:`stage_figure1`.
+    """
     from ..plot import save, sweep_figure
     from ..ramps import hysteresis
 
@@ -243,6 +267,15 @@ def stage_sweeps(plan: Plan, figdir: Path) -> dict[str, Any]:
         )
         sweeps = [shown, *rest]
         sim = shown.result[0]
+        if drawn is not None:
+            paper = list(dict.fromkeys(g for p, _, g, _ in CONFIGS if p == preset))
+            drawn[panel] = {
+                "panel": panel,
+                "preset": preset,
+                "sweep": shown,
+                "sim": sim,
+                "paper": paper,
+            }
         paths = save(
             sweep_figure(
                 shown,
@@ -288,6 +321,15 @@ def stage_sweeps(plan: Plan, figdir: Path) -> dict[str, Any]:
             "n_sweeps": len(sweeps),
         }
     return out
+
+
+def stage_figure1(figdir: Path, drawn: dict[str, Any]) -> list[str]:
+    """The composite Figure 1 (six footfall panels, two sweeps' strips) from the drawn runs."""
+    from ..plot import figure1, save
+
+    cases = [drawn[panel] for *_, panel in CONFIGS]
+    sweeps = [drawn[p] for p in ("1i", "1j")]
+    return [Path(p).name for p in save(figure1(cases, sweeps), str(figdir / "fig1_composite"))]
 
 
 def stage_sensitivity(plan: Plan) -> dict[str, Any]:
