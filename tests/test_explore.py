@@ -575,18 +575,21 @@ def test_a_skip_runs_unseen_and_replays_as_the_run_it_skipped() -> None:
 
 
 def test_a_frame_carries_every_window_it_completed() -> None:
-    # At the fastest play a frame spans more than a 60-unit window: each
-    # window completed in it is sent (the ramp's rows drew only the last).
+    # A frame longer than the label's window (here windows of 20, frames of
+    # 50) completes several: each is sent, in order, not only the last.
     from gaitmodes.explore.session import Player
 
-    p = Player(Session(seed=1))
+    p = Player(Session(seed=1, window=20.0))
     p.change(omega=[[0.0, 0.35], [1000.0, 3.0]])
-    got = []
+    got, most = [], 0
     for _ in range(10):
-        got += p.advance(50.0).windows
-    assert [w["window"][1] for w in got] == pytest.approx([60.0 * k for k in range(1, 9)])
+        w = p.advance(50.0).windows
+        got += w
+        most = max(most, len(w))
+    assert most == 3
+    assert [w["window"][1] for w in got] == pytest.approx([20.0 * k for k in range(1, 26)])
     assert [w for _, w in p.session.gaits] == got
-    assert got[-1]["omega"] == pytest.approx(0.35 + 480 * 2.65 / 1000)
+    assert got[-1]["omega"] == pytest.approx(0.35 + 500 * 2.65 / 1000)
 
 
 def test_the_ramp_and_the_skip_over_the_wire(client) -> None:

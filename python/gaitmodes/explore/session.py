@@ -136,8 +136,8 @@ class Frame:
     gait: dict[str, Any] | None
     """The analysis of the last window completed (None before the first)."""
     windows: list[dict[str, Any]] = field(default_factory=list)
-    """The analysis of every window completed in this frame, in order (a fast frame may
-    complete several)."""
+    """The analysis of every window completed in this frame, in order (several where a
+    frame is longer than a window)."""
 
 
 @dataclass

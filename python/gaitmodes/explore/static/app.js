@@ -112,7 +112,7 @@ function takeFrame(m) {
     view.liftoffs[i].push(...m.liftoffs[i]);
     keep(view.touchdowns[i]); keep(view.liftoffs[i]);
   }
-  // Every window this frame completed (a fast frame may complete several).
+  // Every window this frame completed (several if a frame is longer than a window).
   for (const gw of m.windows || []) {
     const w = [gw.omega, gw.gait, gw.window[1]];
     view.windows.push(w);
