@@ -48,6 +48,7 @@ def engine_lines() -> list[str]:
     crowd = Crowd(256, seed=2)
     stride = 2 * math.pi / 1.5
     crowd.advance(s, 60)
+
     def update() -> None:  # the run shown goes on by a stride, the crowd catches up
         s.advance(stride)
         crowd.advance(s)
