@@ -128,6 +128,12 @@ def main() -> int:
     ap.add_argument("--clients", type=int, default=8)
     ap.add_argument("--seconds", type=float, default=60.0)
     ap.add_argument("--write", type=Path, help="write the figures as JSON")
+    # A test on a loaded machine waits on what it checks, not on a time: at least
+    # --seconds, and on until this many heavy messages and watcher frames came
+    # back (at most --max-seconds).
+    ap.add_argument("--min-heavy", type=int, default=0)
+    ap.add_argument("--min-frames", type=int, default=0)
+    ap.add_argument("--max-seconds", type=float, default=600.0)
     a = ap.parse_args()
     port = free_port()
     server = subprocess.Popen(
@@ -151,8 +157,15 @@ def main() -> int:
     watching = threading.Thread(target=watcher, args=(port, stop, frames, errors), daemon=True)
     watching.start()
     rss = 0
-    t_end = time.monotonic() + a.seconds
-    while time.monotonic() < t_end:
+    start = time.monotonic()
+    t_end, t_cap = start + a.seconds, start + max(a.seconds, a.max_seconds)
+
+    def more() -> bool:
+        now = time.monotonic()
+        short = done.value < a.min_heavy or len(frames) < a.min_frames
+        return now < t_end or (short and now < t_cap)
+
+    while more():
         rss = max(rss, proc.memory_info().rss)
         time.sleep(0.05)
     t0 = time.monotonic()
@@ -169,7 +182,7 @@ def main() -> int:
     gaps = [b - a_ for a_, b in itertools.pairwise(frames) if b <= t0]
     out = {
         "clients": a.clients,
-        "seconds": a.seconds,
+        "seconds": round(t0 - start, 1),
         "rss_max_mb": round(rss / 2**20, 1),
         "watcher_frames": len(gaps) + 1 if frames else 0,
         "gap_median_ms": round(1e3 * statistics.median(gaps), 1) if gaps else None,

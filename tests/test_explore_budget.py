@@ -158,11 +158,19 @@ def test_a_short_load_test_holds_the_bounds(tmp_path):
             "8",
             "--seconds",
             "6",
+            # ... and on until a heavy message and 11 watcher frames came back
+            # (a loaded machine may need longer: waited for, not guessed).
+            "--min-heavy",
+            "1",
+            "--min-frames",
+            "11",
+            "--max-seconds",
+            "150",
             "--write",
             str(out),
         ],
         check=True,
-        timeout=180,
+        timeout=300,
         capture_output=True,
     )
     got = json.loads(out.read_text())
