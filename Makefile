@@ -6,7 +6,7 @@ STAMP   := $(VENV)/.gaitmodes-installed
 SOURCES := $(shell find src crates python -type f \( -name '*.rs' -o -name '*.py' -o -name '*.pyi' -o -name 'Cargo.toml' \) 2>/dev/null) Cargo.toml pyproject.toml
 export PYTHONDONTWRITEBYTECODE := 1
 
-.PHONY: install browser egl robot-study test test-python test-rust lint fmt reproduce demo bench planted mutants fuzz clean
+.PHONY: install browser egl robot-study test test-python test-rust lint fmt reproduce demo bench planted mutants fuzz dist docs clean
 
 install: $(STAMP)
 
@@ -17,8 +17,23 @@ $(BIN)/python:
 # Build the Rust extension (release) into the package and install the pinned deps.
 $(STAMP): $(BIN)/python $(SOURCES)
 	$(BIN)/pip install --quiet "maturin==1.16.0"
-	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev,explore,robot
+	VIRTUAL_ENV=$(abspath $(VENV)) $(BIN)/maturin develop --release --quiet --extras dev,explore,robot,docs
 	touch $(STAMP)
+
+# The wheel (abi3: one for every CPython >= 3.10) and the sdist, into dist/.
+# The wheel is packed from the release build `make install` made (the same
+# profile and features: cargo has nothing to compile again).
+dist: install
+	rm -rf dist
+	$(BIN)/maturin build --release --quiet --out dist
+	$(BIN)/maturin sdist --out dist >/dev/null
+
+# The documentation site into site/ (Sphinx, strict: a warning is an error):
+# the gallery's examples and the tutorial notebook are executed by the build.
+docs: install
+	$(BIN)/pip install --quiet --no-deps "jupyter-server-mathjax==0.2.6"
+	rm -rf site docs/gallery docs/api/generated
+	MPLBACKEND=Agg $(BIN)/sphinx-build -W --keep-going -q -b html docs site
 
 # The checks run side by side once the package is built (lint and the Rust
 # tests are mostly compile and single-core type checking; pytest fills the
@@ -55,7 +70,7 @@ test-rust:
 # module fixtures are built once; `make test-python PYTEST_WORKERS=0` runs
 # in one process.
 PYTEST_WORKERS ?= auto
-test-python: install
+test-python: install dist docs
 	$(BIN)/pytest -q -n $(PYTEST_WORKERS) --dist loadfile
 
 # The long fuzzing campaign (tests/test_fuzz.py's `fuzz` profile; `make test`
@@ -117,4 +132,4 @@ mutants: install
 	$(BIN)/python tools/mutants.py $(MUTANTS)
 
 clean:
-	rm -rf target $(VENV) demo report python/gaitmodes/*.so
+	rm -rf target $(VENV) demo report dist site docs/gallery docs/api/generated python/gaitmodes/*.so

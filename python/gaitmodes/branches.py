@@ -282,6 +282,12 @@ class Continuation(Outcome):
     located), and ``message`` names the first that was not.
     """
 
+    def _repr_html_(self) -> str:
+        """How it shows itself in Jupyter (:mod:`gaitmodes.notebook`)."""
+        from .notebook import continuation_html
+
+        return continuation_html(self)
+
     param: str
     branches: list[Branch]
     bifurcations: list[Bifurcation]

@@ -21,7 +21,8 @@ Measures over an analysis window (all from the touchdowns and lift-offs in it)
 
 The classifier (tolerance ``tol`` on phase fractions, default 0.1; minimum
 lock ``lock_min``, default 0.9; stride periods of all legs within
-``period_tol``, default 5 %)
+``period_tol``, default 5 %):
+
     1. ``stand`` – no leg makes two touchdowns in the window (the legs stopped).
     2. ``irregular`` – some legs stopped and others did not, or a lock below
        ``lock_min``, or stride periods differ by more than ``period_tol``.

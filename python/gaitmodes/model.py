@@ -88,7 +88,7 @@ PRESETS: dict[str, dict[str, float]] = {
     "horse": {**_COMMON, "gamma_P": 2.0, "gamma_T": 1.8},
     "camel": {**_COMMON, "gamma_P": 1.8, "gamma_T": 2.0},
 }
-"""The paper's parameter sets (Fig. 1c–e horse, 1f–h camel)."""
+"""The paper's two parameter sets, the horse's and the camel's (Figs 1c–e and 1f–h)."""
 
 
 def _allowed(err: Any, name: str) -> str:

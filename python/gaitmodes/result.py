@@ -52,6 +52,12 @@ class Ensemble(Outcome):
     Index it (``ens[j]``) for one :class:`Simulation`.
     """
 
+    def _repr_html_(self) -> str:
+        """How it shows itself in Jupyter (:mod:`gaitmodes.notebook`)."""
+        from .notebook import ensemble_html
+
+        return ensemble_html(self)
+
     def __init__(
         self,
         *,
@@ -518,6 +524,12 @@ class Simulation(Outcome):
     gait : GaitSummary
         The gait over the analysis window, from the engine's online events.
     """
+
+    def _repr_html_(self) -> str:
+        """How it shows itself in Jupyter (:mod:`gaitmodes.notebook`)."""
+        from .notebook import simulation_html
+
+        return simulation_html(self)
 
     def __init__(self, ensemble: Ensemble, j: int) -> None:
         self._ens = ensemble

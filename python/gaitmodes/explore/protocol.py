@@ -163,6 +163,7 @@ Message = Annotated[
     Advance | Set | Ramp | Skip | Kick | Reset | Ensemble | Load | Export,
     Field(discriminator="type"),
 ]
+"""Any message from the page: one of the models above, picked by its ``type``."""
 _ADAPTER: TypeAdapter[Any] = TypeAdapter(Message)
 
 

@@ -448,3 +448,4 @@ def make_app(limits: Limits = LIMITS) -> Starlette:
 
 
 app = make_app()
+"""The explorer with the default limits (``uvicorn gaitmodes.explore.server:app``)."""

@@ -50,6 +50,12 @@ class Orbit(Outcome):
     message.
     """
 
+    def _repr_html_(self) -> str:
+        """How it shows itself in Jupyter (:mod:`gaitmodes.notebook`)."""
+        from ..notebook import orbit_html
+
+        return orbit_html(self)
+
     params: Params
     omega: float
     method: str

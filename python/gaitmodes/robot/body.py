@@ -63,6 +63,7 @@ FALL_HEIGHT = 0.5
 """The robot fell when the trunk's height is below this share of its
 standing height, or it tilts more than :data:`FALL_TILT` rad."""
 FALL_TILT = 1.0
+"""The tilt (rad) of the trunk past which the robot fell (see :data:`FALL_HEIGHT`)."""
 
 
 def mujoco_module() -> Any:

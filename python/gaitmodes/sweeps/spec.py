@@ -18,6 +18,7 @@ from ..model import PRESETS, ConfigError, Params
 __all__ = ["GRID_KEYS", "GridSpecBase", "Linspace", "RunSettings", "SweepSpec", "load_spec"]
 
 GRID_KEYS = ("preset", "omega", "g", "gamma_P", "gamma_T", "gamma_B", "k_P", "k_T", "k_B", "sigma")
+"""What a sweep's ``[grid]`` may vary, in the order its dimensions take."""
 
 
 class _Strict(BaseModel):

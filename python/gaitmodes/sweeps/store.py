@@ -21,9 +21,11 @@ from .spec import SweepSpec
 __all__ = ["PROGRESS", "STORE", "gait_fractions", "open_sweep", "verify"]
 
 STORE = "sweep.zarr"
+"""The store's name inside a sweep's ``--out`` folder."""
 
 
 PROGRESS = "progress.json"
+"""The file beside the store that records the chunks done (a resumed sweep reads it)."""
 
 
 def new_store_aside(out: Path, name: str, spec: Any, attrs: dict[str, Any]) -> tuple[Path, Any]:
