@@ -168,8 +168,11 @@ def test_the_site_in_chromium_loads_cleanly_and_its_search_finds_simulate():
             ):
                 page = b.new_page()
                 errors: list[str] = []
-                page.on("console", lambda m: errors.append(m.text) if m.type == "error" else None)
-                page.on("pageerror", lambda e: errors.append(str(e)))
+                page.on(
+                    "console",
+                    lambda m, errs=errors: errs.append(m.text) if m.type == "error" else None,
+                )
+                page.on("pageerror", lambda e, errs=errors: errs.append(str(e)))
                 page.goto((SITE / path).as_uri())
                 page.wait_for_load_state("load")
                 assert page.title(), path
