@@ -37,14 +37,15 @@ def api_json(d):
 
 
 def test_version():
-    # The version the package was built with, as pyproject.toml declares it.
+    # The version the package was built with, as Cargo.toml declares it (the one
+    # place: pyproject.toml's version is dynamic).
     try:
         import tomllib
     except ImportError:  # Python 3.10
         import tomli as tomllib
 
     root = Path(__file__).resolve().parents[1]
-    declared = tomllib.loads((root / "pyproject.toml").read_text())["project"]["version"]
+    declared = tomllib.loads((root / "Cargo.toml").read_text())["workspace"]["package"]["version"]
     r = run("--version")
     assert r.exit_code == 0
     assert r.output.strip() == f"gaitmodes, version {declared}"
