@@ -11,7 +11,9 @@ and the branches switched to there.
 import gaitmodes as gm
 from gaitmodes import plot
 
-cont = gm.continuation("horse", param="omega", param_range=(1.0, 2.0), gaits=("trot", "walk"), switch=False)
+cont = gm.continuation(
+    "horse", param="omega", param_range=(1.0, 2.0), gaits=("trot", "walk"), switch=False
+)
 for b in cont.bifurcations:
     if b.type != "end":
         print(f"{b.type} on the {cont.branches[b.branch].gait} branch at ω = {b.value:.3f}")

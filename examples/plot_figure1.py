@@ -12,30 +12,13 @@ fore pair and the hind pair (bound), green the diagonals (trot), blue the
 left and right pairs (pace), black none (walk).
 """
 
-import gaitmodes as gm
 from gaitmodes import plot
-from gaitmodes.reproduce.stages import CONFIGS, PAPER_DUTY
+from gaitmodes.reproduce.stages import figure1_runs
 
-cases = []
-for preset, omega, paper_gait, panel in CONFIGS:
-    run = gm.simulate(preset, omega, t_end=600.0, window=60.0, record="window", seed=1)
-    cases.append(
-        {
-            "panel": panel,
-            "preset": preset,
-            "omega": omega,
-            "paper_gait": paper_gait,
-            "paper_duty": PAPER_DUTY.get(paper_gait),
-            "sim": run,
-            "window": (570.0, 600.0),
-        }
+cases, sweeps = figure1_runs(t_end=600.0, rate=0.02, seed=1)
+for c in cases:
+    print(
+        f"Fig. {c['panel']}: {c['preset']} at ω = {c['omega']}: {c['sim'].gait.gait} "
+        f"(the paper: {c['paper_gait']})"
     )
-    print(f"Fig. {panel}: {preset} at ω = {omega}: {run.gait.gait} (the paper: {paper_gait})")
-
-sweeps = []
-for preset, panel in (("horse", "1i"), ("camel", "1j")):
-    [ramp] = gm.hysteresis(preset, rate=0.02, width=20.0, step=10.0, record_every=5, seed=1)
-    paper = list(dict.fromkeys(g for p, _, g, _ in CONFIGS if p == preset))
-    sweeps.append({"panel": panel, "preset": preset, "sweep": ramp, "sim": ramp.result[0], "paper": paper})
-
 fig = plot.figure1(cases, sweeps)

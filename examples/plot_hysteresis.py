@@ -25,7 +25,9 @@ fig, ax = plt.subplots(figsize=(8, 3.2), constrained_layout=True)
 for direction, dy, marker in (("up", 0.15, "^"), ("down", -0.15, "v")):
     sel = ramp.direction == direction
     ys = np.array([rows.index(g) for g in labels[sel]]) + dy
-    ax.scatter(ramp.omega_mid[sel], ys, c=[GAIT_COLORS[g] for g in labels[sel]], marker=marker, s=18)
+    ax.scatter(
+        ramp.omega_mid[sel], ys, c=[GAIT_COLORS[g] for g in labels[sel]], marker=marker, s=18
+    )
 ax.set_yticks(range(len(rows)), rows)
 ax.set_xlabel(axis_label("omega"))
 ax.set_title("the horse's gait along the ramp: ▲ ω rising, ▼ ω falling", fontsize=10)

@@ -212,30 +212,10 @@ def test_the_strips_colour_each_leg_by_the_pair_it_is_in_phase_with():
 
 def _small_figure1():
     from gaitmodes import plot
-    from gaitmodes.reproduce.stages import CONFIGS, PAPER_DUTY
+    from gaitmodes.reproduce.stages import figure1_runs
 
     plot.load_pyplot()
-    cases = []
-    for preset, omega, gait, panel in CONFIGS:
-        sim = gm.simulate(preset, omega, t_end=400.0, window=30.0, record="window", seed=2)
-        cases.append(
-            {
-                "panel": panel,
-                "preset": preset,
-                "omega": omega,
-                "paper_gait": gait,
-                "paper_duty": PAPER_DUTY.get(gait),
-                "sim": sim,
-                "window": (370.0, 400.0),
-            }
-        )
-    sweeps = []
-    for preset, panel in (("horse", "1i"), ("camel", "1j")):
-        [ramp] = gm.hysteresis(preset, rate=0.02, width=20, step=10, record_every=5, seed=1)
-        paper = list(dict.fromkeys(g for p, _, g, _ in CONFIGS if p == preset))
-        sweeps.append(
-            {"panel": panel, "preset": preset, "sweep": ramp, "sim": ramp.result[0], "paper": paper}
-        )
+    cases, sweeps = figure1_runs(t_end=400.0, rate=0.02, seed=2)
     return plot.figure1(cases, sweeps), cases, sweeps
 
 

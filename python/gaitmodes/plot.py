@@ -264,6 +264,27 @@ def _strip_image(
     return img
 
 
+def _draw_strip(
+    ax: Axes,
+    stance: np.ndarray,
+    colors: np.ndarray,
+    omega: tuple[float, float],
+    *,
+    falling: bool = False,
+    size: float | None = None,
+) -> None:
+    """One of a ramp's strips against ω (a falling half reversed, so ω grows to the right)."""
+    if falling:
+        stance, colors = stance[::-1], colors[::-1]
+    ax.imshow(
+        _strip_image(stance, colors),
+        aspect="auto",
+        interpolation="nearest",
+        extent=(omega[0], omega[1], len(LEGS) - 0.5, -0.5),
+    )
+    ax.set_yticks(range(len(LEGS)), LEGS, fontsize=size)
+
+
 def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Figure:
     """Draw the paper's Fig. 1i/j for one sweep.
 
@@ -289,16 +310,7 @@ def sweep_figure(sweep: Any, sim: Simulation, *, title: str | None = None) -> Fi
         4, 1, figsize=(11.5, 7.5), sharex=True, gridspec_kw={"height_ratios": [1, 1, 1.1, 1.1]}
     )
     for ax, sel, name in ((axes[0], up, "ω rising"), (axes[1], down, "ω falling")):
-        st, col = stance[sel], colors[sel]
-        if name == "ω falling":
-            st, col = st[::-1], col[::-1]
-        ax.imshow(
-            _strip_image(st, col),
-            aspect="auto",
-            interpolation="nearest",
-            extent=(w_lo, w_hi, len(LEGS) - 0.5, -0.5),
-        )
-        ax.set_yticks(range(len(LEGS)), LEGS)
+        _draw_strip(ax, stance[sel], colors[sel], (w_lo, w_hi), falling=name == "ω falling")
         ax.set_ylabel(name, fontsize=9)
     from matplotlib.patches import Patch
 
@@ -769,16 +781,7 @@ def figure1(cases: Sequence[dict[str, Any]], sweeps: Sequence[dict[str, Any]]) -
         for j, (sel, arrow) in enumerate(((up, "↑"), (~up, "↓"))):
             ax = fig.add_subplot(bottom[2 * k + j], sharex=shared)
             shared = shared or ax
-            st, col = sim.stance[sel], colors[sel]
-            if arrow == "↓":
-                st, col = st[::-1], col[::-1]
-            ax.imshow(
-                _strip_image(st, col),
-                aspect="auto",
-                interpolation="nearest",
-                extent=(lo, hi, len(LEGS) - 0.5, -0.5),
-            )
-            ax.set_yticks(range(len(LEGS)), LEGS, fontsize=7)
+            _draw_strip(ax, sim.stance[sel], colors[sel], (lo, hi), falling=arrow == "↓", size=7)
             ax.set_ylabel(arrow, rotation=0, labelpad=8, va="center")
             if j == 0:
                 found = "; ".join(

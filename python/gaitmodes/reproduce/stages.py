@@ -19,6 +19,7 @@ __all__ = [
     "CONFIGS",
     "PAPER_READ",
     "Plan",
+    "figure1_runs",
     "stage_figure1",
     "stage_gaits",
     "stage_sensitivity",
@@ -321,6 +322,42 @@ def stage_sweeps(plan: Plan, figdir: Path, drawn: dict[str, Any] | None = None) 
             "n_sweeps": len(sweeps),
         }
     return out
+
+
+def figure1_runs(
+    t_end: float = 600.0, span: float = 30.0, rate: float = 0.02, seed: int = 1
+) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Short runs of Figure 1's cases, for :func:`gaitmodes.plot.figure1` in seconds.
+
+    The six cases run to ``t_end`` from random phases (``seed``), drawn over the
+    last ``span``; the two ramps at ``rate`` (the report runs the paper's own
+    10 000 and 10⁻⁴). Returns ``(cases, sweeps)``.
+    """
+    from ..ramps import hysteresis
+    from ..simulation import simulate
+
+    cases = [
+        {
+            "panel": panel,
+            "preset": preset,
+            "omega": omega,
+            "paper_gait": gait,
+            "paper_duty": PAPER_DUTY.get(gait),
+            "sim": simulate(
+                preset, omega, t_end=t_end, window=2 * span, record="window", seed=seed
+            ),
+            "window": (t_end - span, t_end),
+        }
+        for preset, omega, gait, panel in CONFIGS
+    ]
+    sweeps = []
+    for preset, panel in (("horse", "1i"), ("camel", "1j")):
+        [ramp] = hysteresis(preset, rate=rate, width=20.0, step=10.0, record_every=5, seed=seed)
+        paper = list(dict.fromkeys(g for p, _, g, _ in CONFIGS if p == preset))
+        sweeps.append(
+            {"panel": panel, "preset": preset, "sweep": ramp, "sim": ramp.result[0], "paper": paper}
+        )
+    return cases, sweeps
 
 
 def stage_figure1(figdir: Path, drawn: dict[str, Any]) -> list[str]:
