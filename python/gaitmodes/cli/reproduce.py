@@ -12,7 +12,7 @@ from .app import main
 
 @main.command()
 @click.option("--out", type=click.Path(file_okay=False), default="report", show_default=True)
-@click.option("--quick", is_flag=True, help="reduced report (about 40 s on two idle cores; README)")
+@click.option("--quick", is_flag=True, help="reduced report (about 20 s on two idle cores; README)")
 @click.option("--progress/--no-progress", default=None, help="default: on for a terminal")
 def reproduce(out: str, quick: bool, progress: bool | None) -> None:
     """Reproduce the paper claim by claim: HTML, Markdown, JSON and figures in OUT."""
