@@ -32,7 +32,7 @@ dist: install
 # the gallery's examples and the tutorial notebook are executed by the build.
 docs: install
 	$(BIN)/pip install --quiet --no-deps "jupyter-server-mathjax==0.2.6"
-	rm -rf site docs/gallery docs/api/generated
+	rm -rf site jupyter_execute docs/gallery docs/api/generated
 	MPLBACKEND=Agg $(BIN)/sphinx-build -W --keep-going -q -b html docs site
 
 # The checks run side by side once the package is built (lint and the Rust
@@ -132,4 +132,4 @@ mutants: install
 	$(BIN)/python tools/mutants.py $(MUTANTS)
 
 clean:
-	rm -rf target $(VENV) demo report dist site docs/gallery docs/api/generated python/gaitmodes/*.so
+	rm -rf target $(VENV) demo report dist site jupyter_execute docs/_mathjax docs/gallery docs/api/generated python/gaitmodes/*.so
