@@ -197,6 +197,14 @@ def test_the_url_reopens_the_run_and_every_export_replays_it(browser, server, tm
     t = page.evaluate("window.gaitmodes.time")
     page.click("#kick")
     page.wait_for_function(f"window.gaitmodes.time > {t + 5}")  # run on from it
+    # The pause itself asks for the URL (in the click's own task, before any
+    # timer could): a link shared right after pausing is the run on screen.
+    asked = page.evaluate(
+        """() => { const t = performance.now(); document.getElementById('pause').click();
+                   const asked = window.gaitmodes.urlAsked >= t;
+                   document.getElementById('pause').click(); return asked; }"""
+    )
+    assert asked
     run = paused_run(page)
     # The URL is the paused run: written on the pause, whatever the URL held
     # before (a link shared right after pausing is the run on screen).
