@@ -168,6 +168,13 @@ def test_each_figure_1_button_gives_the_papers_gait(browser, server) -> None:  #
         )
         assert page.input_value("#preset") == preset
         assert float(page.input_value("#omega")) == omega
+        # The label is that of the last window run unseen, from the skip's reply
+        # (it once showed the previous case's until the next frame came).
+        assert page.inner_text("#gait-label") == gait, panel
+        got = page.evaluate("window.gaitmodes.gait.window[1] - window.gaitmodes.origin.t0")
+        assert PAPER_READ[0] - 60 <= got <= PAPER_READ[0], got
+        n = page.evaluate("window.gaitmodes.frames")
+        page.wait_for_function(f"window.gaitmodes.frames > {n + 2}")
         assert page.inner_text("#gait-label") == gait, panel
         note = page.inner_text("#reset-note")
         assert f"Fig. {panel}" in note and "random phases" in note and gait in note

@@ -253,7 +253,15 @@ class Connection:
         if kind == "skip":
             s.skip(msg.span)
             self._restart_crowd()
-            return {"type": "ok", "segments": len(s.session.segments), "time": s.time}
+            # The last window passed: the page's label until the next frame.
+            return json_ready(
+                {
+                    "type": "ok",
+                    "segments": len(s.session.segments),
+                    "time": s.time,
+                    "gait": s.last_gait,
+                }
+            )
         if kind == "kick":
             s.change(kick=[msg.size * k for k in KICK])
             return {"type": "ok", "segments": len(s.session.segments)}

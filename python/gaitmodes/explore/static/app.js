@@ -286,6 +286,8 @@ function paperCase(c) {
     if (r.type !== "ok") return;
     clearTraces();
     view.time = r.time;
+    view.gait = r.gait || null; // the last window run unseen: the label until the next frame
+    readout();
     document.querySelectorAll("#figure1 button").forEach((b) => b.classList.toggle("on", b === $("fig-" + c.panel)));
     const note = $("reset-note");
     note.hidden = false;
