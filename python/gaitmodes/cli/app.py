@@ -43,20 +43,20 @@ class _Main(click.Group):
             fail_with(74, f"error: {exc}")
         except OSError as exc:
             if exc.errno == errno.ENOMEM:  # (an import, a thread, a mapping: no memory)
-                fail_with(3, f"error: {OUT_OF_MEMORY}")
+                _out_of_memory()
             if exc.errno in WRITE_ERRNOS:
                 where = f" {str(exc.filename)!r}" if exc.filename else " an output"
                 fail_with(74, f"error: could not write{where}: {exc.strerror or exc}")
             _internal(exc)
         except MemoryError:
-            fail_with(3, f"error: {OUT_OF_MEMORY}")
+            _out_of_memory()
         except ImportError as exc:
             if _mapping_failed(exc):
-                fail_with(3, f"error: {OUT_OF_MEMORY}")
+                _out_of_memory()
             _internal(exc)
         except Exception as exc:
             if _no_threads(exc):
-                fail_with(3, f"error: {OUT_OF_MEMORY}")
+                _out_of_memory()
             _internal(exc)
         except BaseException as exc:
             # A Rust panic reaches Python as pyo3's PanicException, a
@@ -68,6 +68,23 @@ class _Main(click.Group):
                 fail_with(terminal.interrupt_code(), terminal.interrupted_line())
             _internal(exc)
         sys.exit(rv if isinstance(rv, int) else 0)
+
+
+def _out_of_memory() -> None:
+    """Say so in one line and exit 3.
+
+    A process at its memory limit may fail again in its clean-up: a thread
+    started at exit printed "RuntimeError: can't start new thread" after the
+    line (seen once under load). Errors reported from other threads and from
+    finalisers are silenced from here on; the clean-up itself still runs (a
+    half-written output is removed).
+    """
+    import threading
+
+    click.echo(f"error: {OUT_OF_MEMORY}", err=True)
+    threading.excepthook = lambda args: None
+    sys.unraisablehook = lambda unraisable: None
+    sys.exit(3)
 
 
 OUT_OF_MEMORY = (
@@ -115,7 +132,7 @@ def _internal(exc: BaseException) -> None:
     if os.environ.get("GAITMODES_TRACEBACK"):
         raise exc
     if _near_memory_limit():
-        fail_with(3, f"error: {OUT_OF_MEMORY}")
+        _out_of_memory()
     fail_with(
         70,
         f"internal error: {type(exc).__name__}: {show(str(exc))}; please report it at "
