@@ -83,6 +83,15 @@ __all__ = [
     "summarise",
 ]
 
+
+def flag_runs(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Start, end (exclusive) and value of each run of equal flags (stance, contact)."""
+    edges = np.flatnonzero(np.diff(x.astype(np.int8))) + 1
+    starts = np.concatenate(([0], edges))
+    ends = np.concatenate((edges, [len(x)]))
+    return starts, ends, x[starts]
+
+
 GAITS: tuple[str, ...] = (
     "stand",
     "walk",

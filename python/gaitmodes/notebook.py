@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .gait import flag_runs
 from .model import LEGS
 
 if TYPE_CHECKING:
@@ -119,15 +120,12 @@ def _stance_intervals(sim: Simulation, t0: float, t1: float) -> list[list[tuple[
         ts, st = t[sel], sim.stance[sel]
         out = []
         for i in range(len(LEGS)):
-            on = st[:, i].astype(np.int8)
-            edges = np.flatnonzero(np.diff(on)) + 1
-            starts = [0, *edges.tolist()]
-            ends = [*edges.tolist(), len(on)]
+            starts, ends, on = flag_runs(st[:, i])
             out.append(
                 [
                     (float(ts[a]), float(ts[min(b, len(ts) - 1)]))
-                    for a, b in zip(starts, ends, strict=True)
-                    if on[a]
+                    for a, b, v in zip(starts, ends, on, strict=True)
+                    if v
                 ]
             )
         return out

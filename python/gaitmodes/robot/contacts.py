@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..gait import flag_runs
+
 OFF_SHARE = 0.5
 """A foot in contact lifts off when its force falls below this share of the
 touchdown threshold (a hysteresis band against flicker)."""
@@ -34,19 +36,11 @@ DEBOUNCE = 0.1
 a gap in a contact that short is filled, then a contact that short is dropped."""
 
 
-def _runs(x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Start, end (exclusive) and value of each run of equal flags."""
-    edges = np.flatnonzero(np.diff(x.astype(np.int8))) + 1
-    starts = np.concatenate(([0], edges))
-    ends = np.concatenate((edges, [len(x)]))
-    return starts, ends, x[starts]
-
-
 def _debounce(x: np.ndarray, t: np.ndarray, span: np.ndarray) -> np.ndarray:
     """``x`` with gaps, then contacts, shorter than ``span`` (per sample) removed."""
     y = x.copy()
     for value in (False, True):
-        starts, ends, vals = _runs(y)
+        starts, ends, vals = flag_runs(y)
         for a, b, v in zip(starts, ends, vals, strict=True):
             inner = a > 0 and b < len(y)
             if v == value and inner and t[b - 1] - t[a] < span[a]:
